@@ -1,0 +1,345 @@
+//! Inertial parameters of a rigid body and their 10-vector `a` (MODEL.md §1).
+//!
+//! About a reference point `P` (for the payload: the shared measurement point `P_s`), in a body
+//! frame B, the parameters are
+//!
+//! ```text
+//! a = [m, m c_x, m c_y, m c_z, J_xx, J_xy, J_xz, J_yy, J_yz, J_zz]
+//! J = J_cm + m (cᵀc I − c cᵀ)                       (parallel axes)
+//! ```
+//!
+//! with `m` the mass (kg), `c` the centre of mass relative to `P` (m) and `J_cm` the inertia about
+//! the centre of mass (kg m²). Every term of the dynamics is linear in `a`, which is what the
+//! adaptive law estimates. [`InertialParams`] holds a physically consistent body; a bare
+//! [`ParamVector`] (an estimate, say) need not be one, and [`InertialParams::from_vector`] says
+//! why not.
+
+use nalgebra::{Matrix3, SVector, Vector3};
+use serde::{Deserialize, Serialize};
+
+/// The 10-vector `a = [m, m c, J_xx, J_xy, J_xz, J_yy, J_yz, J_zz]` (kg, kg m, kg m²).
+pub type ParamVector = SVector<f64, 10>;
+
+/// Relative tolerance for the symmetry of an inertia matrix and for the triangle inequalities
+/// (a flat plate sits exactly on `I_z = I_x + I_y`, so equality within round-off is accepted).
+pub const CONSISTENCY_RTOL: f64 = 1e-9;
+
+/// Smallest accepted ratio of the smallest to the largest principal moment: below it the inertia
+/// is treated as singular (a point mass or an ideal rod), which the dynamics cannot invert.
+pub const MIN_PRINCIPAL_RATIO: f64 = 1e-12;
+
+/// Why a set of inertial parameters is not a physical rigid body.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum InertiaError {
+    /// A number is NaN or infinite.
+    #[error("{field} is not finite ({value})")]
+    NonFinite {
+        /// Which number, e.g. `com[1]` or `inertia_com[0][2]`.
+        field: String,
+        /// The value found.
+        value: f64,
+    },
+    /// The mass is zero or negative.
+    #[error("mass must be positive, got {mass} kg")]
+    NonPositiveMass {
+        /// The mass found, kg.
+        mass: f64,
+    },
+    /// `J_cm` differs from its transpose by more than round-off.
+    #[error("inertia_com is not symmetric: largest |J - Jᵀ| entry is {asymmetry:e} kg m²")]
+    NotSymmetric {
+        /// Largest entry of `|J − Jᵀ|`, kg m².
+        asymmetry: f64,
+    },
+    /// `J_cm` has a zero or negative principal moment.
+    #[error(
+        "inertia_com is not positive definite: principal moments {principal:?} kg m² (smallest must be > 0)"
+    )]
+    NotPositiveDefinite {
+        /// Principal moments, ascending, kg m².
+        principal: [f64; 3],
+    },
+    /// One principal moment exceeds the sum of the other two, which no mass distribution gives.
+    #[error(
+        "inertia_com breaks the triangle inequality: principal moment {largest} kg m² exceeds the sum of the other two, {sum_of_others} kg m²"
+    )]
+    TriangleInequality {
+        /// The largest principal moment, kg m².
+        largest: f64,
+        /// The sum of the other two, kg m².
+        sum_of_others: f64,
+    },
+}
+
+/// A physically consistent rigid body: mass, centre of mass and inertia about the centre of mass,
+/// all in one body frame relative to one reference point. Built only through [`Self::new`] or
+/// [`Self::from_vector`], which validate it.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct InertialParams {
+    mass: f64,
+    com: Vector3<f64>,
+    inertia_com: Matrix3<f64>,
+}
+
+/// The serialized form of [`InertialParams`]; validated when read.
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct RawInertialParams {
+    mass: f64,
+    com: Vector3<f64>,
+    inertia_com: Matrix3<f64>,
+}
+
+impl<'de> Deserialize<'de> for InertialParams {
+    fn deserialize<D: serde::Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
+        let raw = RawInertialParams::deserialize(d)?;
+        Self::new(raw.mass, raw.com, raw.inertia_com).map_err(serde::de::Error::custom)
+    }
+}
+
+impl InertialParams {
+    /// Validates and builds a body.
+    ///
+    /// - `mass`: kg, must be > 0;
+    /// - `com`: centre of mass relative to the reference point, in the body frame, m;
+    /// - `inertia_com`: inertia about the centre of mass, in the body frame, kg m²; must be
+    ///   symmetric, positive definite and obey the triangle inequalities.
+    ///
+    /// The stored inertia is the symmetrised `(J + Jᵀ)/2`.
+    pub fn new(
+        mass: f64,
+        com: Vector3<f64>,
+        inertia_com: Matrix3<f64>,
+    ) -> Result<Self, InertiaError> {
+        finite("mass", mass)?;
+        for (i, &v) in com.iter().enumerate() {
+            finite(&format!("com[{i}]"), v)?;
+        }
+        for i in 0..3 {
+            for j in 0..3 {
+                finite(&format!("inertia_com[{i}][{j}]"), inertia_com[(i, j)])?;
+            }
+        }
+        if mass <= 0.0 {
+            return Err(InertiaError::NonPositiveMass { mass });
+        }
+        let asymmetry = (inertia_com - inertia_com.transpose()).abs().max();
+        if asymmetry > CONSISTENCY_RTOL * inertia_com.abs().max() {
+            return Err(InertiaError::NotSymmetric { asymmetry });
+        }
+        let inertia_com = (inertia_com + inertia_com.transpose()) * 0.5;
+        let principal = principal_moments(&inertia_com);
+        if principal[0] <= MIN_PRINCIPAL_RATIO * principal[2] {
+            return Err(InertiaError::NotPositiveDefinite { principal });
+        }
+        let sum_of_others = principal[0] + principal[1];
+        if principal[2] > sum_of_others * (1.0 + CONSISTENCY_RTOL) {
+            return Err(InertiaError::TriangleInequality {
+                largest: principal[2],
+                sum_of_others,
+            });
+        }
+        Ok(Self {
+            mass,
+            com,
+            inertia_com,
+        })
+    }
+
+    /// A body whose inertia about its centre of mass is `diag(i_xx, i_yy, i_zz)` (kg m²).
+    pub fn with_principal_inertia(
+        mass: f64,
+        com: Vector3<f64>,
+        principal: Vector3<f64>,
+    ) -> Result<Self, InertiaError> {
+        Self::new(mass, com, Matrix3::from_diagonal(&principal))
+    }
+
+    /// Reads a 10-vector back as a body, refusing it (with the reason) when it is not physical.
+    pub fn from_vector(a: &ParamVector) -> Result<Self, InertiaError> {
+        for (i, &v) in a.iter().enumerate() {
+            finite(&format!("a[{i}]"), v)?;
+        }
+        let mass = a[0];
+        if mass <= 0.0 {
+            return Err(InertiaError::NonPositiveMass { mass });
+        }
+        let com = Vector3::new(a[1], a[2], a[3]) / mass;
+        let inertia_com = unpack_inertia(a) - steiner(mass, &com);
+        Self::new(mass, com, inertia_com)
+    }
+
+    /// The 10-vector `a` about the reference point.
+    pub fn to_vector(&self) -> ParamVector {
+        let h = self.com * self.mass;
+        let j = self.inertia_about_reference();
+        ParamVector::from_column_slice(&[
+            self.mass,
+            h.x,
+            h.y,
+            h.z,
+            j[(0, 0)],
+            j[(0, 1)],
+            j[(0, 2)],
+            j[(1, 1)],
+            j[(1, 2)],
+            j[(2, 2)],
+        ])
+    }
+
+    /// Mass, kg.
+    pub fn mass(&self) -> f64 {
+        self.mass
+    }
+
+    /// Centre of mass relative to the reference point, body frame, m.
+    pub fn com(&self) -> Vector3<f64> {
+        self.com
+    }
+
+    /// Inertia about the centre of mass, body frame, kg m².
+    pub fn inertia_com(&self) -> Matrix3<f64> {
+        self.inertia_com
+    }
+
+    /// Inertia about the reference point, body frame, kg m²: `J_cm + m (cᵀc I − c cᵀ)`.
+    pub fn inertia_about_reference(&self) -> Matrix3<f64> {
+        self.inertia_com + steiner(self.mass, &self.com)
+    }
+
+    /// Principal moments of `J_cm`, ascending, kg m².
+    pub fn principal_moments(&self) -> [f64; 3] {
+        principal_moments(&self.inertia_com)
+    }
+}
+
+/// The parallel-axis term `m (cᵀc I − c cᵀ)`: the inertia of a point mass `m` at `c`, kg m².
+pub fn steiner(mass: f64, c: &Vector3<f64>) -> Matrix3<f64> {
+    (Matrix3::identity() * c.norm_squared() - c * c.transpose()) * mass
+}
+
+/// The symmetric 3×3 inertia `J` stored in entries 4..10 of `a`.
+pub fn unpack_inertia(a: &ParamVector) -> Matrix3<f64> {
+    Matrix3::new(a[4], a[5], a[6], a[5], a[7], a[8], a[6], a[8], a[9])
+}
+
+fn finite(field: &str, value: f64) -> Result<(), InertiaError> {
+    if value.is_finite() {
+        Ok(())
+    } else {
+        Err(InertiaError::NonFinite {
+            field: field.to_owned(),
+            value,
+        })
+    }
+}
+
+fn principal_moments(j: &Matrix3<f64>) -> [f64; 3] {
+    let mut e: [f64; 3] = j.symmetric_eigenvalues().into();
+    e.sort_by(f64::total_cmp);
+    e
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::strategies::inertial_params;
+    use proptest::prelude::*;
+
+    fn diag(x: f64, y: f64, z: f64) -> Matrix3<f64> {
+        Matrix3::from_diagonal(&Vector3::new(x, y, z))
+    }
+
+    proptest! {
+        /// `a` is read back as the same mass, centre of mass and inertia.
+        #[test]
+        fn vector_round_trip(b in inertial_params()) {
+            let back = InertialParams::from_vector(&b.to_vector()).expect("consistent body");
+            let scale = 1.0 + b.inertia_about_reference().norm();
+            prop_assert!((back.mass() - b.mass()).abs() <= 1e-14 * b.mass());
+            prop_assert!((back.com() - b.com()).norm() <= 1e-14 * (1.0 + b.com().norm()));
+            prop_assert!((back.inertia_com() - b.inertia_com()).norm() <= 1e-13 * scale);
+        }
+
+        /// The parallel-axis inertia about any point is the inertia of the mass distribution
+        /// about that point: for a body made of point masses, `J = Σ m_k (|r_k|² I − r_k r_kᵀ)`.
+        #[test]
+        fn parallel_axis_matches_point_masses(
+            pts in proptest::collection::vec((0.1f64..5.0, crate::strategies::vector3(2.0)), 4..8),
+        ) {
+            let m: f64 = pts.iter().map(|p| p.0).sum();
+            let c = pts.iter().map(|p| p.1 * p.0).sum::<Vector3<f64>>() / m;
+            let j_ref: Matrix3<f64> = pts.iter().map(|(mk, r)| steiner(*mk, r)).sum();
+            let j_cm: Matrix3<f64> = pts.iter().map(|(mk, r)| steiner(*mk, &(r - c))).sum();
+            let err = (j_cm + steiner(m, &c) - j_ref).norm();
+            prop_assert!(err <= 1e-12 * (1.0 + j_ref.norm()));
+            // and a point-mass cloud satisfies the triangle inequalities
+            if let Ok(b) = InertialParams::new(m, c, j_cm) {
+                prop_assert!((b.inertia_about_reference() - j_ref).norm() <= 1e-12 * (1.0 + j_ref.norm()));
+            }
+        }
+    }
+
+    #[test]
+    fn refuses_each_inconsistency_by_name() {
+        let c = Vector3::zeros();
+        let e = InertialParams::new(-1.0, c, diag(1.0, 1.0, 1.0)).unwrap_err();
+        assert!(matches!(e, InertiaError::NonPositiveMass { .. }), "{e}");
+        assert!(e.to_string().contains("mass must be positive"));
+        let e = InertialParams::new(0.0, c, diag(1.0, 1.0, 1.0)).unwrap_err();
+        assert!(matches!(e, InertiaError::NonPositiveMass { .. }), "{e}");
+        let e = InertialParams::new(1.0, c, diag(1.0, -0.5, 1.0)).unwrap_err();
+        assert!(matches!(e, InertiaError::NotPositiveDefinite { .. }), "{e}");
+        assert!(e.to_string().contains("not positive definite"));
+        let e = InertialParams::new(1.0, c, diag(0.0, 1.0, 1.0)).unwrap_err();
+        assert!(matches!(e, InertiaError::NotPositiveDefinite { .. }), "{e}");
+        let e = InertialParams::new(1.0, c, diag(1.0, 1.0, 2.5)).unwrap_err();
+        assert!(matches!(e, InertiaError::TriangleInequality { .. }), "{e}");
+        assert!(e.to_string().contains("triangle inequality"));
+        let mut j = diag(1.0, 1.0, 1.0);
+        j[(0, 1)] = 0.1;
+        let e = InertialParams::new(1.0, c, j).unwrap_err();
+        assert!(matches!(e, InertiaError::NotSymmetric { .. }), "{e}");
+        let e = InertialParams::new(1.0, Vector3::new(0.0, f64::NAN, 0.0), diag(1.0, 1.0, 1.0))
+            .unwrap_err();
+        assert_eq!(e.to_string(), "com[1] is not finite (NaN)");
+    }
+
+    #[test]
+    fn accepts_a_flat_plate_on_the_triangle_equality() {
+        // thin rectangular plate a × b: I_x = m b²/12, I_y = m a²/12, I_z = I_x + I_y
+        let (m, a, b) = (2.0, 0.6, 0.3);
+        let (ix, iy) = (m * b * b / 12.0, m * a * a / 12.0);
+        assert!(InertialParams::new(m, Vector3::zeros(), diag(ix, iy, ix + iy)).is_ok());
+    }
+
+    #[test]
+    fn refuses_a_vector_whose_inertia_is_not_physical() {
+        let mut a = InertialParams::new(2.0, Vector3::new(0.1, 0.0, 0.0), diag(1.0, 1.0, 1.0))
+            .unwrap()
+            .to_vector();
+        a[9] = -3.0;
+        assert!(InertialParams::from_vector(&a).is_err());
+        a[0] = -1.0;
+        assert!(matches!(
+            InertialParams::from_vector(&a),
+            Err(InertiaError::NonPositiveMass { .. })
+        ));
+    }
+
+    #[test]
+    fn serde_round_trip_validates() {
+        let b = InertialParams::new(
+            5.0,
+            Vector3::new(0.74, 0.1, -0.2),
+            diag(1.4255, 1.4255, 0.8411),
+        )
+        .unwrap();
+        let text = serde_json::to_string(&b).unwrap();
+        let back: InertialParams = serde_json::from_str(&text).unwrap();
+        assert_eq!(back, b);
+        let bad = text.replace("\"mass\":5.0", "\"mass\":-5.0");
+        let err = serde_json::from_str::<InertialParams>(&bad).unwrap_err();
+        assert!(err.to_string().contains("mass must be positive"), "{err}");
+    }
+}
