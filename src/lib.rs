@@ -1,1 +1,13 @@
-//! placeholder
+//! cotransport: decentralized adaptive cooperative transport of an unknown rigid payload by a team
+//! of fully actuated robots (hexarotors under gravity, space tugs in orbit).
+//!
+//! This facade re-exports the component crates:
+//!
+//! - [`model`] (`cotransport-model`): SO(3) helpers, inertial parameters, the composite body, the
+//!   world-frame dynamics `M`, `C`, `g` about the measurement point, the regressor and the
+//!   composite tracking error (MODEL.md §1–3);
+//! - [`verify`] (`cotransport-verify`): numerical checks of the properties the stability proof
+//!   relies on, returning serializable evidence.
+
+pub use cotransport_model as model;
+pub use cotransport_verify as verify;

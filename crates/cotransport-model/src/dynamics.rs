@@ -43,6 +43,29 @@ impl Gravity {
     }
 }
 
+/// Why a gravity setting was refused.
+#[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
+#[error("gravity must be earth, moon, mars, zero or a finite value >= 0 in m/s², got {0:?}")]
+pub struct GravityError(pub String);
+
+impl std::str::FromStr for Gravity {
+    type Err = GravityError;
+
+    /// `earth`, `moon`, `mars`, `zero` (case-insensitive) or a magnitude in m/s².
+    fn from_str(s: &str) -> Result<Self, Self::Err> {
+        match s.trim().to_ascii_lowercase().as_str() {
+            "earth" => Ok(Self::EARTH),
+            "moon" => Ok(Self::MOON),
+            "mars" => Ok(Self::MARS),
+            "zero" | "orbit" => Ok(Self::ZERO),
+            other => match other.parse::<f64>() {
+                Ok(g) if g.is_finite() && g >= 0.0 => Ok(Self(g)),
+                _ => Err(GravityError(s.to_owned())),
+            },
+        }
+    }
+}
+
 /// Places the 3×3 blocks `[[a, b], [c, d]]` into a 6×6 matrix.
 pub fn blocks(
     a: &Matrix3<f64>,
@@ -258,8 +281,14 @@ mod tests {
     }
 
     #[test]
-    fn gravity_presets() {
+    fn gravity_presets_and_parsing() {
         assert_eq!(Gravity::EARTH.vector(), Vector3::new(0.0, 0.0, -9.81));
-        assert_eq!(Gravity::ZERO.vector(), Vector3::zeros());
+        assert_eq!("Moon".parse::<Gravity>(), Ok(Gravity::MOON));
+        assert_eq!("zero".parse::<Gravity>(), Ok(Gravity::ZERO));
+        assert_eq!("3.5".parse::<Gravity>(), Ok(Gravity(3.5)));
+        for bad in ["-1", "NaN", "inf", "jupiter", ""] {
+            let e = bad.parse::<Gravity>().unwrap_err();
+            assert!(e.to_string().starts_with("gravity must be"), "{bad}: {e}");
+        }
     }
 }

@@ -73,8 +73,11 @@ pub enum InertiaError {
 
 /// A physically consistent rigid body: mass, centre of mass and inertia about the centre of mass,
 /// all in one body frame relative to one reference point. Built only through [`Self::new`] or
-/// [`Self::from_vector`], which validate it.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+/// [`Self::from_vector`], which validate it; read from files through the same validation.
+///
+/// Serialized as `{ mass, com: [x, y, z], inertia_com: [[row 1], [row 2], [row 3]] }`.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(try_from = "RawInertialParams", into = "RawInertialParams")]
 pub struct InertialParams {
     mass: f64,
     com: Vector3<f64>,
@@ -82,18 +85,33 @@ pub struct InertialParams {
 }
 
 /// The serialized form of [`InertialParams`]; validated when read.
-#[derive(Deserialize)]
+#[derive(Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 struct RawInertialParams {
     mass: f64,
-    com: Vector3<f64>,
-    inertia_com: Matrix3<f64>,
+    com: [f64; 3],
+    inertia_com: [[f64; 3]; 3],
 }
 
-impl<'de> Deserialize<'de> for InertialParams {
-    fn deserialize<D: serde::Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
-        let raw = RawInertialParams::deserialize(d)?;
-        Self::new(raw.mass, raw.com, raw.inertia_com).map_err(serde::de::Error::custom)
+impl TryFrom<RawInertialParams> for InertialParams {
+    type Error = InertiaError;
+    fn try_from(raw: RawInertialParams) -> Result<Self, Self::Error> {
+        let j = raw.inertia_com;
+        let rows = Matrix3::new(
+            j[0][0], j[0][1], j[0][2], j[1][0], j[1][1], j[1][2], j[2][0], j[2][1], j[2][2],
+        );
+        Self::new(raw.mass, Vector3::from(raw.com), rows)
+    }
+}
+
+impl From<InertialParams> for RawInertialParams {
+    fn from(p: InertialParams) -> Self {
+        let j = p.inertia_com;
+        Self {
+            mass: p.mass,
+            com: p.com.into(),
+            inertia_com: [0, 1, 2].map(|i| [j[(i, 0)], j[(i, 1)], j[(i, 2)]]),
+        }
     }
 }
 

@@ -1,0 +1,42 @@
+//! Shared strategies and settings of the integration tests.
+
+#![allow(dead_code)]
+
+use cotransport::model::strategies::inertial_params;
+use cotransport::model::{Gravity, RigidBody, paper};
+use proptest::prelude::*;
+use proptest::test_runner::Config;
+
+/// Cases per property: the bar is at least 1000 random states per property and body
+/// family. `PROPTEST_CASES` overrides it (e.g. for a longer soak).
+pub fn config() -> Config {
+    let cases = std::env::var("PROPTEST_CASES")
+        .ok()
+        .and_then(|c| c.parse().ok())
+        .unwrap_or(1000);
+    Config {
+        cases,
+        ..Config::default()
+    }
+}
+
+/// Earth, Moon, Mars or zero gravity.
+pub fn gravity() -> impl Strategy<Value = Gravity> {
+    prop_oneof![
+        Just(Gravity::EARTH),
+        Just(Gravity::MOON),
+        Just(Gravity::MARS),
+        Just(Gravity::ZERO)
+    ]
+}
+
+/// The paper's payload (MODEL.md §6) under a gravity from [`gravity`].
+pub fn paper_body() -> impl Strategy<Value = RigidBody> {
+    let payload = paper::payload().expect("the paper's payload is physical");
+    gravity().prop_map(move |g| RigidBody::new(&payload, g))
+}
+
+/// A random physically consistent body under a gravity from [`gravity`].
+pub fn random_body() -> impl Strategy<Value = RigidBody> {
+    (inertial_params(), gravity()).prop_map(|(b, g)| RigidBody::new(&b, g))
+}
