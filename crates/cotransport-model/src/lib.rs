@@ -4,7 +4,7 @@
 //! - [`inertia`]: inertial parameters and their 10-vector `a`, validated for physical consistency;
 //! - [`composite`]: a payload with rigidly attached vehicles, combined by parallel axes;
 //! - [`dynamics`]: the world-frame `M(R)`, `C(R, ξ)`, `g(R)` about the body point `P_s`;
-//! - [`regressor`]: `Y(R, ξ, ξ_r, ξ̇_r)` with `Y a = M ξ̇_r + C ξ_r + g`;
+//! - [`mod@regressor`]: `Y(R, ξ, ξ_r, ξ̇_r)` with `Y a = M ξ̇_r + C ξ_r + g`;
 //! - [`tracking`]: the reference twist, attitude error and composite error `s`;
 //! - [`paper`]: the paper's scenario data;
 //! - `strategies` (feature `proptest`): proptest strategies for property tests.

@@ -244,6 +244,35 @@ mod tests {
             prop_assert!((e.attitude_error - axis.into_inner() * theta.sin()).norm() <= 1e-14);
         }
 
+        /// `s = 0` implies exponential convergence (MODEL.md §3): on the manifold `s = 0` the
+        /// position error decays as `e^{−βt}` and the attitude error angle obeys
+        /// `θ̇ = −β sin θ`, i.e. `tan(θ/2) = tan(θ₀/2) e^{−βt}`. Build the state from that closed
+        /// form along an arbitrary desired motion and check that its composite error is zero.
+        #[test]
+        fn zero_composite_error_means_exponential_convergence(
+            desired in motion(), e0 in vector3(1.0), axis in unit_vector(),
+            theta0 in 0.0..3.0f64, beta in 0.1..5.0f64, t in 0.0..2.0f64,
+        ) {
+            let n = axis.into_inner();
+            let theta = |t: f64| 2.0 * ((theta0 / 2.0).tan() * (-beta * t).exp()).atan();
+            let theta_dot = -beta * theta(t).sin();
+            let rf = desired.reference(t);
+            let state = BodyState {
+                position: rf.position + e0 * (-beta * t).exp(),
+                rotation: rf.rotation * exp(&(n * theta(t))),
+                twist: stack(
+                    &(rf.velocity - e0 * (beta * (-beta * t).exp())),
+                    &(rf.angular_velocity + rf.rotation * n * theta_dot),
+                ),
+            };
+            let e = TrackingError::new(&state, &rf, beta);
+            prop_assert!(e.s.norm() <= 1e-13 * (1.0 + state.twist.norm()), "s = {}", e.s);
+            // and the closed form is the solution of θ̇ = −β sin θ (checked by central difference)
+            let h = 1e-5;
+            let fd = (theta(t + h) - theta(t - h)) / (2.0 * h);
+            prop_assert!((fd - theta_dot).abs() <= 1e-8);
+        }
+
         /// On the reference (same pose and twist) every error vanishes, and `s` is `ξ − ξ_r`.
         #[test]
         fn errors_vanish_on_the_reference(m in motion(), beta in 0.1..5.0f64, t in 0.0..1.0f64) {
