@@ -40,3 +40,5 @@ pub fn paper_body() -> impl Strategy<Value = RigidBody> {
 pub fn random_body() -> impl Strategy<Value = RigidBody> {
     (inertial_params(), gravity()).prop_map(|(b, g)| RigidBody::new(&b, g))
 }
+
+pub mod team;

@@ -29,20 +29,7 @@ impl DynamicsModel for RigidBody {
         "MODEL.md §2"
     }
     fn parameters(&self) -> ParamVector {
-        let h = self.first_moment;
-        let j = self.inertia;
-        ParamVector::from_column_slice(&[
-            self.mass,
-            h.x,
-            h.y,
-            h.z,
-            j[(0, 0)],
-            j[(0, 1)],
-            j[(0, 2)],
-            j[(1, 1)],
-            j[(1, 2)],
-            j[(2, 2)],
-        ])
+        self.parameter_vector()
     }
     fn gravity(&self) -> Gravity {
         self.gravity

@@ -143,6 +143,23 @@ impl RigidBody {
         }
     }
 
+    /// The 10-vector `a = [m, h, J_xx, J_xy, J_xz, J_yy, J_yz, J_zz]` of this body.
+    pub fn parameter_vector(&self) -> ParamVector {
+        let (h, j) = (self.first_moment, self.inertia);
+        ParamVector::from_column_slice(&[
+            self.mass,
+            h.x,
+            h.y,
+            h.z,
+            j[(0, 0)],
+            j[(0, 1)],
+            j[(0, 2)],
+            j[(1, 1)],
+            j[(1, 2)],
+            j[(2, 2)],
+        ])
+    }
+
     /// `M_b`: the constant body-frame mass matrix, symmetric positive definite for a physical body.
     pub fn body_mass_matrix(&self) -> Matrix6<f64> {
         let h = hat(&self.first_moment);
@@ -264,6 +281,12 @@ mod tests {
             let rhs = rb.newton_euler(&r, &xi, &xd);
             let scale = rb.mass_matrix(&r).norm() * (xd.norm() + xi.norm_squared() + 9.81);
             prop_assert!((lhs - rhs).norm() <= 1e-13 * (1.0 + scale));
+        }
+
+        /// `from_vector` and `parameter_vector` are inverse.
+        #[test]
+        fn parameter_vector_round_trip(a in crate::strategies::param_vector()) {
+            prop_assert_eq!(RigidBody::from_vector(&a, Gravity::EARTH).parameter_vector(), a);
         }
 
         /// Forward dynamics inverts inverse dynamics.

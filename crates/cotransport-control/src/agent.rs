@@ -1,0 +1,373 @@
+//! One agent of the team (MODEL.md §4): the stateless law, the adaptation rates, and the agent
+//! that holds its estimates and integrates them.
+//!
+//! ```text
+//! ŵ_i = [f̂_i; τ̂_i] = Y â_i − K s                 desired wrench about P_s, world frame
+//! f_i = f̂_i,  τ_i = τ̂_i − (R d̂_i) × f̂_i            applied at the agent's own point
+//! â̇_i = −Γ_a Yᵀ s
+//! ḋ̂_i = Γ_d Rᵀ (f̂_i × s_ω)
+//! ```
+//!
+//! The agent sees only the shared measurement, the reference, its own gains and its own
+//! estimates: no communication.
+
+use cotransport_model::dynamics::{angular, linear, stack};
+use cotransport_model::{
+    BodyState, Gravity, ParamVector, Reference, Regressor, TrackingError, regressor,
+};
+use nalgebra::{Vector3, Vector6};
+use serde::{Deserialize, Serialize};
+
+use crate::{ControlError, Gains};
+
+/// An agent's estimates.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Estimates {
+    /// `â_i`: its share of the composite's 10-vector `a` (true value `a/n`), kg, kg m, kg m².
+    pub a: ParamVector,
+    /// `d̂_i`: the point where it applies its wrench (its centre of mass) relative to `P_s`, in
+    /// the payload frame B, m.
+    pub d: Vector3<f64>,
+}
+
+/// The rates of the estimates.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct EstimateRates {
+    /// `â̇_i`, per second.
+    pub a: ParamVector,
+    /// `ḋ̂_i`, m/s.
+    pub d: Vector3<f64>,
+}
+
+/// What the law computes at one instant.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct LawOutput {
+    /// The errors (`s`, `ξ_r`, `ξ̇_r`, `e_R`, …).
+    pub tracking: TrackingError,
+    /// The regressor `Y(R, ξ, ξ_r, ξ̇_r)`.
+    pub regressor: Regressor,
+    /// `ŵ_i = Y â_i − K s`: desired wrench about `P_s`, world frame, N and N·m.
+    pub wrench: Vector6<f64>,
+    /// `[f_i; τ_i]`: the wrench to apply about the agent's own point, world frame, N and N·m.
+    pub applied: Vector6<f64>,
+}
+
+/// The stateless law: measurement, reference and estimates to wrench.
+pub fn control_law(
+    gains: &Gains,
+    gravity: Gravity,
+    state: &BodyState,
+    reference: &Reference,
+    estimates: &Estimates,
+) -> LawOutput {
+    let tracking = TrackingError::new(state, reference, gains.beta);
+    let y = regressor(
+        &state.rotation,
+        &state.twist,
+        &tracking.reference_twist,
+        &tracking.reference_twist_rate,
+        gravity,
+    );
+    let wrench = y * estimates.a - gains.k * tracking.s;
+    let f = linear(&wrench);
+    let arm = state.rotation * estimates.d;
+    let applied = stack(&f, &(angular(&wrench) - arm.cross(&f)));
+    LawOutput {
+        tracking,
+        regressor: y,
+        wrench,
+        applied,
+    }
+}
+
+/// The adaptation rates `â̇_i = −Γ_a Yᵀ s`, `ḋ̂_i = Γ_d Rᵀ (f̂_i × s_ω)`.
+pub fn adaptation_rates(gains: &Gains, state: &BodyState, out: &LawOutput) -> EstimateRates {
+    let s = &out.tracking.s;
+    let a = -(gains.gamma_a * (out.regressor.transpose() * s));
+    let d = gains.gamma_d * (state.rotation.inverse() * linear(&out.wrench).cross(&angular(s)));
+    EstimateRates { a, d }
+}
+
+/// Box bounds on the estimates: an option, off by default, and a departure from the proof (the
+/// clipped estimates no longer follow the adaptation law, so `V̇ ≤ 0` is not guaranteed while a
+/// bound is active).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct EstimateBounds {
+    /// Entrywise lower bound on `â_i`.
+    pub a_min: ParamVector,
+    /// Entrywise upper bound on `â_i`.
+    pub a_max: ParamVector,
+    /// Largest `|d̂_i|`, m.
+    pub d_max: f64,
+}
+
+/// Options that depart from the proof; all off by default.
+#[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct AgentOptions {
+    /// Clip the estimates after each update.
+    pub bounds: Option<EstimateBounds>,
+    /// Freeze adaptation while `|s| <` this (m/s and rad/s mixed, as `s` is); 0 turns it off.
+    /// Stops slow parameter drift under noise at the cost of a small residual error.
+    pub deadband: f64,
+}
+
+/// One agent: its gains, options and estimates.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Agent {
+    gains: Gains,
+    gravity: Gravity,
+    options: AgentOptions,
+    estimates: Estimates,
+}
+
+impl Agent {
+    /// An agent with validated gains and finite initial estimates.
+    pub fn new(
+        gains: Gains,
+        gravity: Gravity,
+        initial: Estimates,
+        options: AgentOptions,
+    ) -> Result<Self, ControlError> {
+        gains.validate()?;
+        check_finite("gravity", std::slice::from_ref(&gravity.0))?;
+        check_finite("estimates.a", initial.a.as_slice())?;
+        check_finite("estimates.d", initial.d.as_slice())?;
+        if !(options.deadband.is_finite() && options.deadband >= 0.0) {
+            return Err(ControlError::Negative {
+                field: "options.deadband",
+                value: options.deadband,
+            });
+        }
+        if let Some(b) = &options.bounds {
+            check_finite("options.bounds.a_min", b.a_min.as_slice())?;
+            check_finite("options.bounds.a_max", b.a_max.as_slice())?;
+            if let Some(i) = (0..10).find(|&i| b.a_min[i] > b.a_max[i]) {
+                return Err(ControlError::EmptyBounds {
+                    field: "options.bounds",
+                    index: i,
+                });
+            }
+            if !(b.d_max.is_finite() && b.d_max > 0.0) {
+                return Err(ControlError::NotPositive {
+                    field: "options.bounds.d_max",
+                    value: b.d_max,
+                });
+            }
+        }
+        Ok(Self {
+            gains,
+            gravity,
+            options,
+            estimates: initial,
+        })
+    }
+
+    /// The gains.
+    pub fn gains(&self) -> &Gains {
+        &self.gains
+    }
+
+    /// The current estimates.
+    pub fn estimates(&self) -> &Estimates {
+        &self.estimates
+    }
+
+    /// The law at the current estimates, without changing them. Refuses non-finite inputs.
+    pub fn law(&self, state: &BodyState, reference: &Reference) -> Result<LawOutput, ControlError> {
+        check_finite("state.position", state.position.as_slice())?;
+        check_finite("state.rotation", state.rotation.matrix().as_slice())?;
+        check_finite("state.twist", state.twist.as_slice())?;
+        check_finite("reference.position", reference.position.as_slice())?;
+        check_finite("reference.rotation", reference.rotation.matrix().as_slice())?;
+        check_finite("reference.velocity", reference.velocity.as_slice())?;
+        check_finite(
+            "reference.angular_velocity",
+            reference.angular_velocity.as_slice(),
+        )?;
+        check_finite("reference.acceleration", reference.acceleration.as_slice())?;
+        check_finite(
+            "reference.angular_acceleration",
+            reference.angular_acceleration.as_slice(),
+        )?;
+        Ok(control_law(
+            &self.gains,
+            self.gravity,
+            state,
+            reference,
+            &self.estimates,
+        ))
+    }
+
+    /// The adaptation rates at `out` (zero inside the deadband).
+    pub fn rates(&self, state: &BodyState, out: &LawOutput) -> EstimateRates {
+        if out.tracking.s.norm() < self.options.deadband {
+            return EstimateRates {
+                a: ParamVector::zeros(),
+                d: Vector3::zeros(),
+            };
+        }
+        adaptation_rates(&self.gains, state, out)
+    }
+
+    /// One control tick of `dt` seconds: the law at the current estimates, then a forward-Euler
+    /// step of the estimates (and the bounds, if set). Returns the law's output.
+    pub fn step(
+        &mut self,
+        state: &BodyState,
+        reference: &Reference,
+        dt: f64,
+    ) -> Result<LawOutput, ControlError> {
+        if !(dt.is_finite() && dt > 0.0) {
+            return Err(ControlError::NotPositive {
+                field: "dt",
+                value: dt,
+            });
+        }
+        let out = self.law(state, reference)?;
+        let rates = self.rates(state, &out);
+        self.integrate(&rates, dt);
+        Ok(out)
+    }
+
+    /// Advances the estimates by `rates · dt` and applies the bounds, if set.
+    pub fn integrate(&mut self, rates: &EstimateRates, dt: f64) {
+        self.estimates.a += rates.a * dt;
+        self.estimates.d += rates.d * dt;
+        if let Some(b) = &self.options.bounds {
+            self.estimates.a = self
+                .estimates
+                .a
+                .zip_zip_map(&b.a_min, &b.a_max, |v, lo, hi| v.clamp(lo, hi));
+            let n = self.estimates.d.norm();
+            if n > b.d_max {
+                self.estimates.d *= b.d_max / n;
+            }
+        }
+    }
+}
+
+fn check_finite(field: &'static str, values: &[f64]) -> Result<(), ControlError> {
+    match values.iter().find(|v| !v.is_finite()) {
+        Some(v) => Err(ControlError::NonFinite {
+            field: field.to_owned(),
+            value: *v,
+        }),
+        None => Ok(()),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use nalgebra::Rotation3;
+
+    fn agent() -> Agent {
+        let initial = Estimates {
+            a: ParamVector::zeros(),
+            d: Vector3::zeros(),
+        };
+        Agent::new(
+            Gains::default(),
+            Gravity::EARTH,
+            initial,
+            AgentOptions::default(),
+        )
+        .unwrap()
+    }
+
+    fn state() -> BodyState {
+        BodyState {
+            position: Vector3::new(0.1, 0.0, 0.0),
+            rotation: Rotation3::identity(),
+            twist: Vector6::zeros(),
+        }
+    }
+
+    #[test]
+    fn non_finite_measurements_are_refused() {
+        let mut s = state();
+        s.twist[4] = f64::NAN;
+        let r = Reference::hold(Vector3::zeros(), Rotation3::identity());
+        let e = agent().law(&s, &r).unwrap_err();
+        assert_eq!(e.to_string(), "state.twist is not finite (NaN)");
+        let mut a = agent();
+        let e = a.step(&state(), &r, 0.0).unwrap_err();
+        assert_eq!(e.to_string(), "dt must be positive, got 0");
+    }
+
+    #[test]
+    fn deadband_freezes_adaptation_and_bounds_clip() {
+        let r = Reference::hold(Vector3::zeros(), Rotation3::identity());
+        let initial = Estimates {
+            a: ParamVector::zeros(),
+            d: Vector3::zeros(),
+        };
+        let opts = AgentOptions {
+            deadband: 1e3,
+            bounds: None,
+        };
+        let mut a = Agent::new(Gains::default(), Gravity::EARTH, initial, opts).unwrap();
+        a.step(&state(), &r, 0.01).unwrap();
+        assert_eq!(a.estimates().a, ParamVector::zeros());
+
+        let bounds = EstimateBounds {
+            a_min: ParamVector::repeat(-1e-6),
+            a_max: ParamVector::repeat(1e-6),
+            d_max: 1e-6,
+        };
+        let opts = AgentOptions {
+            deadband: 0.0,
+            bounds: Some(bounds),
+        };
+        let mut a = Agent::new(Gains::default(), Gravity::EARTH, initial, opts).unwrap();
+        for _ in 0..100 {
+            a.step(&state(), &r, 0.1).unwrap();
+        }
+        assert!(a.estimates().a.abs().max() <= 1e-6);
+        assert!(a.estimates().d.norm() <= 1e-6 * (1.0 + 1e-15));
+    }
+
+    #[test]
+    fn bad_options_are_refused() {
+        let initial = Estimates {
+            a: ParamVector::zeros(),
+            d: Vector3::zeros(),
+        };
+        let opts = AgentOptions {
+            deadband: -1.0,
+            bounds: None,
+        };
+        let e = Agent::new(Gains::default(), Gravity::EARTH, initial, opts).unwrap_err();
+        assert!(e.to_string().contains("options.deadband"), "{e}");
+        let b = EstimateBounds {
+            a_min: ParamVector::repeat(1.0),
+            a_max: ParamVector::zeros(),
+            d_max: 1.0,
+        };
+        let opts = AgentOptions {
+            deadband: 0.0,
+            bounds: Some(b),
+        };
+        let e = Agent::new(Gains::default(), Gravity::EARTH, initial, opts).unwrap_err();
+        assert!(e.to_string().contains("options.bounds"), "{e}");
+        let bad = Estimates {
+            a: ParamVector::repeat(f64::INFINITY),
+            d: Vector3::zeros(),
+        };
+        let e = Agent::new(
+            Gains::default(),
+            Gravity::EARTH,
+            bad,
+            AgentOptions::default(),
+        )
+        .unwrap_err();
+        assert!(
+            e.to_string().starts_with("estimates.a is not finite"),
+            "{e}"
+        );
+    }
+}

@@ -1,0 +1,131 @@
+//! The gains of one agent, with units and typical ranges, and their validation.
+
+use nalgebra::{Matrix3, Matrix6, SMatrix, Vector3, Vector6};
+use serde::{Deserialize, Serialize};
+
+use crate::ControlError;
+
+/// A 10×10 matrix (the parameter adaptation gain).
+pub type Matrix10 = SMatrix<f64, 10, 10>;
+
+/// One agent's gains (MODEL.md §3–4).
+///
+/// ```
+/// use cotransport_control::Gains;
+/// let g = Gains { beta: 2.0, ..Gains::default() };
+/// assert!(g.validate().is_ok());
+/// ```
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct Gains {
+    /// `β` > 0, 1/s: once `s = 0` the position and attitude errors decay as `e^{−βt}`.
+    /// Typical 0.5–5; it must be the same for every agent of a team (they share `s`).
+    pub beta: f64,
+    /// `K`, symmetric positive definite, 6×6, acting on `s = [s_v; s_ω]`: the top-left block in
+    /// N·s/m, the bottom-right in N·m·s/rad. Each agent's share of the damping; the team's is
+    /// `n K`. Typical diagonal 1–50 per agent for a 5–20 kg payload.
+    pub k: Matrix6<f64>,
+    /// `Γ_a`, symmetric positive definite, 10×10: adaptation gain of `â_i`. The Lyapunov function
+    /// is in joules, so a diagonal entry has units of `[a_k]²/J` (kg²/J for the mass, kg²m²/J for
+    /// the first moments, kg²m⁴/J for the inertia entries). Typical 0.01–1.
+    pub gamma_a: Matrix10,
+    /// `Γ_d`, symmetric positive definite, 3×3, m²/J: adaptation gain of the grasp-point estimate
+    /// `d̂_i`. Typical 1e-3–0.1.
+    pub gamma_d: Matrix3<f64>,
+}
+
+impl Default for Gains {
+    /// `β = 1 /s`, `K = diag(10, 10, 10, 5, 5, 5)`, `Γ_a = diag(0.5, 0.1 ×3, 0.05 ×6)`,
+    /// `Γ_d = 0.01 I`.
+    fn default() -> Self {
+        let mut ga = [0.05; 10];
+        ga[0] = 0.5;
+        ga[1..4].fill(0.1);
+        Self {
+            beta: 1.0,
+            k: Matrix6::from_diagonal(&Vector6::new(10.0, 10.0, 10.0, 5.0, 5.0, 5.0)),
+            gamma_a: Matrix10::from_diagonal(&SMatrix::<f64, 10, 1>::from_column_slice(&ga)),
+            gamma_d: Matrix3::from_diagonal(&Vector3::repeat(0.01)),
+        }
+    }
+}
+
+/// Relative tolerance on the symmetry of a gain matrix.
+const SYMMETRY_RTOL: f64 = 1e-12;
+
+/// Checks that a gain matrix is finite, symmetric and positive definite.
+pub(crate) fn check_spd<const N: usize>(
+    field: &'static str,
+    m: &SMatrix<f64, N, N>,
+) -> Result<(), ControlError> {
+    if let Some(v) = m.iter().find(|v| !v.is_finite()) {
+        return Err(ControlError::NonFinite {
+            field: field.to_owned(),
+            value: *v,
+        });
+    }
+    if (m - m.transpose()).abs().max() > SYMMETRY_RTOL * m.abs().max() {
+        return Err(ControlError::NotSymmetric { field });
+    }
+    if m.cholesky().is_none() {
+        return Err(ControlError::NotPositiveDefinite { field });
+    }
+    Ok(())
+}
+
+impl Gains {
+    /// Checks every gain: `β` finite and > 0; `K`, `Γ_a`, `Γ_d` finite, symmetric, positive
+    /// definite. The error names the field.
+    pub fn validate(&self) -> Result<(), ControlError> {
+        if !(self.beta.is_finite() && self.beta > 0.0) {
+            return Err(ControlError::NotPositive {
+                field: "beta",
+                value: self.beta,
+            });
+        }
+        check_spd("k", &self.k)?;
+        check_spd("gamma_a", &self.gamma_a)?;
+        check_spd("gamma_d", &self.gamma_d)?;
+        Ok(())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn default_gains_are_valid() {
+        assert_eq!(Gains::default().validate(), Ok(()));
+    }
+
+    #[test]
+    fn bad_gains_name_the_field() {
+        let g = Gains {
+            beta: 0.0,
+            ..Gains::default()
+        };
+        assert_eq!(
+            g.validate().unwrap_err().to_string(),
+            "beta must be positive, got 0"
+        );
+        let mut g = Gains::default();
+        g.k[(3, 3)] = -1.0;
+        assert_eq!(
+            g.validate().unwrap_err().to_string(),
+            "k is not positive definite"
+        );
+        let mut g = Gains::default();
+        g.gamma_a[(0, 1)] = 0.3;
+        assert_eq!(
+            g.validate().unwrap_err().to_string(),
+            "gamma_a is not symmetric"
+        );
+        let mut g = Gains::default();
+        g.gamma_d[(2, 2)] = f64::NAN;
+        assert_eq!(
+            g.validate().unwrap_err().to_string(),
+            "gamma_d is not finite (NaN)"
+        );
+    }
+}

@@ -1,0 +1,86 @@
+//! The decentralized adaptive controller of cooperative transport (MODEL.md §3–4).
+//!
+//! - [`reference`]: trajectories with analytic derivatives ([`Hold`], the paper's [`Lissajous`],
+//!   and [`SwingingLissajous`], which also rotates the payload);
+//! - [`gains`]: one agent's gains, with units and typical ranges;
+//! - [`agent`]: the stateless law ([`control_law`]), the adaptation rates
+//!   ([`adaptation_rates`]) and the [`Agent`] that holds and integrates its estimates;
+//! - [`lyapunov`]: `V` and `V̇` along the true dynamics, for reports and tests.
+
+pub mod agent;
+pub mod gains;
+pub mod lyapunov;
+pub mod reference;
+
+pub use agent::{
+    Agent, AgentOptions, EstimateBounds, EstimateRates, Estimates, LawOutput, adaptation_rates,
+    control_law,
+};
+pub use gains::{Gains, Matrix10};
+pub use lyapunov::{Lyapunov, LyapunovRate, TeamMember, lyapunov, lyapunov_rate, wrench_on_body};
+pub use reference::{Hold, Lissajous, SwingingLissajous, Trajectory};
+
+/// Why a controller input or setting was refused.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum ControlError {
+    /// A number is NaN or infinite.
+    #[error("{field} is not finite ({value})")]
+    NonFinite {
+        /// Which input.
+        field: String,
+        /// The value found.
+        value: f64,
+    },
+    /// A quantity that must be positive is not.
+    #[error("{field} must be positive, got {value}")]
+    NotPositive {
+        /// Which setting.
+        field: &'static str,
+        /// The value found.
+        value: f64,
+    },
+    /// A quantity that must be non-negative is not.
+    #[error("{field} must be finite and >= 0, got {value}")]
+    Negative {
+        /// Which setting.
+        field: &'static str,
+        /// The value found.
+        value: f64,
+    },
+    /// A gain matrix is not symmetric.
+    #[error("{field} is not symmetric")]
+    NotSymmetric {
+        /// Which gain.
+        field: &'static str,
+    },
+    /// A matrix that must be positive definite is not.
+    #[error("{field} is not positive definite")]
+    NotPositiveDefinite {
+        /// Which matrix.
+        field: &'static str,
+    },
+    /// A lower bound exceeds its upper bound.
+    #[error("{field}: min is above max at index {index}")]
+    EmptyBounds {
+        /// Which bounds.
+        field: &'static str,
+        /// The first offending index.
+        index: usize,
+    },
+    /// A team with no living agent.
+    #[error("the team has no living agent")]
+    EmptyTeam,
+    /// Living agents with different `β` do not share one composite error.
+    #[error("agents of one team must share beta")]
+    MixedBeta,
+    /// A list of the wrong length.
+    #[error("{field} has {found} entries, expected {expected}")]
+    Length {
+        /// Which list.
+        field: &'static str,
+        /// Entries expected.
+        expected: usize,
+        /// Entries found.
+        found: usize,
+    },
+}
