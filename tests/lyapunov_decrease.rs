@@ -125,7 +125,10 @@ fn must_fail(same_gains: bool, rates: &Rates) {
     let result = runner.run(&team(same_gains, false), |case| check(&case, false, rates));
     match result {
         Err(proptest::test_runner::TestError::Fail(reason, _)) => {
-            assert!(reason.message().contains("V̇"), "failed for another reason: {reason}");
+            assert!(
+                reason.message().contains("V̇"),
+                "failed for another reason: {reason}"
+            );
         }
         other => panic!("the broken law was not caught: {other:?}"),
     }

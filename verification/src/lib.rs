@@ -14,6 +14,7 @@
 //! The checks examine any [`DynamicsModel`], so they can be shown to fail on the paper's printed
 //! matrices ([`PaperPrinted`]).
 
+pub mod closed_loop;
 pub mod consistency;
 pub mod evidence;
 pub mod mass_matrix;
@@ -23,6 +24,7 @@ pub mod skew;
 
 use serde::Serialize;
 
+pub use closed_loop::{ClosedLoop, LinearizationEvidence};
 pub use consistency::{NewtonEulerConsistency, RegressorConsistency};
 pub use evidence::{Bound, Case, Check, Evidence, gather};
 pub use mass_matrix::MassMatrixPositiveDefinite;

@@ -176,6 +176,15 @@ impl Agent {
         &self.estimates
     }
 
+    /// Replaces the estimates (a reset, or a state set by an external integrator). Refuses
+    /// non-finite values.
+    pub fn set_estimates(&mut self, estimates: Estimates) -> Result<(), ControlError> {
+        check_finite("estimates.a", estimates.a.as_slice())?;
+        check_finite("estimates.d", estimates.d.as_slice())?;
+        self.estimates = estimates;
+        Ok(())
+    }
+
     /// The law at the current estimates, without changing them. Refuses non-finite inputs.
     pub fn law(&self, state: &BodyState, reference: &Reference) -> Result<LawOutput, ControlError> {
         check_finite("state.position", state.position.as_slice())?;
@@ -193,13 +202,12 @@ impl Agent {
             "reference.angular_acceleration",
             reference.angular_acceleration.as_slice(),
         )?;
-        Ok(control_law(
-            &self.gains,
-            self.gravity,
-            state,
-            reference,
-            &self.estimates,
-        ))
+        let out = control_law(&self.gains, self.gravity, state, reference, &self.estimates);
+        // Finite inputs can still overflow (a measurement of 1e308 m/s, say): never pass on a
+        // non-finite wrench.
+        check_finite("wrench", out.wrench.as_slice())?;
+        check_finite("wrench", out.applied.as_slice())?;
+        Ok(out)
     }
 
     /// The adaptation rates at `out` (zero inside the deadband).
@@ -297,6 +305,27 @@ mod tests {
         let mut a = agent();
         let e = a.step(&state(), &r, 0.0).unwrap_err();
         assert_eq!(e.to_string(), "dt must be positive, got 0");
+    }
+
+    #[test]
+    fn an_overflowing_wrench_is_refused() {
+        let mut s = state();
+        s.twist[0] = 1e308;
+        s.twist[4] = 1e308;
+        let r = Reference::hold(Vector3::zeros(), Rotation3::identity());
+        let initial = Estimates {
+            a: ParamVector::repeat(1.0),
+            d: Vector3::zeros(),
+        };
+        let a = Agent::new(
+            Gains::default(),
+            Gravity::EARTH,
+            initial,
+            AgentOptions::default(),
+        )
+        .unwrap();
+        let e = a.law(&s, &r).unwrap_err();
+        assert!(e.to_string().starts_with("wrench is not finite"), "{e}");
     }
 
     #[test]

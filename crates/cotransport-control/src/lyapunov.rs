@@ -194,3 +194,98 @@ pub fn lyapunov_rate(
         scale: terms.iter().map(|t| t.abs()).sum(),
     })
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::{AgentOptions, Estimates, Gains};
+    use cotransport_model::{Gravity, paper};
+    use nalgebra::Rotation3;
+
+    #[test]
+    fn a_team_without_living_agents_is_refused() {
+        let body = RigidBody::new(&paper::payload().unwrap(), Gravity::EARTH);
+        let state = BodyState {
+            position: Vector3::zeros(),
+            rotation: Rotation3::identity(),
+            twist: Vector6::zeros(),
+        };
+        let r = Reference::hold(Vector3::zeros(), Rotation3::identity());
+        assert_eq!(
+            lyapunov(&body, &state, &r, &[]).unwrap_err(),
+            ControlError::EmptyTeam
+        );
+        let agent = Agent::new(
+            Gains::default(),
+            Gravity::EARTH,
+            Estimates {
+                a: ParamVector::zeros(),
+                d: Vector3::zeros(),
+            },
+            AgentOptions::default(),
+        )
+        .unwrap();
+        let dead = [TeamMember {
+            agent: &agent,
+            point: Vector3::zeros(),
+            alive: false,
+        }];
+        let rates = |a: &Agent, s: &BodyState, o: &LawOutput| a.rates(s, o);
+        let e = lyapunov_rate(&body, &state, &r, &dead, &[Vector6::zeros()], &rates).unwrap_err();
+        assert_eq!(e.to_string(), "the team has no living agent");
+        let e = lyapunov_rate(&body, &state, &r, &dead, &[], &rates).unwrap_err();
+        assert!(matches!(e, ControlError::Length { .. }), "{e}");
+    }
+
+    #[test]
+    fn v_is_rebased_on_the_survivors() {
+        // Two agents with exact shares a/2; after one dies the survivor's share error is a/2.
+        let payload = paper::payload().unwrap();
+        let body = RigidBody::new(&payload, Gravity::EARTH);
+        let a = body.parameter_vector();
+        let gains = Gains::default();
+        let make = || {
+            Agent::new(
+                gains,
+                Gravity::EARTH,
+                Estimates {
+                    a: a / 2.0,
+                    d: Vector3::zeros(),
+                },
+                AgentOptions::default(),
+            )
+            .unwrap()
+        };
+        let (a1, a2) = (make(), make());
+        let state = BodyState {
+            position: Vector3::zeros(),
+            rotation: Rotation3::identity(),
+            twist: Vector6::zeros(),
+        };
+        let r = Reference::hold(Vector3::zeros(), Rotation3::identity());
+        let both = [
+            TeamMember {
+                agent: &a1,
+                point: Vector3::zeros(),
+                alive: true,
+            },
+            TeamMember {
+                agent: &a2,
+                point: Vector3::zeros(),
+                alive: true,
+            },
+        ];
+        assert_eq!(lyapunov(&body, &state, &r, &both).unwrap().value(), 0.0);
+        let one = [
+            both[0],
+            TeamMember {
+                alive: false,
+                ..both[1]
+            },
+        ];
+        let v = lyapunov(&body, &state, &r, &one).unwrap();
+        let half = a / 2.0;
+        let expected = 0.5 * half.dot(&gains.gamma_a.cholesky().unwrap().solve(&half));
+        assert!((v.parameters - expected).abs() <= 1e-12 * expected);
+    }
+}

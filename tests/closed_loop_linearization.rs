@@ -1,0 +1,138 @@
+//! Linearized at its equilibrium (holding a pose, exact estimates, `s = 0`), the closed loop of
+//! true composite plus decentralized adaptive agents has strictly stable tracking-error modes —
+//! exactly `−β` (six times) and the eigenvalues of `−n M⁻¹K` — and no unstable mode at all; the
+//! parameter directions the equilibrium cannot see are neutral. The Jacobian is a central
+//! difference of the real vector field and the eigenvalues come from faer. A flipped sign in the
+//! adaptation law creates an unstable mode and must be caught.
+
+mod common;
+
+use common::team::{TeamCase, team};
+use cotransport::control::{Agent, EstimateRates, LawOutput};
+use cotransport::model::{BodyState, Reference};
+use cotransport::verify::ClosedLoop;
+use cotransport::verify::closed_loop::Rates;
+use proptest::prelude::*;
+use proptest::test_runner::{TestCaseError, TestRunner};
+
+/// The Jacobian's central difference (step 1e-6) is accurate to about 1e-9 relative; eigenvalues
+/// of the non-normal full loop amplify that, so a real part up to 1e-6 times the spectral scale
+/// counts as neutral rather than unstable.
+const NEUTRAL_RTOL: f64 = 1e-6;
+
+/// The tracking block is `[[−βI, I], [0, −nM⁻¹K]]` in error coordinates: when an eigenvalue of
+/// `−nM⁻¹K` comes close to `−β` the block is nearly defective and an `O(δ)` error in the
+/// difference Jacobian (about 1e-10 relative) moves its eigenvalues by up to `O(√δ)`, so the
+/// match is checked to 1e-4 of the spectral scale. (With `1e-6` a case with eigenvalues at
+/// `−0.1` and `−0.0995` failed at `1.3e-6`.)
+const MATCH_RTOL: f64 = 1e-4;
+
+fn real_law(agent: &Agent, state: &BodyState, out: &LawOutput) -> EstimateRates {
+    agent.rates(state, out)
+}
+
+fn flipped(agent: &Agent, state: &BodyState, out: &LawOutput) -> EstimateRates {
+    let mut r = agent.rates(state, out);
+    r.a = -r.a;
+    r.d = -r.d;
+    r
+}
+
+fn check(case: &TeamCase, rates: &Rates) -> Result<(), TestCaseError> {
+    let e = closed_loop(case, rates)
+        .linearize()
+        .map_err(|e| TestCaseError::fail(e.to_string()))?;
+    let scale = e
+        .predicted_tracking
+        .iter()
+        .fold(0.0f64, |a, b| a.max(b.abs()));
+    prop_assert!(e.tracking_max_real < 0.0, "tracking mode not stable: {e:?}");
+    prop_assert!(
+        e.tracking_mismatch <= MATCH_RTOL,
+        "tracking modes differ from −β, −nM⁻¹K: {e:?}"
+    );
+    prop_assert!(
+        e.estimate_block <= 1e-9,
+        "estimate rates depend on estimates at rest: {e:?}"
+    );
+    prop_assert!(
+        e.full_max_real <= NEUTRAL_RTOL * scale,
+        "unstable mode: max Re λ = {}",
+        e.full_max_real
+    );
+    Ok(())
+}
+
+fn closed_loop<'a>(case: &TeamCase, rates: &'a Rates) -> ClosedLoop<'a> {
+    ClosedLoop {
+        body: case.body,
+        points: case.points.clone(),
+        agents: case.agents.clone(),
+        hold: Reference::hold(case.reference.position, case.reference.rotation),
+        rates,
+    }
+}
+
+fn config() -> proptest::test_runner::Config {
+    let cases = std::env::var("PROPTEST_CASES")
+        .ok()
+        .and_then(|c| c.parse().ok())
+        .unwrap_or(10_000);
+    proptest::test_runner::Config {
+        cases,
+        ..Default::default()
+    }
+}
+
+proptest! {
+    #![proptest_config(config())]
+
+    #[test]
+    fn equilibrium_tracking_modes_are_strictly_stable(case in team(false, false)) {
+        check(&case, &real_law)?;
+    }
+}
+
+proptest! {
+    #![proptest_config(proptest::test_runner::Config { cases: 300, ..Default::default() })]
+
+    /// The reduction used above loses nothing: the full Jacobian's spectrum (faer, all
+    /// `12 + 13n` eigenvalues) is the reduced one plus zeros.
+    #[test]
+    fn reduced_spectrum_matches_the_full_one(case in team(false, false)) {
+        let l = closed_loop(&case, &real_law);
+        let e = l.linearize().unwrap();
+        let full = l.full_spectrum().unwrap();
+        let scale = full.iter().fold(0.0f64, |a, z| a.max(z.0.hypot(z.1)));
+        let full_max = full.iter().map(|z| z.0).fold(f64::NEG_INFINITY, f64::max);
+        prop_assert!((full_max.max(0.0) - e.full_max_real).abs() <= NEUTRAL_RTOL * scale);
+        // every reduced eigenvalue appears in the full spectrum
+        for (re, im) in &e.reduced_spectrum {
+            let nearest = full.iter().map(|z| (z.0 - re).hypot(z.1 - im)).fold(f64::INFINITY, f64::min);
+            prop_assert!(nearest <= 1e-5 * scale, "({re}, {im}) missing; nearest {nearest}");
+        }
+        let zeros = full.iter().filter(|z| z.0.hypot(z.1) <= 1e-5 * scale).count();
+        prop_assert!(zeros + 24 >= e.dimension, "{zeros} zeros of {}", e.dimension);
+    }
+}
+
+#[test]
+fn a_flipped_adaptation_sign_creates_an_unstable_mode() {
+    let mut runner = TestRunner::new(proptest::test_runner::Config {
+        cases: 200,
+        failure_persistence: None,
+        ..Default::default()
+    });
+    match runner.run(&team(false, false), |case| {
+        // Only cases under gravity couple the estimates to the motion at rest.
+        if case.body.gravity.0 == 0.0 {
+            return Ok(());
+        }
+        check(&case, &flipped)
+    }) {
+        Err(proptest::test_runner::TestError::Fail(reason, _)) => {
+            assert!(reason.message().contains("unstable mode"), "{reason}");
+        }
+        other => panic!("the flipped law was not caught: {other:?}"),
+    }
+}
