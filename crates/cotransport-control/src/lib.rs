@@ -1,11 +1,11 @@
 //! The decentralized adaptive controller of cooperative transport (MODEL.md §3–4).
 //!
-//! - [`reference`]: trajectories with analytic derivatives ([`Hold`], the paper's [`Lissajous`],
+//! - [`mod@reference`]: trajectories with analytic derivatives ([`Hold`], the paper's [`Lissajous`],
 //!   and [`SwingingLissajous`], which also rotates the payload);
 //! - [`gains`]: one agent's gains, with units and typical ranges;
 //! - [`agent`]: the stateless law ([`control_law`]), the adaptation rates
 //!   ([`adaptation_rates`]) and the [`Agent`] that holds and integrates its estimates;
-//! - [`lyapunov`]: `V` and `V̇` along the true dynamics, for reports and tests.
+//! - [`mod@lyapunov`]: `V` and `V̇` along the true dynamics, for reports and tests.
 
 pub mod agent;
 pub mod gains;
