@@ -1,0 +1,192 @@
+//! Actuators and their effectiveness columns (MODEL.md §5), in the vehicle frame `U`, about the
+//! vehicle's centre of mass.
+
+use nalgebra::{Unit, Vector3, Vector6};
+use serde::{Deserialize, Serialize};
+
+use crate::AllocError;
+
+/// One actuator. Its command `u` maps to a wrench `column · u` on the vehicle.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(tag = "kind", rename_all = "snake_case", deny_unknown_fields)]
+pub enum Actuator {
+    /// A fixed-pitch rotor; the command is the squared speed `u = ω²` (rad²/s²).
+    Rotor {
+        /// Rotor hub position relative to the vehicle's centre of mass, m.
+        position: Vector3<f64>,
+        /// Thrust axis (unit), vehicle frame.
+        axis: Unit<Vector3<f64>>,
+        /// Thrust coefficient: thrust = `k_f ω²`, N s²/rad².
+        k_f: f64,
+        /// Drag-torque coefficient: reaction torque = `k_m ω²`, N m s²/rad².
+        k_m: f64,
+        /// Spin direction `σ = ±1` (+1: the drag torque is `+k_m ω² axis`).
+        spin: f64,
+        /// Speed range `[ω_min, ω_max]`, rad/s.
+        speed: [f64; 2],
+    },
+    /// A thruster; the command is its thrust (N).
+    Thruster {
+        /// Position relative to the vehicle's centre of mass, m.
+        position: Vector3<f64>,
+        /// Thrust direction (unit; opposite to the exhaust), vehicle frame.
+        direction: Unit<Vector3<f64>>,
+        /// Largest thrust, N.
+        max_thrust: f64,
+        /// Whether it can also thrust backwards (a pair of opposed nozzles), down to `−max_thrust`.
+        two_way: bool,
+    },
+    /// A reaction wheel; the command is the torque it puts on the vehicle (N m).
+    ReactionWheel {
+        /// Spin axis (unit), vehicle frame.
+        axis: Unit<Vector3<f64>>,
+        /// Largest torque magnitude, N m.
+        max_torque: f64,
+    },
+}
+
+impl Actuator {
+    /// The effectiveness column `[force; torque]` per unit command.
+    ///
+    /// - rotor: `[k_f z ; k_f p × z + σ k_m z]` (MODEL.md §5; the paper prints the opposite sign
+    ///   for `p × f`);
+    /// - thruster: `[n ; p × n]`;
+    /// - reaction wheel: `[0 ; a]`.
+    pub fn column(&self) -> Vector6<f64> {
+        let stack = |f: Vector3<f64>, t: Vector3<f64>| Vector6::new(f.x, f.y, f.z, t.x, t.y, t.z);
+        match *self {
+            Self::Rotor {
+                position,
+                axis,
+                k_f,
+                k_m,
+                spin,
+                ..
+            } => {
+                let z = axis.into_inner();
+                stack(z * k_f, position.cross(&z) * k_f + z * (spin * k_m))
+            }
+            Self::Thruster {
+                position,
+                direction,
+                ..
+            } => {
+                let n = direction.into_inner();
+                stack(n, position.cross(&n))
+            }
+            Self::ReactionWheel { axis, .. } => stack(Vector3::zeros(), axis.into_inner()),
+        }
+    }
+
+    /// The command range `[u_min, u_max]`.
+    pub fn bounds(&self) -> [f64; 2] {
+        match *self {
+            Self::Rotor {
+                speed: [lo, hi], ..
+            } => [lo * lo, hi * hi],
+            Self::Thruster {
+                max_thrust,
+                two_way,
+                ..
+            } => [if two_way { -max_thrust } else { 0.0 }, max_thrust],
+            Self::ReactionWheel { max_torque, .. } => [-max_torque, max_torque],
+        }
+    }
+
+    /// A short name of the command's quantity and unit, for reports.
+    pub fn command_unit(&self) -> &'static str {
+        match self {
+            Self::Rotor { .. } => "rad²/s²",
+            Self::Thruster { .. } => "N",
+            Self::ReactionWheel { .. } => "N m",
+        }
+    }
+
+    /// Checks the actuator's numbers; `path` names it in errors (e.g. `actuators[4]`).
+    pub fn validate(&self, path: &str) -> Result<(), AllocError> {
+        let finite = |field: &str, v: &[f64]| -> Result<(), AllocError> {
+            match v.iter().find(|x| !x.is_finite()) {
+                Some(x) => Err(AllocError::Invalid {
+                    field: format!("{path}.{field}"),
+                    reason: format!("is not finite ({x})"),
+                }),
+                None => Ok(()),
+            }
+        };
+        let positive = |field: &str, v: f64| -> Result<(), AllocError> {
+            if v > 0.0 {
+                Ok(())
+            } else {
+                Err(AllocError::Invalid {
+                    field: format!("{path}.{field}"),
+                    reason: format!("must be positive, got {v}"),
+                })
+            }
+        };
+        let unit = |field: &str, v: &Vector3<f64>| -> Result<(), AllocError> {
+            if (v.norm() - 1.0).abs() <= 1e-9 {
+                Ok(())
+            } else {
+                Err(AllocError::Invalid {
+                    field: format!("{path}.{field}"),
+                    reason: format!("must be a unit vector, has length {}", v.norm()),
+                })
+            }
+        };
+        match self {
+            Self::Rotor {
+                position,
+                axis,
+                k_f,
+                k_m,
+                spin,
+                speed,
+            } => {
+                unit("axis", axis)?;
+                finite("position", position.as_slice())?;
+                finite("axis", axis.as_slice())?;
+                finite("k_f", &[*k_f])?;
+                finite("k_m", &[*k_m])?;
+                finite("speed", speed)?;
+                positive("k_f", *k_f)?;
+                if *k_m < 0.0 {
+                    return Err(AllocError::Invalid {
+                        field: format!("{path}.k_m"),
+                        reason: format!("must be >= 0, got {k_m}"),
+                    });
+                }
+                if *spin != 1.0 && *spin != -1.0 {
+                    return Err(AllocError::Invalid {
+                        field: format!("{path}.spin"),
+                        reason: format!("must be +1 or -1, got {spin}"),
+                    });
+                }
+                if !(speed[0] >= 0.0 && speed[0] < speed[1]) {
+                    return Err(AllocError::Invalid {
+                        field: format!("{path}.speed"),
+                        reason: format!("needs 0 <= min < max, got [{}, {}]", speed[0], speed[1]),
+                    });
+                }
+            }
+            Self::Thruster {
+                position,
+                direction,
+                max_thrust,
+                ..
+            } => {
+                unit("direction", direction)?;
+                finite("position", position.as_slice())?;
+                finite("direction", direction.as_slice())?;
+                finite("max_thrust", &[*max_thrust])?;
+                positive("max_thrust", *max_thrust)?;
+            }
+            Self::ReactionWheel { axis, max_torque } => {
+                unit("axis", axis)?;
+                finite("axis", axis.as_slice())?;
+                finite("max_torque", &[*max_torque])?;
+                positive("max_torque", *max_torque)?;
+            }
+        }
+        Ok(())
+    }
+}

@@ -1,0 +1,103 @@
+//! The allocator interface: a desired wrench in, commands and what they realise out.
+
+use nalgebra::{DVector, Vector6};
+use serde::Serialize;
+
+use crate::{AllocError, AllocationProblem};
+
+/// Where a command sits relative to its bounds.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum BoundState {
+    /// Strictly inside its range.
+    Free,
+    /// On its lower bound.
+    Lower,
+    /// On its upper bound.
+    Upper,
+}
+
+/// How the solve ended; reported every tick.
+#[derive(Debug, Clone, PartialEq, Eq, Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Status {
+    /// Solved to the solver's tolerance.
+    Solved,
+    /// Solved to a reduced accuracy (Clarabel's `AlmostSolved`).
+    SolvedInexactly,
+    /// Stopped at the iteration cap; the commands are feasible but may not be optimal.
+    IterationLimit,
+    /// The solver failed and the commands come from the clipped pseudo-inverse; the reason is
+    /// the solver's own status.
+    FellBack(String),
+}
+
+/// The result of one allocation.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct Allocation {
+    /// Commands `u` (rotor: ω², rad²/s²; thruster: N; wheel: N m), within their bounds.
+    pub commands: DVector<f64>,
+    /// The realised wrench `B u`, vehicle frame, N and N m.
+    pub realised: Vector6<f64>,
+    /// The unrealised wrench `w − B u`, N and N m.
+    pub residual: Vector6<f64>,
+    /// Which commands sit on a bound.
+    pub bounds: Vec<BoundState>,
+    /// How the solve ended.
+    pub status: Status,
+    /// Solver iterations (active-set changes, interior-point iterations; 0 for closed forms).
+    pub iterations: u32,
+    /// `J(u)`.
+    pub objective: f64,
+}
+
+/// Commands within this fraction of the range from a bound count as on it.
+pub const ON_BOUND_RTOL: f64 = 1e-7;
+
+/// An allocation method for one vehicle: built once, then called every tick.
+pub trait Allocator {
+    /// A short name ("active_set", "clarabel", "pseudo_inverse").
+    fn name(&self) -> &'static str;
+
+    /// The QP data it was built for.
+    fn problem(&self) -> &AllocationProblem;
+
+    /// Solves for a finite desired wrench: commands within bounds, status, iterations.
+    fn solve(&mut self, desired: &Vector6<f64>) -> (DVector<f64>, Status, u32);
+
+    /// Validates the desired wrench, solves, and reports what was realised.
+    fn allocate(&mut self, desired: &Vector6<f64>) -> Result<Allocation, AllocError> {
+        if let Some(i) = (0..6).find(|&i| !desired[i].is_finite()) {
+            return Err(AllocError::Invalid {
+                field: format!("desired wrench[{i}]"),
+                reason: format!("is not finite ({})", desired[i]),
+            });
+        }
+        let (commands, status, iterations) = self.solve(desired);
+        let p = self.problem();
+        let e = &p.effectiveness;
+        let bounds = (0..commands.len())
+            .map(|i| {
+                let tol = ON_BOUND_RTOL * (e.upper[i] - e.lower[i]);
+                if commands[i] <= e.lower[i] + tol {
+                    BoundState::Lower
+                } else if commands[i] >= e.upper[i] - tol {
+                    BoundState::Upper
+                } else {
+                    BoundState::Free
+                }
+            })
+            .collect();
+        let realised = e.wrench(&commands);
+        let objective = p.objective(&commands, desired);
+        Ok(Allocation {
+            residual: desired - realised,
+            realised,
+            commands,
+            bounds,
+            status,
+            iterations,
+            objective,
+        })
+    }
+}

@@ -1,0 +1,61 @@
+//! Control allocation for cooperative transport (MODEL.md §5): from an agent's desired wrench to
+//! actuator commands under actuator limits, and accounting of what the actuators could not
+//! deliver.
+//!
+//! - [`actuator`]: rotors, thrusters, reaction wheels, and their effectiveness columns;
+//! - [`vehicle`]: a vehicle's geometry and its effectiveness matrix, checked for full actuation;
+//! - [`presets`]: a tilted hexarotor, space tugs, and a quadrotor (the refused case);
+//! - [`problem`]: the allocation QP `min ‖W_w(Bu − w)‖² + ε‖W_u(u − u_pref)‖²`, `u_min ≤ u ≤ u_max`;
+//! - [`allocator`]: the [`Allocator`] trait and its result;
+//! - [`active_set`], [`clarabel_qp`], [`pseudo_inverse`]: three allocators;
+//! - [`saturation`]: per-actuator and per-axis saturation accounting, written as JSON and CSV.
+
+pub mod active_set;
+pub mod actuator;
+pub mod allocator;
+pub mod clarabel_qp;
+pub mod presets;
+pub mod problem;
+pub mod pseudo_inverse;
+pub mod saturation;
+pub mod vehicle;
+
+pub use active_set::ActiveSet;
+pub use actuator::Actuator;
+pub use allocator::{Allocation, Allocator, BoundState, Status};
+pub use clarabel_qp::ClarabelQp;
+pub use problem::{AllocationProblem, Weights};
+pub use pseudo_inverse::ClippedPseudoInverse;
+pub use saturation::SaturationLog;
+pub use vehicle::{Effectiveness, Vehicle};
+
+/// Why an allocation setup or input was refused.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum AllocError {
+    /// A field has a bad value.
+    #[error("{field} {reason}")]
+    Invalid {
+        /// The field's path, e.g. `actuators[4].k_f`.
+        field: String,
+        /// What is wrong.
+        reason: String,
+    },
+    /// The effectiveness matrix does not span all six wrench axes.
+    #[error(
+        "vehicle {vehicle:?} is not fully actuated: its {actuators} actuators span rank {rank} < 6"
+    )]
+    NotFullyActuated {
+        /// The vehicle's name.
+        vehicle: String,
+        /// The rank found.
+        rank: usize,
+        /// Number of actuators.
+        actuators: usize,
+    },
+    /// No preset of that name.
+    #[error("unknown vehicle preset {0:?} (known: {known})", known = crate::presets::NAMES.join(", "))]
+    UnknownPreset(String),
+    /// The solver could not be set up.
+    #[error("solver setup: {0}")]
+    Solver(String),
+}
