@@ -6,11 +6,14 @@
 //! - [`model`] (`cotransport-model`): SO(3) helpers, inertial parameters, the composite body, the
 //!   world-frame dynamics `M`, `C`, `g` about the measurement point, the regressor and the
 //!   composite tracking error (MODEL.md §1–3);
+//! - [`alloc`] (`cotransport-alloc`): vehicles, effectiveness, the allocation QP and its solvers,
+//!   saturation accounting (MODEL.md §5);
 //! - [`control`] (`cotransport-control`): reference trajectories, the per-agent adaptive law and
 //!   the Lyapunov function of the proof (MODEL.md §4);
 //! - [`verify`] (`cotransport-verify`): numerical checks of the properties the stability proof
 //!   relies on, returning serializable evidence.
 
+pub use cotransport_alloc as alloc;
 pub use cotransport_control as control;
 pub use cotransport_model as model;
 pub use cotransport_verify as verify;

@@ -36,6 +36,7 @@ pub enum Status {
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct Allocation {
     /// Commands `u` (rotor: ω², rad²/s²; thruster: N; wheel: N m), within their bounds.
+    #[serde(serialize_with = "as_list")]
     pub commands: DVector<f64>,
     /// The realised wrench `B u`, vehicle frame, N and N m.
     pub realised: Vector6<f64>,
@@ -49,6 +50,11 @@ pub struct Allocation {
     pub iterations: u32,
     /// `J(u)`.
     pub objective: f64,
+}
+
+/// Serializes a vector as a plain list.
+fn as_list<S: serde::Serializer>(v: &DVector<f64>, s: S) -> Result<S::Ok, S::Error> {
+    s.collect_seq(v.iter())
 }
 
 /// Commands within this fraction of the range from a bound count as on it.

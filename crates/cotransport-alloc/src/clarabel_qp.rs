@@ -2,6 +2,11 @@
 //! tick: only `q` changes with the desired wrench (`update_q`, presolve off so the data can be
 //! updated). Every Clarabel status maps to a [`Status`]; on a failure the commands come from the
 //! clipped pseudo-inverse and the status says so.
+//!
+//! Clarabel solves the QP in normalised commands `t = (u − u_min) / (u_max − u_min) ∈ [0, 1]`:
+//! `min tᵀ (D H D) t + 2 (D (H u_min + c))ᵀ t` with `D = diag(u_max − u_min)`. Rotor commands
+//! are squared speeds (1e4–1e6 rad²/s²) against effectiveness entries near 1e-5; unscaled, the
+//! example program's hexarotor came back `AlmostSolved` with 30 times the exact objective.
 
 use clarabel::algebra::CscMatrix;
 use clarabel::solver::{
@@ -16,6 +21,10 @@ pub struct ClarabelQp {
     problem: AllocationProblem,
     solver: DefaultSolver<f64>,
     fallback: ClippedPseudoInverse,
+    /// `D = u_max − u_min`.
+    range: DVector<f64>,
+    /// `H u_min`.
+    h_lower: DVector<f64>,
 }
 
 impl std::fmt::Debug for ClarabelQp {
@@ -26,10 +35,15 @@ impl std::fmt::Debug for ClarabelQp {
     }
 }
 
-/// Clarabel's settings for allocation: quiet, presolve off (required for data updates), and
-/// gap and feasibility tolerances of 1e-10 instead of the default 1e-8: with the default, a
-/// command near a bound could sit 4e-4 of its range away from the exact minimizer, which the
-/// agreement test caught.
+/// Clarabel's settings for allocation: quiet, presolve off (required for data updates), and gap
+/// and feasibility tolerances of 1e-10 instead of the default 1e-8.
+///
+/// Measured trade-off (hexarotor, `cargo bench --bench allocation`, update + solve): the default
+/// 1e-8 leaves objectives up to about 1e-6 (relative) above the exact minimum on random cases,
+/// failing the 1e-6 agreement bar; turning iterative refinement off cuts the median from about
+/// 55 µs to 33–42 µs but doubles that error. 1e-10 meets the bar on 10,000 random cases. An
+/// interior point also stops `√μ` inside the bounds, so its commands approach the exact ones
+/// only as fast as its objective gap allows (`tests/allocation_matches_clarabel.rs`).
 pub fn settings() -> DefaultSettings<f64> {
     DefaultSettingsBuilder::default()
         .verbose(false)
@@ -41,14 +55,17 @@ pub fn settings() -> DefaultSettings<f64> {
         .expect("constant settings are valid")
 }
 
-/// `P = 2H` (upper triangle), `A = [I; −I]`, `b = [u_max; −u_min]`.
-fn data(problem: &AllocationProblem) -> (CscMatrix<f64>, CscMatrix<f64>, Vec<f64>) {
+/// `P = 2 D H D` (upper triangle), `A = [I; −I]`, `b = [1; 0]`.
+fn data(
+    problem: &AllocationProblem,
+    range: &DVector<f64>,
+) -> (CscMatrix<f64>, CscMatrix<f64>, Vec<f64>) {
     let k = problem.len();
     let (mut colptr, mut rowval, mut nzval) = (vec![0], Vec::new(), Vec::new());
     for j in 0..k {
         for i in 0..=j {
             rowval.push(i);
-            nzval.push(2.0 * problem.hessian[(i, j)]);
+            nzval.push(2.0 * range[i] * problem.hessian[(i, j)] * range[j]);
         }
         colptr.push(rowval.len());
     }
@@ -60,12 +77,8 @@ fn data(problem: &AllocationProblem) -> (CscMatrix<f64>, CscMatrix<f64>, Vec<f64
         (0..k).flat_map(|j| [j, k + j]).collect(),
         (0..k).flat_map(|_| [1.0, -1.0]).collect(),
     );
-    let e = &problem.effectiveness;
-    let b = e
-        .upper
-        .iter()
-        .copied()
-        .chain(e.lower.iter().map(|l| -l))
+    let b = std::iter::repeat_n(1.0, k)
+        .chain(std::iter::repeat_n(0.0, k))
         .collect();
     (p, a, b)
 }
@@ -73,7 +86,10 @@ fn data(problem: &AllocationProblem) -> (CscMatrix<f64>, CscMatrix<f64>, Vec<f64
 impl ClarabelQp {
     /// Sets the solver up once for this vehicle.
     pub fn new(problem: AllocationProblem) -> Result<Self, AllocError> {
-        let (p, a, b) = data(&problem);
+        let e = &problem.effectiveness;
+        let range = &e.upper - &e.lower;
+        let h_lower = &problem.hessian * &e.lower;
+        let (p, a, b) = data(&problem, &range);
         let q = vec![0.0; problem.len()];
         let cones = [SupportedConeT::NonnegativeConeT(2 * problem.len())];
         let solver = DefaultSolver::new(&p, &q, &a, &b, &cones, settings())
@@ -83,6 +99,8 @@ impl ClarabelQp {
             problem,
             solver,
             fallback,
+            range,
+            h_lower,
         })
     }
 
@@ -112,11 +130,11 @@ impl Allocator for ClarabelQp {
         &self.problem
     }
     fn solve(&mut self, desired: &Vector6<f64>) -> (DVector<f64>, Status, u32) {
-        let q: Vec<f64> = self
-            .problem
-            .linear_term(desired)
+        let c = self.problem.linear_term(desired) + &self.h_lower;
+        let q: Vec<f64> = c
             .iter()
-            .map(|c| 2.0 * c)
+            .zip(self.range.iter())
+            .map(|(c, d)| 2.0 * d * c)
             .collect();
         if let Err(e) = self.solver.update_q(&q) {
             let (u, _, _) = self.fallback.solve(desired);
@@ -127,8 +145,9 @@ impl Allocator for ClarabelQp {
         match Self::map_status(self.solver.solution.status) {
             Ok(status) => {
                 let e = &self.problem.effectiveness;
-                // Interior-point iterates sit strictly inside; clip the last 1e-9 of slack.
-                let u = DVector::from_column_slice(&self.solver.solution.x).zip_zip_map(
+                // u = u_min + D t; interior-point iterates sit strictly inside, clip round-off.
+                let t = DVector::from_column_slice(&self.solver.solution.x);
+                let u = (&e.lower + t.component_mul(&self.range)).zip_zip_map(
                     &e.lower,
                     &e.upper,
                     |u, lo, hi| u.clamp(lo, hi),

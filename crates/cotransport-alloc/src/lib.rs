@@ -9,6 +9,23 @@
 //! - [`allocator`]: the [`Allocator`] trait and its result;
 //! - [`active_set`], [`clarabel_qp`], [`pseudo_inverse`]: three allocators;
 //! - [`saturation`]: per-actuator and per-axis saturation accounting, written as JSON and CSV.
+//!
+//! ```
+//! use cotransport_alloc::{ActiveSet, AllocationProblem, Allocator, BoundState, Weights, presets};
+//! use nalgebra::Vector6;
+//!
+//! let vehicle = presets::by_name("hexarotor")?;
+//! let problem = AllocationProblem::new(vehicle.effectiveness()?, &Weights::default())?;
+//! let mut allocator = ActiveSet::new(problem)?;
+//! // Hover thrust with a roll torque: attainable, so it is realised exactly.
+//! let a = allocator.allocate(&Vector6::new(0.0, 0.0, 150.0, 20.0, 0.0, 0.0))?;
+//! assert!(a.residual.norm() < 1e-6);
+//! // Ten times the torque is not: the shortfall and the saturated rotors are reported.
+//! let b = allocator.allocate(&Vector6::new(0.0, 0.0, 150.0, 200.0, 0.0, 0.0))?;
+//! assert!(b.residual[3] > 1.0);
+//! assert!(b.bounds.iter().any(|s| *s != BoundState::Free));
+//! # Ok::<(), cotransport_alloc::AllocError>(())
+//! ```
 
 pub mod active_set;
 pub mod actuator;

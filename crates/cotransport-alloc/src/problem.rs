@@ -82,7 +82,9 @@ impl AllocationProblem {
             ));
         }
         let (lo, hi) = (&effectiveness.lower, &effectiveness.upper);
-        if let Some(i) = (0..k).find(|&i| lo[i].partial_cmp(&hi[i]) != Some(std::cmp::Ordering::Less)) {
+        if let Some(i) =
+            (0..k).find(|&i| lo[i].partial_cmp(&hi[i]) != Some(std::cmp::Ordering::Less))
+        {
             return Err(AllocError::Invalid {
                 field: format!("actuators[{i}]"),
                 reason: format!("bounds need min < max, got [{}, {}]", lo[i], hi[i]),

@@ -227,3 +227,74 @@ pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<(), AllocError> {
         .map_err(fail)?;
     std::fs::rename(&tmp, path).map_err(fail)
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::{ActiveSet, Allocator, Weights, presets};
+    use nalgebra::Vector6;
+
+    fn problem() -> AllocationProblem {
+        AllocationProblem::new(
+            presets::hexarotor().effectiveness().unwrap(),
+            &Weights::default(),
+        )
+        .unwrap()
+    }
+
+    #[test]
+    fn accounts_time_on_bounds_and_unrealised_wrench() {
+        let p = problem();
+        let mut a = ActiveSet::new(p.clone()).unwrap();
+        let mut log = SaturationLog::new(&p);
+        let ok = Vector6::new(0.0, 0.0, 150.0, 0.0, 0.0, 0.0);
+        let too_much = Vector6::new(0.0, 0.0, 150.0, 200.0, 0.0, 0.0);
+        for (i, w) in [ok, ok, too_much, ok].iter().enumerate() {
+            let r = a.allocate(w).unwrap();
+            log.record(i as f64 * 0.01, 0.01, &r, &p.unconstrained(w));
+        }
+        let rep = log.report();
+        assert_eq!(
+            (rep.ticks, rep.saturated_ticks, rep.degraded_ticks),
+            (4, 1, 0)
+        );
+        assert!((rep.duration - 0.04).abs() < 1e-15);
+        let on_bound: f64 = rep
+            .actuators
+            .iter()
+            .map(|a| a.time_at_lower + a.time_at_upper)
+            .sum();
+        assert!(on_bound >= 0.01 - 1e-15);
+        let tau_x = &rep.axes[3];
+        assert_eq!(tau_x.worst_time, 0.02);
+        // one tick of four carries the whole shortfall: RMS = worst / 2
+        assert!(
+            (tau_x.rms - tau_x.worst / 2.0).abs() <= 1e-9 * tau_x.worst,
+            "{tau_x:?}"
+        );
+        assert!(
+            rep.actuators
+                .iter()
+                .any(|a| a.max_demand_fraction > 1.0 || a.min_demand_fraction < 0.0)
+        );
+        let csv = rep.to_csv().unwrap();
+        assert!(csv.starts_with("actuator,time_at_lower_s"));
+        assert_eq!(csv.lines().filter(|l| l.starts_with("tau_x,")).count(), 1);
+        let json: serde_json::Value = serde_json::from_str(&rep.to_json()).unwrap();
+        assert_eq!(json["ticks"], 4);
+    }
+
+    #[test]
+    fn writes_both_files_atomically_or_names_the_failure() {
+        let dir =
+            std::env::temp_dir().join(format!("cotransport-saturation-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let rep = SaturationLog::new(&problem()).report();
+        rep.write(&dir).unwrap();
+        assert!(dir.join("saturation.json").exists() && dir.join("saturation.csv").exists());
+        assert!(!dir.join("saturation.tmp").exists());
+        std::fs::remove_dir_all(&dir).unwrap();
+        let e = rep.write(&dir.join("missing")).unwrap_err();
+        assert!(e.to_string().contains("cannot be written"), "{e}");
+    }
+}

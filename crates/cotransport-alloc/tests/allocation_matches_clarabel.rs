@@ -138,10 +138,14 @@ proptest! {
             // exact ones as its objective gap allows. Where no bound is weakly active this is
             // far below 1e-6 of each range; at a degenerate vertex the interior point stays
             // √μ away from the bound (see `clarabel_at_a_degenerate_vertex`).
+            // J(u* + d) − J(u*) = dᵀHd + ∇J(u*)ᵀd, and the KKT conditions make every term of
+            // ∇J(u*)ᵀd non-negative up to the solver's tolerance; the negative ones are the slack.
             let d = &b.commands - &a.commands;
             let dhd = d.dot(&(&c.problem.hessian * &d));
             let gap = (b.objective - a.objective).max(0.0);
-            prop_assert!(dhd <= gap * (1.0 + 1e-6) + 1e-12 * (1.0 + a.objective), "dᵀHd {dhd:e} gap {gap:e}");
+            let g = c.problem.gradient(&a.commands, &c.problem.linear_term(w));
+            let slack: f64 = (0..d.len()).map(|i| (-g[i] * d[i]).max(0.0)).sum();
+            prop_assert!(dhd <= gap * (1.0 + 1e-6) + slack + 1e-12 * (1.0 + a.objective), "dᵀHd {dhd:e} gap {gap:e} slack {slack:e}");
             // the exact solver is never worse than the interior point
             prop_assert!(a.objective <= b.objective + 1e-12 * (1.0 + b.objective.abs()));
         }

@@ -1,0 +1,237 @@
+//! `cotransport allocate`: one desired wrench through one vehicle's allocator.
+
+use std::io::Read;
+
+use cotransport::alloc::{
+    ActiveSet, Actuator, Allocation, AllocationProblem, Allocator, BoundState, ClarabelQp,
+    ClippedPseudoInverse, Vehicle, Weights, presets,
+};
+use nalgebra::Vector6;
+use serde::{Deserialize, Serialize};
+
+/// The allocation method.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum Solver {
+    /// The exact active-set solver (closed form when no bound is active).
+    ActiveSet,
+    /// Clarabel's interior point on the same QP.
+    Clarabel,
+    /// The weighted pseudo-inverse, clipped.
+    PseudoInverse,
+}
+
+/// Options of `cotransport allocate`.
+#[derive(clap::Args)]
+pub struct AllocateArgs {
+    /// A vehicle preset (hexarotor, hexarotor-wide, space-tug, space-tug-12, quadrotor) or a JSON
+    /// file holding a vehicle.
+    #[arg(long, default_value = "hexarotor")]
+    vehicle: String,
+    /// The desired wrench in the vehicle frame about its centre of mass: fx,fy,fz,tx,ty,tz (N, N m).
+    #[arg(long, value_delimiter = ',', allow_negative_numbers = true)]
+    wrench: Option<Vec<f64>>,
+    /// The allocation method.
+    #[arg(long, value_enum, default_value_t = Solver::ActiveSet)]
+    solver: Solver,
+    /// Axis weights W_w: six values, comma-separated.
+    #[arg(long, value_delimiter = ',')]
+    axis_weights: Option<Vec<f64>>,
+    /// Regularization weight ε (> 0).
+    #[arg(long)]
+    regularization: Option<f64>,
+    /// Read the request as JSON on standard input instead:
+    /// {"vehicle": NAME or {…}, "wrench": [6 numbers], "solver": "active-set", "weights": {…}}.
+    #[arg(long, conflicts_with_all = ["wrench", "axis_weights", "regularization"])]
+    stdin: bool,
+    /// Print the result as JSON.
+    #[arg(long)]
+    json: bool,
+}
+
+/// A vehicle given by preset name or in full.
+#[derive(Deserialize)]
+#[serde(untagged)]
+enum VehicleSpec {
+    Preset(String),
+    Full(Box<Vehicle>),
+}
+
+/// The JSON request read with `--stdin`.
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct Request {
+    vehicle: VehicleSpec,
+    wrench: [f64; 6],
+    #[serde(default = "default_solver")]
+    solver: Solver,
+    #[serde(default)]
+    weights: Weights,
+}
+
+fn default_solver() -> Solver {
+    Solver::ActiveSet
+}
+
+#[derive(Serialize)]
+struct Output<'a> {
+    vehicle: &'a str,
+    solver: Solver,
+    #[serde(flatten)]
+    allocation: &'a Allocation,
+    /// Rotor speeds √u (rad/s); null for other actuators.
+    speeds: Vec<Option<f64>>,
+}
+
+fn load_vehicle(spec: &str) -> Result<Vehicle, String> {
+    if presets::NAMES.contains(&spec) {
+        return presets::by_name(spec).map_err(|e| e.to_string());
+    }
+    let path = std::path::Path::new(spec);
+    if !path.exists() {
+        return Err(presets::by_name(spec)
+            .map_err(|e| e.to_string())
+            .err()
+            .unwrap_or_default()
+            + " and no file of that name exists");
+    }
+    let text = std::fs::read_to_string(path).map_err(|e| format!("vehicle file {spec}: {e}"))?;
+    serde_json::from_str(&text).map_err(|e| format!("vehicle file {spec}: {e}"))
+}
+
+/// Runs one allocation and prints it. `Ok(true)` on success.
+pub fn run(args: &AllocateArgs) -> Result<bool, String> {
+    let (vehicle, wrench, solver, weights) = if args.stdin {
+        let mut text = String::new();
+        std::io::stdin()
+            .read_to_string(&mut text)
+            .map_err(|e| format!("stdin: {e}"))?;
+        let r: Request = serde_json::from_str(&text).map_err(|e| format!("request: {e}"))?;
+        let vehicle = match r.vehicle {
+            VehicleSpec::Preset(name) => presets::by_name(&name).map_err(|e| e.to_string())?,
+            VehicleSpec::Full(v) => *v,
+        };
+        (
+            vehicle,
+            Vector6::from_column_slice(&r.wrench),
+            r.solver,
+            r.weights,
+        )
+    } else {
+        let wrench = args
+            .wrench
+            .as_ref()
+            .ok_or("--wrench fx,fy,fz,tx,ty,tz is required (or --stdin)")?;
+        if wrench.len() != 6 {
+            return Err(format!(
+                "--wrench needs 6 comma-separated values, got {}",
+                wrench.len()
+            ));
+        }
+        let mut weights = Weights::default();
+        if let Some(w) = &args.axis_weights {
+            if w.len() != 6 {
+                return Err(format!(
+                    "--axis-weights needs 6 comma-separated values, got {}",
+                    w.len()
+                ));
+            }
+            weights.axis.copy_from_slice(w);
+        }
+        if let Some(eps) = args.regularization {
+            weights.regularization = eps;
+        }
+        (
+            load_vehicle(&args.vehicle)?,
+            Vector6::from_column_slice(wrench),
+            args.solver,
+            weights,
+        )
+    };
+    let effectiveness = vehicle.effectiveness().map_err(|e| e.to_string())?;
+    let problem = AllocationProblem::new(effectiveness, &weights).map_err(|e| e.to_string())?;
+    let mut allocator: Box<dyn Allocator> = match solver {
+        Solver::ActiveSet => Box::new(ActiveSet::new(problem).map_err(|e| e.to_string())?),
+        Solver::Clarabel => Box::new(ClarabelQp::new(problem).map_err(|e| e.to_string())?),
+        Solver::PseudoInverse => {
+            Box::new(ClippedPseudoInverse::new(problem).map_err(|e| e.to_string())?)
+        }
+    };
+    let a = allocator.allocate(&wrench).map_err(|e| e.to_string())?;
+    let speeds: Vec<Option<f64>> = vehicle
+        .actuators
+        .iter()
+        .zip(a.commands.iter())
+        .map(|(act, u)| matches!(act, Actuator::Rotor { .. }).then(|| u.max(0.0).sqrt()))
+        .collect();
+    if args.json {
+        let out = Output {
+            vehicle: &vehicle.name,
+            solver,
+            allocation: &a,
+            speeds,
+        };
+        super::emit(&serde_json::to_string_pretty(&out).map_err(|e| format!("json: {e}"))?)?;
+        return Ok(true);
+    }
+    let mut t = comfy_table::Table::new();
+    t.load_style(comfy_table::presets::UTF8_FULL_CONDENSED);
+    t.set_header([
+        "actuator",
+        "kind",
+        "command",
+        "unit",
+        "speed (rad/s)",
+        "bound",
+    ]);
+    for (i, (act, u)) in vehicle.actuators.iter().zip(a.commands.iter()).enumerate() {
+        let kind = match act {
+            Actuator::Rotor { .. } => "rotor",
+            Actuator::Thruster { .. } => "thruster",
+            Actuator::ReactionWheel { .. } => "wheel",
+        };
+        let bound = match a.bounds[i] {
+            BoundState::Free => "",
+            BoundState::Lower => "at min",
+            BoundState::Upper => "at max",
+        };
+        let speed = speeds[i].map(|s| format!("{s:.2}")).unwrap_or_default();
+        t.add_row([
+            i.to_string(),
+            kind.into(),
+            format!("{u:.6}"),
+            act.command_unit().into(),
+            speed,
+            bound.into(),
+        ]);
+    }
+    let mut w = comfy_table::Table::new();
+    w.load_style(comfy_table::presets::UTF8_FULL_CONDENSED);
+    w.set_header([
+        "",
+        "f_x (N)",
+        "f_y (N)",
+        "f_z (N)",
+        "τ_x (N m)",
+        "τ_y (N m)",
+        "τ_z (N m)",
+    ]);
+    for (name, v) in [
+        ("desired", wrench),
+        ("realised", a.realised),
+        ("residual", a.residual),
+    ] {
+        let mut row = vec![name.to_owned()];
+        row.extend(v.iter().map(|x| format!("{x:.6}")));
+        w.add_row(row);
+    }
+    super::emit(&format!(
+        "{} with {}: {:?} after {} iterations, objective {:.6e}\n{t}\n{w}",
+        vehicle.name,
+        allocator.name(),
+        a.status,
+        a.iterations,
+        a.objective
+    ))?;
+    Ok(true)
+}
