@@ -69,6 +69,18 @@ pub enum AllocError {
         /// Number of actuators.
         actuators: usize,
     },
+    /// A vehicle that must hover cannot realise its own weight.
+    #[error(
+        "vehicle {vehicle:?} cannot hover: of its {weight} N weight, {shortfall} N (wrench norm) is out of reach"
+    )]
+    CannotHover {
+        /// The vehicle's name.
+        vehicle: String,
+        /// Its weight, N.
+        weight: f64,
+        /// Norm of the unrealised wrench, N and N m.
+        shortfall: f64,
+    },
     /// No preset of that name.
     #[error("unknown vehicle preset {0:?} (known: {known})", known = crate::presets::NAMES.join(", "))]
     UnknownPreset(String),

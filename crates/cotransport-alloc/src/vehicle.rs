@@ -113,6 +113,26 @@ impl Effectiveness {
 }
 
 impl Vehicle {
+    /// For a vehicle that hovers: checks that its own weight in gravity `g` (m/s²), the wrench
+    /// `[0, 0, m g, 0, 0, 0]` in its frame, lies inside its attainable set (realised by the exact
+    /// allocator to 1e-9 of the weight). Returns the effectiveness on success.
+    pub fn check_hover(&self, g: f64) -> Result<Effectiveness, AllocError> {
+        use crate::{ActiveSet, AllocationProblem, Allocator, Weights};
+        let e = self.effectiveness()?;
+        let weight = self.body.mass() * g;
+        let w = Vector6::new(0.0, 0.0, weight, 0.0, 0.0, 0.0);
+        let mut a = ActiveSet::new(AllocationProblem::new(e.clone(), &Weights::default())?)?;
+        let shortfall = a.allocate(&w)?.residual.norm();
+        if shortfall > 1e-9 * weight.max(1e-300) {
+            return Err(AllocError::CannotHover {
+                vehicle: self.name.clone(),
+                weight,
+                shortfall,
+            });
+        }
+        Ok(e)
+    }
+
     /// Builds and checks the effectiveness matrix: every actuator valid, `B` of rank 6. A vehicle
     /// that is not fully actuated is refused with its rank.
     pub fn effectiveness(&self) -> Result<Effectiveness, AllocError> {

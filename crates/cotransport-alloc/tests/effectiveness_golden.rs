@@ -188,3 +188,25 @@ fn bad_input_names_the_cause() {
         "desired wrench[3] is not finite (inf)"
     );
 }
+
+#[test]
+fn hovering_presets_hover_and_a_weak_one_is_refused() {
+    for name in ["hexarotor", "hexarotor-wide"] {
+        assert!(
+            presets::by_name(name).unwrap().check_hover(9.81).is_ok(),
+            "{name}"
+        );
+    }
+    let weak = HexarotorGeometry {
+        k_f: 1e-6,
+        ..HEXAROTOR
+    };
+    let e = tilted_hexarotor("weak", &weak)
+        .check_hover(9.81)
+        .unwrap_err();
+    assert!(matches!(e, AllocError::CannotHover { .. }), "{e}");
+    assert!(
+        e.to_string().starts_with("vehicle \"weak\" cannot hover"),
+        "{e}"
+    );
+}
