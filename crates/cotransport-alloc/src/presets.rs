@@ -3,7 +3,7 @@
 //! | preset | actuators | fully actuated | source |
 //! |---|---|---|---|
 //! | `hexarotor` | 6 tilted rotors | yes | a heavy-lift airframe, see [`HEXAROTOR`]; cannot hold the paper's payload (torque) |
-//! | `hexarotor-wide` | 6 tilted rotors | yes | arms long enough for the paper's scenario, see [`HEXAROTOR_WIDE`] |
+//! | `hexarotor-wide` | 6 tilted rotors | yes | arms long enough to hold the paper's payload at rest, see [`HEXAROTOR_WIDE`] |
 //! | `space-tug` | 6 nozzles + 3 reaction wheels | yes (wheels give the torques) | gaolongsen/spacetug_mujoco ALGORITHM.md, scaled, see [`space_tug`] |
 //! | `space-tug-12` | 12 one-way thrusters | yes | see [`space_tug_12`] |
 //! | `quadrotor` | 4 parallel rotors | no (rank 4): refused | a generic 1.5 kg quadrotor |
@@ -114,18 +114,20 @@ pub const HEXAROTOR: HexarotorGeometry = HexarotorGeometry {
     inertia: [1.2, 1.2, 2.2],
 };
 
-/// The same airframe with arms long enough for the paper's scenario: 2.2 m arms (above the
-/// 1.5 m the farthest grasp point needs, with margin), 12 kg for the longer arms. Not a
-/// realistic airframe: it exists so that the paper's mission can be flown with every wrench
-/// realised, which the stability proof assumes.
+/// The same rotors on arms long enough to hold the paper's payload at rest with one agent lost:
+/// 3.5 m arms, 12 kg. The bound `|τ| ≤ L f_z` is only necessary: with 80 N per rotor the thrust
+/// cannot all sit on the rotors nearest the needed torque, and 2.2 m or 3.0 m arms still left
+/// 1–5 % of the hover wrench unrealised. Even at 3.5 m, tracking the paper path's 0.25 m/s²
+/// horizontal peaks leaves up to about 1 % unrealised (`tests/paper_sizing.rs`). Not a realistic
+/// airframe: it shows how far the equal-share law is from what hexarotors can do.
 pub const HEXAROTOR_WIDE: HexarotorGeometry = HexarotorGeometry {
-    arm: 2.2,
+    arm: 3.5,
     tilt: 0.349,
     k_f: 3.2e-4,
     k_m: 5.12e-6,
     speed: [100.0, 500.0],
     mass: 12.0,
-    inertia: [9.0, 9.0, 17.0],
+    inertia: [40.0, 40.0, 75.0],
 };
 
 /// The `hexarotor` preset.

@@ -5,8 +5,8 @@
 //! with one-way thrust, `|τ_roll,pitch| ≤ L f_z`, so hovering needs `L ≥ |(c − r_i)_horizontal|`
 //! — 1.1 to 1.5 m with the paper's grasp points, whatever the thrust. These tests pin down, with
 //! the real allocator, that the realistic `hexarotor` (0.9 m arms) cannot, that `hexarotor-wide`
-//! can with every agent and after agent 1 is lost, and what the space tugs can do at the paper
-//! path's peak acceleration.
+//! (3.5 m arms) holds it at rest with every agent and after agent 1 is lost but falls short on
+//! the path's acceleration peaks, and what the space tugs can do at those peaks.
 
 use cotransport_alloc::presets::{self, share_wrenches};
 use cotransport_alloc::{ActiveSet, AllocationProblem, Allocator, Vehicle, Weights};
@@ -52,22 +52,24 @@ fn realistic_hexarotor_lacks_torque_for_the_paper_geometry() {
 }
 
 #[test]
-fn wide_hexarotor_carries_the_payload_after_a_loss() {
+fn wide_hexarotor_holds_the_payload_after_a_loss_but_not_the_path() {
     let v = presets::by_name("hexarotor-wide").unwrap();
     assert!(
-        needed_arm(&v, &ALL) < presets::HEXAROTOR_WIDE.arm / 1.3,
-        "margin below 30 %"
+        needed_arm(&v, &ALL) < presets::HEXAROTOR_WIDE.arm / 2.0,
+        "needed {}",
+        needed_arm(&v, &ALL)
     );
     let hover = Vector3::new(0.0, 0.0, 9.81);
-    assert!(worst_shortfall(&v, &hover, &ALL) < 1e-6);
-    assert!(worst_shortfall(&v, &hover, &LOST_ONE) < 1e-6);
-    // and with 1.5 m/s² of manoeuvring margin on top of hover in every horizontal direction
-    for dir in [Vector3::x(), -Vector3::x(), Vector3::y(), -Vector3::y()] {
-        assert!(
-            worst_shortfall(&v, &(hover + dir * 1.5), &LOST_ONE) < 1e-6,
-            "{dir}"
-        );
+    for alive in [ALL, LOST_ONE] {
+        let s = worst_shortfall(&v, &hover, &alive);
+        assert!(s < 1e-6, "{alive:?}: {s}");
     }
+    // The path's 0.25 m/s² horizontal peaks on top of hover: a small but real shortfall.
+    let worst = [Vector3::x(), -Vector3::x(), Vector3::y(), -Vector3::y()]
+        .iter()
+        .map(|d| worst_shortfall(&v, &(hover + d * 0.25), &LOST_ONE))
+        .fold(0.0, f64::max);
+    assert!(worst > 1e-4 && worst < 2e-2, "{worst}");
 }
 
 #[test]
