@@ -13,7 +13,7 @@ use cotransport::model::{BodyState, Reference};
 use cotransport::verify::ClosedLoop;
 use cotransport::verify::closed_loop::Rates;
 use proptest::prelude::*;
-use proptest::test_runner::{TestCaseError, TestRunner};
+use proptest::test_runner::TestCaseError;
 
 /// The Jacobian's central difference (step 1e-6) is accurate to about 1e-9 relative; eigenvalues
 /// of the non-normal full loop amplify that, so a real part up to 1e-6 times the spectral scale
@@ -73,19 +73,8 @@ fn closed_loop<'a>(case: &TeamCase, rates: &'a Rates) -> ClosedLoop<'a> {
     }
 }
 
-fn config() -> proptest::test_runner::Config {
-    let cases = std::env::var("PROPTEST_CASES")
-        .ok()
-        .and_then(|c| c.parse().ok())
-        .unwrap_or(10_000);
-    proptest::test_runner::Config {
-        cases,
-        ..Default::default()
-    }
-}
-
 proptest! {
-    #![proptest_config(config())]
+    #![proptest_config(common::cases(10_000))]
 
     #[test]
     fn equilibrium_tracking_modes_are_strictly_stable(case in team(false, false)) {
@@ -118,11 +107,7 @@ proptest! {
 
 #[test]
 fn a_flipped_adaptation_sign_creates_an_unstable_mode() {
-    let mut runner = TestRunner::new(proptest::test_runner::Config {
-        cases: 200,
-        failure_persistence: None,
-        ..Default::default()
-    });
+    let mut runner = common::must_fail_runner(200);
     match runner.run(&team(false, false), |case| {
         // Only cases under gravity couple the estimates to the motion at rest.
         if case.body.gravity.0 == 0.0 {

@@ -16,7 +16,7 @@ use cotransport::control::{Agent, EstimateRates, LawOutput, lyapunov_rate};
 use cotransport::model::BodyState;
 use nalgebra::Vector6;
 use proptest::prelude::*;
-use proptest::test_runner::{TestCaseError, TestRunner};
+use proptest::test_runner::TestCaseError;
 
 type Rates = dyn Fn(&Agent, &BodyState, &LawOutput) -> EstimateRates;
 
@@ -69,19 +69,8 @@ fn check(case: &TeamCase, with_errors: bool, rates: &Rates) -> Result<(), TestCa
     Ok(())
 }
 
-fn config() -> proptest::test_runner::Config {
-    let cases = std::env::var("PROPTEST_CASES")
-        .ok()
-        .and_then(|c| c.parse().ok())
-        .unwrap_or(10_000);
-    proptest::test_runner::Config {
-        cases,
-        ..Default::default()
-    }
-}
-
 proptest! {
-    #![proptest_config(config())]
+    #![proptest_config(common::cases(10_000))]
 
     /// Identical gains: `V̇ = −n sᵀKs ≤ 0`.
     #[test]
@@ -117,11 +106,7 @@ proptest! {
 
 /// Runs a property over a few hundred cases with a broken law and expects a failure.
 fn must_fail(same_gains: bool, rates: &Rates) {
-    let mut runner = TestRunner::new(proptest::test_runner::Config {
-        cases: 500,
-        failure_persistence: None,
-        ..Default::default()
-    });
+    let mut runner = common::must_fail_runner(500);
     let result = runner.run(&team(same_gains, false), |case| check(&case, false, rates));
     match result {
         Err(proptest::test_runner::TestError::Fail(reason, _)) => {

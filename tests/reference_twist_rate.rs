@@ -4,6 +4,8 @@
 //! tracks the swinging Lissajous reference; a fourth-order central difference of `ξ_r(t)` must
 //! match `ξ̇_r`. Flipping the sign of the attitude-error derivative must break the match.
 
+mod common;
+
 use cotransport::control::{Lissajous, SwingingLissajous, Trajectory};
 use cotransport::model::dynamics::{angular, linear};
 use cotransport::model::so3::exp;
@@ -94,19 +96,8 @@ fn mismatch(c: &Case, flip_attitude_rate: bool) -> (f64, f64) {
     ((fd - exact).norm(), exact.norm())
 }
 
-fn config() -> proptest::test_runner::Config {
-    let cases = std::env::var("PROPTEST_CASES")
-        .ok()
-        .and_then(|c| c.parse().ok())
-        .unwrap_or(10_000);
-    proptest::test_runner::Config {
-        cases,
-        ..Default::default()
-    }
-}
-
 proptest! {
-    #![proptest_config(config())]
+    #![proptest_config(common::cases(10_000))]
 
     #[test]
     fn reference_twist_rate_matches_the_derivative_along_the_motion(c in case()) {
@@ -117,11 +108,7 @@ proptest! {
 
 #[test]
 fn a_flipped_attitude_error_rate_is_caught() {
-    let mut runner = proptest::test_runner::TestRunner::new(proptest::test_runner::Config {
-        cases: 200,
-        failure_persistence: None,
-        ..Default::default()
-    });
+    let mut runner = common::must_fail_runner(200);
     let result = runner.run(&case(), |c| {
         let (err, scale) = mismatch(&c, true);
         prop_assert!(err <= 1e-7 * (1.0 + scale));

@@ -7,17 +7,32 @@ use cotransport::model::{Gravity, RigidBody, paper};
 use proptest::prelude::*;
 use proptest::test_runner::Config;
 
-/// Cases per property: the bar is at least 1000 random states per property and body
-/// family. `PROPTEST_CASES` overrides it (e.g. for a longer soak).
+/// Cases per property for the identity checks of MODEL.md §1–3: the bar is at least 1000 random
+/// states per property and body family. `PROPTEST_CASES` overrides it (e.g. for a soak).
 pub fn config() -> Config {
+    cases(1000)
+}
+
+/// A proptest configuration with `default` cases unless `PROPTEST_CASES` says otherwise.
+pub fn cases(default: u32) -> Config {
     let cases = std::env::var("PROPTEST_CASES")
         .ok()
         .and_then(|c| c.parse().ok())
-        .unwrap_or(1000);
+        .unwrap_or(default);
     Config {
         cases,
         ..Config::default()
     }
+}
+
+/// A runner for showing that a property fails on a deliberately broken input: `cases` cases,
+/// no failure persistence (the broken input is not a regression to replay).
+pub fn must_fail_runner(cases: u32) -> proptest::test_runner::TestRunner {
+    proptest::test_runner::TestRunner::new(Config {
+        cases,
+        failure_persistence: None,
+        ..Config::default()
+    })
 }
 
 /// Earth, Moon, Mars or zero gravity.

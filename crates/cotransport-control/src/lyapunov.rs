@@ -15,7 +15,7 @@
 
 use cotransport_model::dynamics::{angular, linear, stack, twist_omega};
 use cotransport_model::{BodyState, ParamVector, Reference, RigidBody};
-use nalgebra::{Vector3, Vector6};
+use nalgebra::{Cholesky, Const, Vector3, Vector6};
 
 use crate::ControlError;
 use crate::agent::{Agent, EstimateRates, LawOutput};
@@ -79,6 +79,23 @@ fn common_beta(team: &[TeamMember<'_>]) -> Result<(f64, usize), ControlError> {
     Ok((beta, n))
 }
 
+/// Cholesky factors of an agent's `Γ_a` and `Γ_d`.
+type GammaFactors = (Cholesky<f64, Const<10>>, Cholesky<f64, Const<3>>);
+
+/// Factors an agent's `Γ_a` and `Γ_d` (validated positive definite at construction).
+fn gamma_factors(m: &TeamMember<'_>) -> Result<GammaFactors, ControlError> {
+    let g = m.agent.gains();
+    let ga = g
+        .gamma_a
+        .cholesky()
+        .ok_or(ControlError::NotPositiveDefinite { field: "gamma_a" })?;
+    let gd = g
+        .gamma_d
+        .cholesky()
+        .ok_or(ControlError::NotPositiveDefinite { field: "gamma_d" })?;
+    Ok((ga, gd))
+}
+
 /// `ã_i = â_i − a/n` and `d̃_i = d_i − d̂_i`.
 fn errors(m: &TeamMember<'_>, share: &ParamVector) -> (ParamVector, Vector3<f64>) {
     let e = m.agent.estimates();
@@ -102,15 +119,7 @@ pub fn lyapunov(
     };
     for m in alive(team) {
         let (at, dt) = errors(m, &share);
-        let g = m.agent.gains();
-        let ga = g
-            .gamma_a
-            .cholesky()
-            .ok_or(ControlError::NotPositiveDefinite { field: "gamma_a" })?;
-        let gd = g
-            .gamma_d
-            .cholesky()
-            .ok_or(ControlError::NotPositiveDefinite { field: "gamma_d" })?;
+        let (ga, gd) = gamma_factors(m)?;
         v.parameters += 0.5 * at.dot(&ga.solve(&at));
         v.grasp += 0.5 * dt.dot(&gd.solve(&dt));
     }
@@ -173,20 +182,12 @@ pub fn lyapunov_rate(
     let mut terms = vec![s.dot(&(mm * s_dot)), 0.5 * s.dot(&(m_dot * s))];
     let mut predicted = 0.0;
     for (m, out, dw) in &outputs {
-        let g = m.agent.gains();
-        let ga = g
-            .gamma_a
-            .cholesky()
-            .ok_or(ControlError::NotPositiveDefinite { field: "gamma_a" })?;
-        let gd = g
-            .gamma_d
-            .cholesky()
-            .ok_or(ControlError::NotPositiveDefinite { field: "gamma_d" })?;
+        let (ga, gd) = gamma_factors(m)?;
         let rate = rates(m.agent, state, out);
         let (at, dt) = errors(m, &share);
         terms.push(at.dot(&ga.solve(&rate.a)));
         terms.push(-dt.dot(&gd.solve(&rate.d)));
-        predicted += -s.dot(&(g.k * s)) + s.dot(dw);
+        predicted += -s.dot(&(m.agent.gains().k * s)) + s.dot(dw);
     }
     Ok(LyapunovRate {
         actual: terms.iter().sum(),

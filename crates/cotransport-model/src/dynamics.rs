@@ -145,19 +145,7 @@ impl RigidBody {
 
     /// The 10-vector `a = [m, h, J_xx, J_xy, J_xz, J_yy, J_yz, J_zz]` of this body.
     pub fn parameter_vector(&self) -> ParamVector {
-        let (h, j) = (self.first_moment, self.inertia);
-        ParamVector::from_column_slice(&[
-            self.mass,
-            h.x,
-            h.y,
-            h.z,
-            j[(0, 0)],
-            j[(0, 1)],
-            j[(0, 2)],
-            j[(1, 1)],
-            j[(1, 2)],
-            j[(2, 2)],
-        ])
+        crate::inertia::pack(self.mass, &self.first_moment, &self.inertia)
     }
 
     /// `M_b`: the constant body-frame mass matrix, symmetric positive definite for a physical body.

@@ -189,20 +189,11 @@ impl InertialParams {
 
     /// The 10-vector `a` about the reference point.
     pub fn to_vector(&self) -> ParamVector {
-        let h = self.com * self.mass;
-        let j = self.inertia_about_reference();
-        ParamVector::from_column_slice(&[
+        pack(
             self.mass,
-            h.x,
-            h.y,
-            h.z,
-            j[(0, 0)],
-            j[(0, 1)],
-            j[(0, 2)],
-            j[(1, 1)],
-            j[(1, 2)],
-            j[(2, 2)],
-        ])
+            &(self.com * self.mass),
+            &self.inertia_about_reference(),
+        )
     }
 
     /// Mass, kg.
@@ -234,6 +225,23 @@ impl InertialParams {
 /// The parallel-axis term `m (cᵀc I − c cᵀ)`: the inertia of a point mass `m` at `c`, kg m².
 pub fn steiner(mass: f64, c: &Vector3<f64>) -> Matrix3<f64> {
     (Matrix3::identity() * c.norm_squared() - c * c.transpose()) * mass
+}
+
+/// The 10-vector `[m, h, J_xx, J_xy, J_xz, J_yy, J_yz, J_zz]` from a mass (kg), a first moment
+/// `h = m c` (kg m) and a symmetric inertia (kg m², upper triangle read).
+pub fn pack(mass: f64, h: &Vector3<f64>, j: &Matrix3<f64>) -> ParamVector {
+    ParamVector::from_column_slice(&[
+        mass,
+        h.x,
+        h.y,
+        h.z,
+        j[(0, 0)],
+        j[(0, 1)],
+        j[(0, 2)],
+        j[(1, 1)],
+        j[(1, 2)],
+        j[(2, 2)],
+    ])
 }
 
 /// The symmetric 3×3 inertia `J` stored in entries 4..10 of `a`.
