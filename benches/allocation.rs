@@ -6,9 +6,11 @@
 //! inside the middle of each range and kept if the wrench is realised exactly ("unsaturated";
 //! for the hexarotor no bound is active, so the closed form applies; the tugs' redundant
 //! one-way thrusters often idle at zero), or drawn from one range below to one above each range
-//! and kept if the wrench is out of reach ("saturated": a non-zero residual). Each iteration takes the next wrench, so the active set is warm-started from a
-//! different wrench every time (harder than a real tick sequence). Setup stays out of the timed
-//! loop. Run: `cargo bench --bench allocation`.
+//! and kept if the wrench is out of reach ("saturated": a non-zero residual). Each iteration takes
+//! the next wrench, so the active set is warm-started from an unrelated wrench every time (harder
+//! than a control loop); `saturated_ticks` times the active set on a smooth sequence between two
+//! out-of-reach wrenches (one jump back per 64 ticks), warm-started tick to tick. Setup stays out
+//! of the timed loop. Run: `cargo bench --bench allocation`.
 
 use std::hint::black_box;
 
@@ -85,6 +87,19 @@ fn allocation(c: &mut Criterion) {
         let saturated = wrenches(&problem, -1.0, 2.0, |r| r > 1e-2);
         bench_case(c, &format!("{vehicle}/unsaturated"), &problem, &unsaturated);
         bench_case(c, &format!("{vehicle}/saturated"), &problem, &saturated);
+        // A tick sequence: 64 small steps from one out-of-reach wrench to another, so each warm
+        // start comes from the previous tick, as in a control loop.
+        let ticks: Vec<Vector6<f64>> = (0..64)
+            .map(|k| saturated[0].lerp(&saturated[1], k as f64 / 63.0))
+            .collect();
+        let mut fast = ActiveSet::new(problem.clone()).expect("setup");
+        let mut at = 0usize;
+        c.bench_function(&format!("{vehicle}/saturated_ticks/active_set"), |b| {
+            b.iter(|| {
+                at = (at + 1) % ticks.len();
+                black_box(fast.solve(black_box(&ticks[at])))
+            })
+        });
     }
 }
 

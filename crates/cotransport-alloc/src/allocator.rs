@@ -27,8 +27,10 @@ pub enum Status {
     SolvedInexactly,
     /// Stopped at the iteration cap; the commands are feasible but may not be optimal.
     IterationLimit,
-    /// The solver failed and the commands come from the clipped pseudo-inverse; the reason is
-    /// the solver's own status.
+    /// The solver failed; the commands are a feasible fallback (Clarabel: the clipped
+    /// pseudo-inverse; the active set: its last feasible iterate, reachable only if a principal
+    /// block of the positive definite `H` fails to factor numerically). The reason is the
+    /// solver's own status.
     FellBack(String),
 }
 
