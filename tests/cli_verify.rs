@@ -1,5 +1,5 @@
-//! `cotransport verify` runs every check, exits 0 only when the model passes and the paper's
-//! printed matrices are caught, gives byte-identical output for the same seed, and refuses bad
+//! `cotransport verify` runs every check (including the paper team's closed loop linearized at a
+//! hold), exits 0 only when the model passes and the paper's printed matrices are caught, gives byte-identical output for the same seed, and refuses bad
 //! arguments with a one-line error and a non-zero exit code.
 
 use std::process::{Command, Output};
@@ -47,6 +47,10 @@ fn verify_json_is_complete_and_deterministic() {
     assert_eq!(worst["check"], "skew_symmetry");
     assert!(worst["worst"].as_f64().unwrap() <= 1e-9);
     assert!(worst["worst_case"]["motion"]["twist"].is_array());
+    // the paper team's closed loop, linearized at a hold
+    let cl = &v["closed_loop"];
+    assert!(cl["tracking_max_real"].as_f64().unwrap() < 0.0, "{cl}");
+    assert_eq!(cl["dimension"], 12 + 13 * 4);
 }
 
 #[test]

@@ -1,10 +1,13 @@
 //! `cotransport verify`: the proof-property checks on the paper's payload and random bodies.
 
-use cotransport::model::{Gravity, RigidBody, paper};
+use cotransport::alloc::presets;
+use cotransport::control::{Agent, AgentOptions, Estimates, Gains};
+use cotransport::model::{Gravity, ParamVector, Reference, RigidBody, paper};
 use cotransport::verify::{
-    DynamicsModel, Motion, PaperPrinted, Report, sample_bodies, sample_motions, verify,
-    verify_model,
+    ClosedLoop, DynamicsModel, LinearizationEvidence, Motion, PaperPrinted, Report, sample_bodies,
+    sample_motions, verify, verify_model,
 };
+use nalgebra::{Rotation3, Vector3};
 
 /// Options of `cotransport verify`.
 #[derive(clap::Args)]
@@ -34,6 +37,99 @@ struct VerifyOutput {
     model: Vec<Report>,
     /// The paper's printed matrices: every check must report a violation.
     paper_printed: Report,
+    /// The paper's team (four `hexarotor-wide` bodies at the grasp points, default gains)
+    /// linearized while holding a pose with exact estimates.
+    closed_loop: LinearizationEvidence,
+}
+
+/// Relative bound on the full loop's largest real part (difference noise; see
+/// `tests/closed_loop_linearization.rs`).
+const NEUTRAL_RTOL: f64 = 1e-6;
+
+/// Linearizes the paper's team at a hold: composite of the payload and four `hexarotor-wide`
+/// bodies, default gains, exact estimates.
+fn paper_closed_loop(gravity: Gravity) -> Result<LinearizationEvidence, String> {
+    let vehicle = presets::by_name("hexarotor-wide").map_err(|e| e.to_string())?;
+    let (composite, points) = presets::paper_team(&vehicle).map_err(|e| e.to_string())?;
+    let body = RigidBody::new(&composite.params().map_err(|e| e.to_string())?, gravity);
+    let initial = Estimates {
+        a: ParamVector::zeros(),
+        d: Vector3::zeros(),
+    };
+    let agents = (0..points.len())
+        .map(|_| Agent::new(Gains::default(), gravity, initial, AgentOptions::default()))
+        .collect::<Result<Vec<_>, _>>()
+        .map_err(|e| e.to_string())?;
+    let rates = |a: &Agent,
+                 s: &cotransport::model::BodyState,
+                 o: &cotransport::control::LawOutput| a.rates(s, o);
+    let loop_ = ClosedLoop {
+        body,
+        points,
+        agents,
+        hold: Reference::hold(Vector3::zeros(), Rotation3::identity()),
+        rates: &rates,
+    };
+    loop_.linearize().map_err(|e| e.to_string())
+}
+
+/// Whether the linearization shows what the proof predicts.
+fn closed_loop_ok(e: &LinearizationEvidence) -> bool {
+    let scale = e
+        .predicted_tracking
+        .iter()
+        .fold(0.0f64, |a, b| a.max(b.abs()));
+    e.tracking_max_real < 0.0
+        && e.tracking_mismatch <= 1e-4
+        && e.full_max_real <= NEUTRAL_RTOL * scale
+}
+
+fn closed_loop_table(e: &LinearizationEvidence, ok: bool) -> String {
+    let mut t = comfy_table::Table::new();
+    t.load_style(comfy_table::presets::UTF8_FULL_CONDENSED);
+    t.set_header(["figure", "value", "must be"]);
+    let range = |v: &[f64]| {
+        format!(
+            "{:.4} … {:.4}",
+            v.first().copied().unwrap_or(f64::NAN),
+            v.last().copied().unwrap_or(f64::NAN)
+        )
+    };
+    let re: Vec<f64> = e.tracking.iter().map(|z| z.0).collect();
+    t.add_row([
+        "state dimension (12 + 13n)".to_owned(),
+        e.dimension.to_string(),
+        String::new(),
+    ]);
+    t.add_row([
+        "tracking eigenvalues, real parts (1/s)".to_owned(),
+        range(&re),
+        "< 0".to_owned(),
+    ]);
+    t.add_row([
+        "predicted: −β ×6 and eig(−n M⁻¹K) (1/s)".to_owned(),
+        range(&e.predicted_tracking),
+        String::new(),
+    ]);
+    t.add_row([
+        "tracking mismatch (relative)".to_owned(),
+        format!("{:.2e}", e.tracking_mismatch),
+        "≤ 1e-4".to_owned(),
+    ]);
+    t.add_row([
+        "full loop, largest real part (1/s)".to_owned(),
+        format!("{:.2e}", e.full_max_real),
+        "≤ 0 (neutral)".to_owned(),
+    ]);
+    t.add_row([
+        "estimate-on-estimate block (relative)".to_owned(),
+        format!("{:.2e}", e.estimate_block),
+        "≈ 0".to_owned(),
+    ]);
+    format!(
+        "closed loop at a hold: paper team of 4 hexarotor-wide, default gains, exact estimates: {}\n{t}",
+        if ok { "pass" } else { "FAIL" }
+    )
 }
 
 /// Runs the checks; `Ok(true)` when the model passes and the printed matrices are caught.
@@ -72,12 +168,15 @@ pub fn run(args: &VerifyArgs) -> Result<bool, String> {
         &motions,
     );
 
-    let model_ok = paper_report.passed() && random_report.passed();
+    let closed_loop = paper_closed_loop(args.gravity)?;
+    let loop_ok = closed_loop_ok(&closed_loop);
+    let model_ok = paper_report.passed() && random_report.passed() && loop_ok;
     let printed_caught = printed_report.evidence.iter().all(|e| !e.passed);
     let out = VerifyOutput {
         passed: model_ok && printed_caught,
         model: vec![paper_report, random_report],
         paper_printed: printed_report,
+        closed_loop,
     };
     if args.json {
         let text = serde_json::to_string_pretty(&out).map_err(|e| format!("json: {e}"))?;
@@ -88,6 +187,10 @@ pub fn run(args: &VerifyArgs) -> Result<bool, String> {
             text.push_str(&format!("{}\n\n", r.table()));
         }
         text.push_str(&format!("{}\n\n", out.paper_printed.table()));
+        text.push_str(&format!(
+            "{}\n\n",
+            closed_loop_table(&out.closed_loop, loop_ok)
+        ));
         text.push_str(&format!(
             "model: {}; paper's printed M and C: {}",
             if model_ok {

@@ -246,20 +246,15 @@ pub fn quadrotor() -> Vehicle {
     }
 }
 
-/// The wrenches (vehicle frame, about each vehicle's centre of mass, N and N m) that `alive`
-/// agents must realise when four of `vehicle` carry the paper's payload (MODEL.md §6, grasp
-/// points and gripper rod) and share the load equally, as agents with identical estimates do:
-/// to give the composite (mass `m`, centre of mass `c`) the specific force `a` (m/s², world =
-/// payload frame; `[0, 0, g]` to hover), agent `i` applies `f = m a / n` and
-/// `τ_i = (c − r_i) × f` about its centre of mass `r_i`. Dead agents stay attached (`None`).
-pub fn share_wrenches(
+/// The paper's team (MODEL.md §6): the payload with four of `vehicle` attached at the grasp
+/// points, each vehicle's centre of mass `r_i = d_i − R_BU l_g`. Returns the composite and the
+/// `r_i` (payload frame, relative to `P_s`, m).
+pub fn paper_team(
     vehicle: &Vehicle,
-    a: &Vector3<f64>,
-    alive: &[bool; 4],
-) -> Result<Vec<Option<Vector6<f64>>>, AllocError> {
+) -> Result<(cotransport_model::Composite, Vec<Vector3<f64>>), AllocError> {
     use cotransport_model::{Composite, Part, Placement, paper};
     let bad = |e: cotransport_model::InertiaError| AllocError::Invalid {
-        field: "composite".into(),
+        field: "payload".into(),
         reason: e.to_string(),
     };
     let mut composite = Composite::new(paper::payload().map_err(bad)?);
@@ -278,7 +273,26 @@ pub fn share_wrenches(
             },
         });
     }
-    let total = composite.params().map_err(bad)?;
+    Ok((composite, centres))
+}
+
+/// The wrenches (vehicle frame, about each vehicle's centre of mass, N and N m) that `alive`
+/// agents must realise when four of `vehicle` carry the paper's payload (MODEL.md §6, grasp
+/// points and gripper rod) and share the load equally, as agents with identical estimates do:
+/// to give the composite (mass `m`, centre of mass `c`) the specific force `a` (m/s², world =
+/// payload frame; `[0, 0, g]` to hover), agent `i` applies `f = m a / n` and
+/// `τ_i = (c − r_i) × f` about its centre of mass `r_i`. Dead agents stay attached (`None`).
+pub fn share_wrenches(
+    vehicle: &Vehicle,
+    a: &Vector3<f64>,
+    alive: &[bool; 4],
+) -> Result<Vec<Option<Vector6<f64>>>, AllocError> {
+    let (composite, centres) = paper_team(vehicle)?;
+    let rb = vehicle.mounting;
+    let total = composite.params().map_err(|e| AllocError::Invalid {
+        field: "composite".into(),
+        reason: e.to_string(),
+    })?;
     let n = alive.iter().filter(|a| **a).count();
     if n == 0 {
         return Err(AllocError::Invalid {
