@@ -102,36 +102,35 @@ impl Actuator {
         }
     }
 
-    /// Checks the actuator's numbers; `path` names it in errors (e.g. `actuators[4]`).
+    /// Checks the actuator's numbers; `path` names it in errors (e.g. `actuators[4].k_f`).
     pub fn validate(&self, path: &str) -> Result<(), AllocError> {
-        let finite = |field: &str, v: &[f64]| -> Result<(), AllocError> {
-            match v.iter().find(|x| !x.is_finite()) {
-                Some(x) => Err(AllocError::Invalid {
-                    field: format!("{path}.{field}"),
-                    reason: format!("is not finite ({x})"),
-                }),
-                None => Ok(()),
-            }
-        };
-        let positive = |field: &str, v: f64| -> Result<(), AllocError> {
-            if v > 0.0 {
+        // One way to refuse a field: `ok` or an error naming `path.field` and the reason.
+        let check = |field: &str, ok: bool, reason: String| -> Result<(), AllocError> {
+            if ok {
                 Ok(())
             } else {
                 Err(AllocError::Invalid {
                     field: format!("{path}.{field}"),
-                    reason: format!("must be positive, got {v}"),
+                    reason,
                 })
             }
         };
-        let unit = |field: &str, v: &Vector3<f64>| -> Result<(), AllocError> {
-            if (v.norm() - 1.0).abs() <= 1e-9 {
-                Ok(())
-            } else {
-                Err(AllocError::Invalid {
-                    field: format!("{path}.{field}"),
-                    reason: format!("must be a unit vector, has length {}", v.norm()),
-                })
-            }
+        let finite = |field: &str, v: &[f64]| match v.iter().find(|x| !x.is_finite()) {
+            Some(x) => check(field, false, format!("is not finite ({x})")),
+            None => Ok(()),
+        };
+        let positive = |field: &str, v: f64| {
+            finite(field, &[v])?;
+            check(field, v > 0.0, format!("must be positive, got {v}"))
+        };
+        let unit = |field: &str, v: &Vector3<f64>| {
+            finite(field, v.as_slice())?;
+            let n = v.norm();
+            check(
+                field,
+                (n - 1.0).abs() <= 1e-9,
+                format!("must be a unit vector, has length {n}"),
+            )
         };
         match self {
             Self::Rotor {
@@ -142,31 +141,22 @@ impl Actuator {
                 spin,
                 speed,
             } => {
-                unit("axis", axis)?;
                 finite("position", position.as_slice())?;
-                finite("axis", axis.as_slice())?;
-                finite("k_f", &[*k_f])?;
-                finite("k_m", &[*k_m])?;
-                finite("speed", speed)?;
+                unit("axis", axis)?;
                 positive("k_f", *k_f)?;
-                if *k_m < 0.0 {
-                    return Err(AllocError::Invalid {
-                        field: format!("{path}.k_m"),
-                        reason: format!("must be >= 0, got {k_m}"),
-                    });
-                }
-                if *spin != 1.0 && *spin != -1.0 {
-                    return Err(AllocError::Invalid {
-                        field: format!("{path}.spin"),
-                        reason: format!("must be +1 or -1, got {spin}"),
-                    });
-                }
-                if !(speed[0] >= 0.0 && speed[0] < speed[1]) {
-                    return Err(AllocError::Invalid {
-                        field: format!("{path}.speed"),
-                        reason: format!("needs 0 <= min < max, got [{}, {}]", speed[0], speed[1]),
-                    });
-                }
+                finite("k_m", &[*k_m])?;
+                check("k_m", *k_m >= 0.0, format!("must be >= 0, got {k_m}"))?;
+                check(
+                    "spin",
+                    *spin == 1.0 || *spin == -1.0,
+                    format!("must be +1 or -1, got {spin}"),
+                )?;
+                finite("speed", speed)?;
+                check(
+                    "speed",
+                    speed[0] >= 0.0 && speed[0] < speed[1],
+                    format!("needs 0 <= min < max, got [{}, {}]", speed[0], speed[1]),
+                )?;
             }
             Self::Thruster {
                 position,
@@ -174,16 +164,12 @@ impl Actuator {
                 max_thrust,
                 ..
             } => {
-                unit("direction", direction)?;
                 finite("position", position.as_slice())?;
-                finite("direction", direction.as_slice())?;
-                finite("max_thrust", &[*max_thrust])?;
+                unit("direction", direction)?;
                 positive("max_thrust", *max_thrust)?;
             }
             Self::ReactionWheel { axis, max_torque } => {
                 unit("axis", axis)?;
-                finite("axis", axis.as_slice())?;
-                finite("max_torque", &[*max_torque])?;
                 positive("max_torque", *max_torque)?;
             }
         }
