@@ -106,6 +106,49 @@ impl Trajectory for SwingingLissajous {
     }
 }
 
+/// Bring a spinning body to rest: hold `position` while the attitude starts at `R₀` turning at
+/// `ω₀` about the fixed world axis `n` and slows to rest over `duration` `T` with the quintic
+/// profile `ω_d(t) = ω₀ φ(t/T) n`, `φ(x) = 1 − 10x³ + 15x⁴ − 6x⁵` (so `ω̇_d` is zero at both
+/// ends: no jump in the demanded torque). `R_d = exp(θ n) R₀` with
+/// `θ = ω₀ T (x − 5x⁴/2 + 3x⁵ − x⁶)`, which ends at `ω₀ T / 2` rad.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Detumble {
+    /// Held position, world frame, m.
+    pub position: Vector3<f64>,
+    /// Attitude at `t = 0`.
+    pub rotation: Rotation3<f64>,
+    /// Spin axis `n`, world frame.
+    pub axis: Unit<Vector3<f64>>,
+    /// Initial spin rate `ω₀`, rad/s.
+    pub rate: f64,
+    /// Time to rest `T`, s (> 0).
+    pub duration: f64,
+}
+
+impl Trajectory for Detumble {
+    fn reference(&self, t: f64) -> Reference {
+        let x = (t / self.duration).clamp(0.0, 1.0);
+        let (x2, x3) = (x * x, x * x * x);
+        let phi = 1.0 - 10.0 * x3 + 15.0 * x3 * x - 6.0 * x3 * x2;
+        let phi_dot = if t > 0.0 && t < self.duration {
+            (-30.0 * x2 + 60.0 * x3 - 30.0 * x2 * x2) / self.duration
+        } else {
+            0.0
+        };
+        let big_phi = x - 2.5 * x2 * x2 + 3.0 * x3 * x2 - x3 * x3;
+        let n = self.axis.into_inner();
+        Reference {
+            position: self.position,
+            rotation: exp(&(n * (self.rate * self.duration * big_phi))) * self.rotation,
+            velocity: Vector3::zeros(),
+            angular_velocity: n * (self.rate * phi),
+            acceleration: Vector3::zeros(),
+            angular_acceleration: n * (self.rate * phi_dot),
+        }
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -138,19 +181,57 @@ mod tests {
             )
     }
 
+    fn detumble() -> impl Strategy<Value = Detumble> {
+        (
+            vector3(3.0),
+            rotation(),
+            unit_vector(),
+            -1.0..1.0f64,
+            1.0..60.0f64,
+        )
+            .prop_map(|(position, rotation, axis, rate, duration)| Detumble {
+                position,
+                rotation,
+                axis,
+                rate,
+                duration,
+            })
+    }
+
+    /// Velocities are the derivatives of the pose and accelerations those of the velocities.
+    fn check_derivatives(traj: &dyn Trajectory, t: f64) -> Result<(), TestCaseError> {
+        let h = 1e-4;
+        let (a, b, r) = (
+            traj.reference(t - h),
+            traj.reference(t + h),
+            traj.reference(t),
+        );
+        let tol = 1e-6;
+        prop_assert!(((b.position - a.position) / (2.0 * h) - r.velocity).norm() <= tol);
+        prop_assert!(((b.velocity - a.velocity) / (2.0 * h) - r.acceleration).norm() <= tol);
+        prop_assert!(
+            ((b.angular_velocity - a.angular_velocity) / (2.0 * h) - r.angular_acceleration).norm()
+                <= tol
+        );
+        // Ṙ_d = (ω_d×) R_d
+        let rdot = (b.rotation.matrix() - a.rotation.matrix()) / (2.0 * h);
+        prop_assert!((rdot - hat(&r.angular_velocity) * r.rotation.matrix()).norm() <= tol);
+        Ok(())
+    }
+
     proptest! {
-        /// Velocities are the derivatives of the pose and accelerations those of the velocities.
         #[test]
-        fn derivatives_are_consistent(traj in swinging(), t in 0.0..20.0f64) {
-            let h = 1e-4;
-            let (a, b, r) = (traj.reference(t - h), traj.reference(t + h), traj.reference(t));
-            let tol = 1e-6;
-            prop_assert!(((b.position - a.position) / (2.0 * h) - r.velocity).norm() <= tol);
-            prop_assert!(((b.velocity - a.velocity) / (2.0 * h) - r.acceleration).norm() <= tol);
-            prop_assert!(((b.angular_velocity - a.angular_velocity) / (2.0 * h) - r.angular_acceleration).norm() <= tol);
-            // Ṙ_d = (ω_d×) R_d
-            let rdot = (b.rotation.matrix() - a.rotation.matrix()) / (2.0 * h);
-            prop_assert!((rdot - hat(&r.angular_velocity) * r.rotation.matrix()).norm() <= tol);
+        fn swinging_derivatives_are_consistent(traj in swinging(), t in 0.0..20.0f64) {
+            check_derivatives(&traj, t)?;
+        }
+
+        /// Includes times past the end, where the body must be at rest.
+        #[test]
+        fn detumble_derivatives_are_consistent(traj in detumble(), x in 0.0..1.5f64) {
+            check_derivatives(&traj, x * traj.duration)?;
+            if x > 1.0 {
+                prop_assert_eq!(traj.reference(x * traj.duration).angular_velocity, Vector3::zeros());
+            }
         }
 
         /// Hold does not move; the plain Lissajous keeps its attitude.
