@@ -3,23 +3,10 @@
 use std::io::Read;
 
 use cotransport::alloc::{
-    ActiveSet, Actuator, Allocation, AllocationProblem, Allocator, BoundState, ClarabelQp,
-    ClippedPseudoInverse, Vehicle, Weights, presets,
+    Actuator, Allocation, AllocationProblem, BoundState, Method, Vehicle, Weights, presets,
 };
 use nalgebra::Vector6;
 use serde::{Deserialize, Serialize};
-
-/// The allocation method.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum, Serialize, Deserialize)]
-#[serde(rename_all = "kebab-case")]
-pub enum Solver {
-    /// The exact active-set solver (closed form when no bound is active).
-    ActiveSet,
-    /// Clarabel's interior point on the same QP.
-    Clarabel,
-    /// The weighted pseudo-inverse, clipped.
-    PseudoInverse,
-}
 
 /// Options of `cotransport allocate`.
 #[derive(clap::Args)]
@@ -32,8 +19,9 @@ pub struct AllocateArgs {
     #[arg(long, value_delimiter = ',', allow_negative_numbers = true)]
     wrench: Option<Vec<f64>>,
     /// The allocation method.
-    #[arg(long, value_enum, default_value_t = Solver::ActiveSet)]
-    solver: Solver,
+    /// The allocation method: active-set, clarabel or pseudo-inverse.
+    #[arg(long, default_value_t = Method::ActiveSet)]
+    solver: Method,
     /// Axis weights W_w: six values, comma-separated.
     #[arg(long, value_delimiter = ',')]
     axis_weights: Option<Vec<f64>>,
@@ -63,20 +51,16 @@ enum VehicleSpec {
 struct Request {
     vehicle: VehicleSpec,
     wrench: [f64; 6],
-    #[serde(default = "default_solver")]
-    solver: Solver,
+    #[serde(default)]
+    solver: Method,
     #[serde(default)]
     weights: Weights,
-}
-
-fn default_solver() -> Solver {
-    Solver::ActiveSet
 }
 
 #[derive(Serialize)]
 struct Output<'a> {
     vehicle: &'a str,
-    solver: Solver,
+    solver: Method,
     #[serde(flatten)]
     allocation: &'a Allocation,
     /// Rotor speeds √u (rad/s); null for other actuators.
@@ -150,13 +134,7 @@ pub fn run(args: &AllocateArgs) -> Result<bool, String> {
     };
     let effectiveness = vehicle.effectiveness().map_err(|e| e.to_string())?;
     let problem = AllocationProblem::new(effectiveness, &weights).map_err(|e| e.to_string())?;
-    let mut allocator: Box<dyn Allocator> = match solver {
-        Solver::ActiveSet => Box::new(ActiveSet::new(problem).map_err(|e| e.to_string())?),
-        Solver::Clarabel => Box::new(ClarabelQp::new(problem).map_err(|e| e.to_string())?),
-        Solver::PseudoInverse => {
-            Box::new(ClippedPseudoInverse::new(problem).map_err(|e| e.to_string())?)
-        }
-    };
+    let mut allocator = solver.build(problem).map_err(|e| e.to_string())?;
     let a = allocator.allocate(&wrench).map_err(|e| e.to_string())?;
     let speeds: Vec<Option<f64>> = vehicle
         .actuators

@@ -59,6 +59,58 @@ fn as_list<S: serde::Serializer>(v: &DVector<f64>, s: S) -> Result<S::Ok, S::Err
     s.collect_seq(v.iter())
 }
 
+/// The allocation methods, by name.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, serde::Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum Method {
+    /// [`crate::ActiveSet`]: the exact active-set solver (closed form when no bound is active).
+    #[default]
+    ActiveSet,
+    /// [`crate::ClarabelQp`]: Clarabel's interior point on the same QP.
+    Clarabel,
+    /// [`crate::ClippedPseudoInverse`]: the weighted pseudo-inverse, clipped.
+    PseudoInverse,
+}
+
+impl Method {
+    /// Every method, in the order of [`Self::name`]s listed in help texts.
+    pub const ALL: [Self; 3] = [Self::ActiveSet, Self::Clarabel, Self::PseudoInverse];
+
+    /// The method's name in files and on the command line.
+    pub fn name(self) -> &'static str {
+        match self {
+            Self::ActiveSet => "active-set",
+            Self::Clarabel => "clarabel",
+            Self::PseudoInverse => "pseudo-inverse",
+        }
+    }
+
+    /// An allocator of this method for `problem`.
+    pub fn build(self, problem: AllocationProblem) -> Result<Box<dyn Allocator>, AllocError> {
+        Ok(match self {
+            Self::ActiveSet => Box::new(crate::ActiveSet::new(problem)?),
+            Self::Clarabel => Box::new(crate::ClarabelQp::new(problem)?),
+            Self::PseudoInverse => Box::new(crate::ClippedPseudoInverse::new(problem)?),
+        })
+    }
+}
+
+impl std::str::FromStr for Method {
+    type Err = String;
+    fn from_str(s: &str) -> Result<Self, Self::Err> {
+        Self::ALL
+            .into_iter()
+            .find(|m| m.name() == s)
+            .ok_or_else(|| format!("unknown allocation method {s:?} (one of active-set, clarabel, pseudo-inverse)"))
+    }
+}
+
+impl std::fmt::Display for Method {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(self.name())
+    }
+}
+
 /// Commands within this fraction of the range from a bound count as on it.
 pub const ON_BOUND_RTOL: f64 = 1e-7;
 

@@ -39,7 +39,7 @@ pub mod vehicle;
 
 pub use active_set::ActiveSet;
 pub use actuator::Actuator;
-pub use allocator::{Allocation, Allocator, BoundState, Status};
+pub use allocator::{Allocation, Allocator, BoundState, Method, Status};
 pub use clarabel_qp::ClarabelQp;
 pub use problem::{AllocationProblem, Weights};
 pub use pseudo_inverse::ClippedPseudoInverse;

@@ -14,6 +14,16 @@ use serde::Serialize;
 
 use crate::{AllocError, Allocation, AllocationProblem, BoundState};
 
+/// A residual at most this fraction of the demanded wrench's norm (or, below 1 N or N m of
+/// demand, this many N or N m) counts as realised: the QP's regularization `ε` leaves residuals
+/// of order `ε` times the demand (measured: about 5e-7 N on the space tug at ε = 1e-6).
+pub const REALISED_RTOL: f64 = 1e-5;
+
+/// Whether `residual` is within [`REALISED_RTOL`] of the demanded wrench `desired`.
+pub fn realised(residual: &nalgebra::Vector6<f64>, desired: &nalgebra::Vector6<f64>) -> bool {
+    residual.norm() <= REALISED_RTOL * desired.norm().max(1.0)
+}
+
 /// Names of the wrench axes, in order.
 pub const AXES: [&str; 6] = ["f_x", "f_y", "f_z", "tau_x", "tau_y", "tau_z"];
 
@@ -52,8 +62,11 @@ pub struct SaturationReport {
     pub ticks: usize,
     /// Recorded time, s.
     pub duration: f64,
-    /// Ticks on which at least one actuator sat on a bound.
+    /// Ticks on which at least one actuator sat on a bound (for one-way thrusters, sitting at
+    /// zero is their ordinary state: see `unrealised_ticks`).
     pub saturated_ticks: usize,
+    /// Ticks on which the wrench was not realised (residual beyond [`REALISED_RTOL`]).
+    pub unrealised_ticks: usize,
     /// Ticks on which the solver fell back or stopped early.
     pub degraded_ticks: usize,
     /// Per actuator.
@@ -83,6 +96,7 @@ impl SaturationLog {
                 ticks: 0,
                 duration: 0.0,
                 saturated_ticks: 0,
+                unrealised_ticks: 0,
                 degraded_ticks: 0,
                 actuators: (0..k)
                     .map(|index| ActuatorSaturation {
@@ -114,6 +128,8 @@ impl SaturationLog {
         r.ticks += 1;
         r.duration += dt;
         r.saturated_ticks += usize::from(allocation.bounds.iter().any(|b| *b != BoundState::Free));
+        let desired = allocation.realised + allocation.residual;
+        r.unrealised_ticks += usize::from(!realised(&allocation.residual, &desired));
         r.degraded_ticks += usize::from(allocation.status != crate::Status::Solved);
         for (a, (state, d)) in r
             .actuators

@@ -7,8 +7,12 @@
 //! - [`output`]: trajectory CSV, summary JSON, saturation report, SVG plots.
 
 pub mod plant;
+pub mod mission;
+pub mod scenario;
 
 pub use plant::{Mount, Plant, RigidPlant};
+pub use mission::{AgentTick, Mission, Outcome, Tick};
+pub use scenario::{Event, EventKind, Scenario};
 
 /// Errors from setting up or running a mission.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]

@@ -1,0 +1,574 @@
+//! The closed loop of a mission: plant, events, noise, and per agent its controller and allocator
+//! at the control rate.
+//!
+//! Each control tick at `t = k T_c`:
+//! 1. events due at this tick happen (agent loss, actuator stuck or lost, payload mass);
+//! 2. the shared measurement is the true state plus seeded noise;
+//! 3. `V` is evaluated on the true state with the current estimates (re-based on the survivors);
+//! 4. each living agent computes its wrench from the measurement ([`cotransport_control::Agent::step`]:
+//!    the law, then a forward-Euler step of its estimates over `T_c`), rotates it into its vehicle
+//!    frame with the measured attitude, and allocates it; faults override the commands (a stuck
+//!    actuator holds its output, a lost one gives nothing, a dead agent's give nothing);
+//! 5. the plant advances `T_c` in physics steps, the actuator outputs following their targets
+//!    through the first-order lag, if any, and each vehicle's wrench held over each step.
+//!
+//! The tick's record holds the true state, reference, errors, `V`, and per agent the estimates,
+//! the desired and the realised wrench (mean over the tick) and the commands.
+
+use cotransport_alloc::saturation::SaturationReport;
+use cotransport_alloc::{Allocation, AllocationProblem, Allocator, SaturationLog, Status};
+use cotransport_control::{
+    Agent, AgentOptions, Estimates, Gains, Lyapunov, TeamMember, Trajectory, lyapunov,
+};
+use cotransport_model::dynamics::{stack, twist_rotation};
+use cotransport_model::so3::exp;
+use cotransport_model::{
+    BodyState, Composite, InertialParams, ParamVector, Part, Placement, Reference, TrackingError,
+};
+use nalgebra::{DMatrix, DVector, SMatrix, Vector3, Vector6};
+use rand_chacha::ChaCha8Rng;
+use rand_chacha::rand_core::SeedableRng;
+use rand_distr::{Distribution, StandardNormal};
+
+use crate::plant::{Mount, Plant, RigidPlant};
+use crate::scenario::{EventKind, Scenario};
+use crate::SimError;
+
+/// One agent's part of a tick.
+#[derive(Debug, Clone, PartialEq)]
+pub struct AgentTick {
+    /// Whether it was alive.
+    pub alive: bool,
+    /// Its estimates at the tick's start (before this tick's update).
+    pub estimates: Estimates,
+    /// The wrench it asked for about its own centre of mass, world frame, N and N m.
+    pub desired: Vector6<f64>,
+    /// The wrench its actuators produced, mean over the tick, same frame and point.
+    pub realised: Vector6<f64>,
+    /// The allocator's commands (rotor: ω², rad²/s²; thruster: N; wheel: N m).
+    pub commands: DVector<f64>,
+    /// Whether the desired wrench was realised (residual within
+    /// [`cotransport_alloc::saturation::REALISED_RTOL`], counting faults).
+    pub exact: bool,
+    /// The allocator's status.
+    pub status: Status,
+}
+
+/// One control tick.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Tick {
+    /// Time, s.
+    pub t: f64,
+    /// The true state of `P_s`.
+    pub state: BodyState,
+    /// The reference.
+    pub reference: Reference,
+    /// Errors of the true state (the team's common `β`).
+    pub tracking: TrackingError,
+    /// `V` on the true state, re-based on the agents alive.
+    pub lyapunov: Lyapunov,
+    /// The true composite's 10-vector `a`.
+    pub truth: ParamVector,
+    /// Per agent.
+    pub agents: Vec<AgentTick>,
+    /// The total realised wrench on the body about `P_s`, world frame (at the tick's start
+    /// attitude), N and N m; mean over the tick.
+    pub total_world: Vector6<f64>,
+    /// The same in the payload frame (exact for replay: body-fixed actuators under a zero-order
+    /// hold give a constant payload-frame wrench over each physics step).
+    pub total_body: Vector6<f64>,
+}
+
+/// What each actuator is doing.
+#[derive(Debug, Clone, Copy, PartialEq)]
+enum Health {
+    Healthy,
+    Stuck(f64),
+    Lost,
+}
+
+struct AgentRun {
+    agent: Agent,
+    allocator: Box<dyn Allocator>,
+    mount: Mount,
+    matrix: DMatrix<f64>,
+    health: Vec<Health>,
+    alive: bool,
+    target: DVector<f64>,
+    output: DVector<f64>,
+    log: SaturationLog,
+    last: Option<AgentTick>,
+}
+
+/// A mission ready to run.
+pub struct Mission {
+    scenario: Scenario,
+    plant: Box<dyn Plant>,
+    trajectory: Box<dyn Trajectory>,
+    agents: Vec<AgentRun>,
+    payload: InertialParams,
+    vehicles: Vec<(InertialParams, Mount)>,
+    /// Events with the tick they happen at, in time order.
+    events: Vec<(usize, EventKind)>,
+    next_event: usize,
+    noise: Option<ChaCha8Rng>,
+    tick: usize,
+    lag_factor: f64,
+}
+
+/// What a finished mission gives back.
+#[derive(Debug, Clone)]
+pub struct Outcome {
+    /// Every control tick.
+    pub ticks: Vec<Tick>,
+    /// The saturation report of each agent.
+    pub saturation: Vec<SaturationReport>,
+    /// The events that happened: time (s) and label.
+    pub events: Vec<(f64, String)>,
+    /// Each agent's true point `d_i` (its centre of mass relative to `P_s`, payload frame), m.
+    pub points: Vec<Vector3<f64>>,
+    /// Each agent's actuator bounds `(lower, upper)`.
+    pub bounds: Vec<(DVector<f64>, DVector<f64>)>,
+}
+
+fn invalid(field: impl Into<String>, reason: impl Into<String>) -> SimError {
+    SimError::Invalid {
+        field: field.into(),
+        reason: reason.into(),
+    }
+}
+
+fn composite(
+    payload: &InertialParams,
+    vehicles: &[(InertialParams, Mount)],
+) -> Result<InertialParams, SimError> {
+    let mut c = Composite::new(*payload);
+    for (i, (body, mount)) in vehicles.iter().enumerate() {
+        c.attach(Part {
+            name: format!("agent {i}"),
+            params: *body,
+            placement: Placement {
+                position: mount.centre,
+                rotation: mount.rotation,
+            },
+        });
+    }
+    c.params().map_err(|e| invalid("composite", e.to_string()))
+}
+
+fn diag<const N: usize>(d: &[f64; N]) -> SMatrix<f64, N, N> {
+    SMatrix::<f64, N, N>::from_diagonal(&SMatrix::<f64, N, 1>::from_column_slice(d))
+}
+
+impl Mission {
+    /// A mission on our rigid plant.
+    pub fn new(scenario: &Scenario) -> Result<Self, SimError> {
+        Self::build(scenario, None)
+    }
+
+    /// A mission on another plant, built by `make_plant` from the composite's parameters, the
+    /// vehicles' mounts and the initial state.
+    pub fn with_plant(
+        scenario: &Scenario,
+        make_plant: &dyn Fn(&InertialParams, &[Mount], &BodyState) -> Result<Box<dyn Plant>, SimError>,
+    ) -> Result<Self, SimError> {
+        Self::build(scenario, Some(make_plant))
+    }
+
+    #[allow(clippy::type_complexity)]
+    fn build(
+        scenario: &Scenario,
+        make_plant: Option<
+            &dyn Fn(&InertialParams, &[Mount], &BodyState) -> Result<Box<dyn Plant>, SimError>,
+        >,
+    ) -> Result<Self, SimError> {
+        scenario.validate()?;
+        let c = &scenario.controller;
+        let gains = Gains {
+            beta: c.beta,
+            k: diag(&c.k),
+            gamma_a: diag(&c.gamma_a),
+            gamma_d: diag(&c.gamma_d),
+        };
+        let options = AgentOptions {
+            bounds: None,
+            deadband: c.deadband,
+        };
+        let mut agents = Vec::with_capacity(scenario.agents.len());
+        let mut vehicles = Vec::with_capacity(scenario.agents.len());
+        for (i, spec) in scenario.agents.iter().enumerate() {
+            let field = |f: &str| format!("agents[{i}].{f}");
+            let vehicle = scenario.vehicle(i)?;
+            let mount = Mount {
+                centre: Vector3::from(spec.grasp) - vehicle.mounting * vehicle.gripper_offset,
+                rotation: vehicle.mounting,
+            };
+            let effectiveness = vehicle
+                .effectiveness()
+                .map_err(|e| invalid(field("vehicle"), e.to_string()))?;
+            let matrix = DMatrix::from_column_slice(
+                6,
+                effectiveness.len(),
+                effectiveness.matrix.as_slice(),
+            );
+            let problem = AllocationProblem::new(effectiveness, &scenario.allocation.weights)
+                .map_err(|e| invalid("allocation.weights", e.to_string()))?;
+            let log = SaturationLog::new(&problem);
+            let allocator = scenario
+                .allocation
+                .method
+                .build(problem)
+                .map_err(|e| invalid("allocation.method", e.to_string()))?;
+            let agent = Agent::new(
+                gains,
+                scenario.gravity,
+                Estimates {
+                    a: ParamVector::from_column_slice(&c.initial_a),
+                    d: Vector3::from(spec.initial_d),
+                },
+                options,
+            )
+            .map_err(|e| invalid("controller", e.to_string()))?;
+            let k = matrix.ncols();
+            vehicles.push((vehicle.body, mount));
+            agents.push(AgentRun {
+                agent,
+                allocator,
+                mount,
+                matrix,
+                health: vec![Health::Healthy; k],
+                alive: true,
+                target: DVector::zeros(k),
+                output: DVector::zeros(k),
+                log,
+                last: None,
+            });
+        }
+        let params = composite(&scenario.payload, &vehicles)?;
+        let mounts: Vec<Mount> = vehicles.iter().map(|(_, m)| *m).collect();
+        let initial = scenario.initial_state();
+        let plant = match make_plant {
+            Some(f) => f(&params, &mounts, &initial)?,
+            None => Box::new(RigidPlant::new(&params, scenario.gravity, mounts, &initial)?),
+        };
+        let period = scenario.control_period;
+        let mut events: Vec<(usize, EventKind)> = scenario
+            .events
+            .iter()
+            .map(|e| (((e.at / period) - 1e-9).ceil().max(0.0) as usize, e.kind))
+            .collect();
+        events.sort_by_key(|(k, _)| *k);
+        let noise = scenario
+            .noise
+            .is_on()
+            .then(|| ChaCha8Rng::seed_from_u64(scenario.noise.seed));
+        let lag = scenario.actuators.lag;
+        Ok(Self {
+            scenario: scenario.clone(),
+            plant,
+            trajectory: scenario.trajectory()?,
+            agents,
+            payload: scenario.payload,
+            vehicles,
+            events,
+            next_event: 0,
+            noise,
+            tick: 0,
+            lag_factor: if lag > 0.0 {
+                1.0 - (-scenario.physics_step / lag).exp()
+            } else {
+                1.0
+            },
+        })
+    }
+
+    /// The scenario.
+    pub fn scenario(&self) -> &Scenario {
+        &self.scenario
+    }
+
+    /// The plant.
+    pub fn plant(&self) -> &dyn Plant {
+        self.plant.as_ref()
+    }
+
+    /// Each agent's true point (its centre of mass relative to `P_s`, payload frame), m.
+    pub fn points(&self) -> Vec<Vector3<f64>> {
+        self.agents.iter().map(|a| a.mount.centre).collect()
+    }
+
+    fn apply(&mut self, kind: EventKind) -> Result<(), SimError> {
+        match kind {
+            EventKind::AgentLoss { agent } => {
+                let a = &mut self.agents[agent];
+                a.alive = false;
+                a.target.fill(0.0);
+            }
+            EventKind::ActuatorStuck { agent, actuator } => {
+                let a = &mut self.agents[agent];
+                a.health[actuator] = Health::Stuck(a.output[actuator]);
+            }
+            EventKind::ActuatorLost { agent, actuator } => {
+                self.agents[agent].health[actuator] = Health::Lost;
+            }
+            EventKind::PayloadMass { mass } => {
+                let p = &self.payload;
+                let ratio = mass / p.mass();
+                self.payload = InertialParams::new(mass, p.com(), p.inertia_com() * ratio)
+                    .map_err(|e| invalid("events.mass", e.to_string()))?;
+                let params = composite(&self.payload, &self.vehicles)?;
+                self.plant.set_body(&params)?;
+            }
+        }
+        Ok(())
+    }
+
+    fn measure(&mut self, truth: &BodyState) -> BodyState {
+        let Some(rng) = self.noise.as_mut() else {
+            return *truth;
+        };
+        let n = &self.scenario.noise;
+        let mut draw = |sigma: f64| -> Vector3<f64> {
+            Vector3::from_fn(|_, _| {
+                let z: f64 = StandardNormal.sample(rng);
+                z * sigma
+            })
+        };
+        let dp = draw(n.position);
+        let dr = draw(n.attitude);
+        let dv = draw(n.velocity);
+        let dw = draw(n.angular_velocity);
+        BodyState {
+            position: truth.position + dp,
+            rotation: exp(&dr) * truth.rotation,
+            twist: truth.twist + stack(&dv, &dw),
+        }
+    }
+
+    /// Whether the mission has run to its end.
+    pub fn finished(&self) -> bool {
+        self.tick >= self.scenario.ticks()
+    }
+
+    /// Runs one control tick and returns its record.
+    pub fn step(&mut self) -> Result<Tick, SimError> {
+        let period = self.scenario.control_period;
+        let t = self.tick as f64 * period;
+        while let Some(&(k, kind)) = self.events.get(self.next_event) {
+            if k > self.tick {
+                break;
+            }
+            self.apply(kind)?;
+            self.next_event += 1;
+        }
+        let truth = self.plant.state();
+        let measured = self.measure(&truth);
+        let reference = self.trajectory.reference(t);
+        let body = self.plant.body();
+        let points = self.points();
+        let team: Vec<TeamMember<'_>> = self
+            .agents
+            .iter()
+            .zip(&points)
+            .map(|(a, p)| TeamMember {
+                agent: &a.agent,
+                point: *p,
+                alive: a.alive,
+            })
+            .collect();
+        let v = if team.iter().any(|m| m.alive) {
+            lyapunov(&body, &truth, &reference, &team)
+                .map_err(|e| invalid("lyapunov", e.to_string()))?
+        } else {
+            Lyapunov {
+                kinetic: 0.0,
+                parameters: 0.0,
+                grasp: 0.0,
+            }
+        };
+        drop(team);
+        let tracking = TrackingError::new(&truth, &reference, self.scenario.controller.beta);
+        let mut records = Vec::with_capacity(self.agents.len());
+        for (i, a) in self.agents.iter_mut().enumerate() {
+            let estimates = *a.agent.estimates();
+            if !a.alive {
+                records.push(AgentTick {
+                    alive: false,
+                    estimates,
+                    desired: Vector6::zeros(),
+                    realised: Vector6::zeros(),
+                    commands: DVector::zeros(a.target.len()),
+                    exact: true,
+                    status: Status::Solved,
+                });
+                continue;
+            }
+            let out = a
+                .agent
+                .step(&measured, &reference, period)
+                .map_err(|e| invalid(format!("agents[{i}] at t = {t} s"), e.to_string()))?;
+            let to_world = twist_rotation(&(measured.rotation * a.mount.rotation));
+            let w_u = to_world.transpose() * out.applied;
+            let allocation = a
+                .allocator
+                .allocate(&w_u)
+                .map_err(|e| invalid(format!("agents[{i}] at t = {t} s"), e.to_string()))?;
+            for (j, h) in a.health.iter().enumerate() {
+                a.target[j] = match *h {
+                    Health::Healthy => allocation.commands[j],
+                    Health::Stuck(u) => u,
+                    Health::Lost => 0.0,
+                };
+            }
+            if self.tick == 0 {
+                a.output.copy_from(&a.target);
+            }
+            let delivered = Vector6::from_column_slice((&a.matrix * &a.target).as_slice());
+            let residual = w_u - delivered;
+            let exact = cotransport_alloc::saturation::realised(&residual, &w_u);
+            let demand = a.allocator.problem().unconstrained(&w_u);
+            a.log.record(
+                t,
+                period,
+                &Allocation {
+                    realised: delivered,
+                    residual,
+                    ..allocation.clone()
+                },
+                &demand,
+            );
+            records.push(AgentTick {
+                alive: true,
+                estimates,
+                desired: out.applied,
+                realised: Vector6::zeros(),
+                commands: allocation.commands,
+                exact,
+                status: allocation.status,
+            });
+        }
+        // Physics at its own step, the actuators following their targets.
+        let substeps = self.scenario.substeps();
+        let h = self.scenario.physics_step;
+        let mut wrenches = vec![Vector6::zeros(); self.agents.len()];
+        let mut sums = vec![Vector6::zeros(); self.agents.len()];
+        for _ in 0..substeps {
+            for (a, w) in self.agents.iter_mut().zip(wrenches.iter_mut()) {
+                a.output += (&a.target - &a.output) * self.lag_factor;
+                *w = Vector6::from_column_slice((&a.matrix * &a.output).as_slice());
+            }
+            for (s, w) in sums.iter_mut().zip(&wrenches) {
+                *s += w;
+            }
+            self.plant.step(&wrenches, h)?;
+        }
+        let mut total_body = Vector6::zeros();
+        for ((a, r), s) in self.agents.iter().zip(records.iter_mut()).zip(&sums) {
+            let mean = s / substeps as f64;
+            total_body += a.mount.lift(&mean);
+            r.realised = twist_rotation(&(truth.rotation * a.mount.rotation)) * mean;
+        }
+        let after = self.plant.state();
+        let finite = after.position.iter().all(|x| x.is_finite())
+            && after.twist.iter().all(|x| x.is_finite())
+            && after.rotation.matrix().iter().all(|x| x.is_finite());
+        if !finite {
+            return Err(invalid(
+                "state",
+                format!("became non-finite between t = {t} s and t = {} s", t + period),
+            ));
+        }
+        for (a, r) in self.agents.iter_mut().zip(&records) {
+            a.last = Some(r.clone());
+        }
+        self.tick += 1;
+        Ok(Tick {
+            t,
+            state: truth,
+            reference,
+            tracking,
+            lyapunov: v,
+            truth: body.parameter_vector(),
+            agents: records,
+            total_world: twist_rotation(&truth.rotation) * total_body,
+            total_body,
+        })
+    }
+
+    /// Runs to the end, calling `progress(done, total)` every tick.
+    pub fn run(mut self, progress: &mut dyn FnMut(usize, usize)) -> Result<Outcome, SimError> {
+        let total = self.scenario.ticks();
+        let mut ticks = Vec::with_capacity(total);
+        while !self.finished() {
+            ticks.push(self.step()?);
+            progress(self.tick, total);
+        }
+        let period = self.scenario.control_period;
+        Ok(Outcome {
+            saturation: self.agents.iter().map(|a| a.log.report()).collect(),
+            events: self
+                .events
+                .iter()
+                .map(|(k, e)| (*k as f64 * period, e.label()))
+                .collect(),
+            points: self.points(),
+            bounds: self
+                .agents
+                .iter()
+                .map(|a| {
+                    let p = a.allocator.problem();
+                    (p.effectiveness.lower.clone(), p.effectiveness.upper.clone())
+                })
+                .collect(),
+            ticks,
+        })
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::scenario::Scenario;
+
+    fn short(name: &str, duration: f64) -> Scenario {
+        let mut s = Scenario::builtin(name).unwrap();
+        s.duration = duration;
+        s.events.retain(|e| e.at <= duration);
+        s
+    }
+
+    /// Exact realisation and no events: the plant integrates the wrench the agents asked for,
+    /// so the body-frame total equals the sum of the lifted desired wrenches.
+    #[test]
+    fn realised_equals_desired_when_exact() {
+        let mut s = short("paper-tug", 0.5);
+        // Start on the path at its velocity so that no wrench exceeds the nozzles.
+        s.initial.position = [0.0, 1.0, 0.0];
+        s.initial.attitude = [0.0; 3];
+        s.initial.velocity = [0.5, 0.0, 0.0];
+        let out = Mission::new(&s).unwrap().run(&mut |_, _| {}).unwrap();
+        for tick in &out.ticks {
+            for a in &tick.agents {
+                assert!(a.exact, "t = {}", tick.t);
+                assert!((a.realised - a.desired).norm() <= 1e-5 * (1.0 + a.desired.norm()));
+            }
+        }
+    }
+
+    /// A dead agent produces nothing and keeps its estimates.
+    #[test]
+    fn agent_loss_silences_the_agent() {
+        let mut s = Scenario::builtin("paper-tug").unwrap();
+        s.duration = 0.3;
+        s.events[0].at = 0.1;
+        let out = Mission::new(&s).unwrap().run(&mut |_, _| {}).unwrap();
+        let after: Vec<&Tick> = out.ticks.iter().filter(|t| t.t >= 0.1 - 1e-12).collect();
+        assert!(!after.is_empty());
+        let first = after[0].agents[0].estimates;
+        for t in after {
+            assert!(!t.agents[0].alive);
+            assert_eq!(t.agents[0].realised, Vector6::zeros());
+            assert_eq!(t.agents[0].estimates, first);
+        }
+    }
+}

@@ -1,0 +1,678 @@
+//! Scenarios: everything a mission needs, in one TOML file (unknown keys refused).
+//!
+//! The built-in scenarios live as commented TOML under `crates/cotransport-sim/scenarios/`, so
+//! `cotransport scenario show NAME` prints the very text that runs, with every choice the paper
+//! leaves open stated beside its value. Indices (agents, actuators) count from 0; the paper's
+//! "UAV-1" is `agents[0]`.
+
+use cotransport_alloc::{Method, Vehicle, Weights, presets};
+use cotransport_control::reference::Detumble;
+use cotransport_control::{Hold, Lissajous, SwingingLissajous, Trajectory};
+use cotransport_model::so3::exp;
+use cotransport_model::{BodyState, Gravity, InertialParams, Reference};
+use nalgebra::{Rotation3, Unit, Vector3, Vector6};
+use serde::{Deserialize, Deserializer, Serialize};
+use std::collections::BTreeMap;
+
+use crate::SimError;
+
+/// The built-in scenarios: name and TOML text.
+pub const BUILTIN: [(&str, &str); 4] = [
+    (
+        "paper-hexarotor",
+        include_str!("../scenarios/paper-hexarotor.toml"),
+    ),
+    ("paper-tug", include_str!("../scenarios/paper-tug.toml")),
+    ("tug-detumble", include_str!("../scenarios/tug-detumble.toml")),
+    (
+        "paper-hexarotor-realistic",
+        include_str!("../scenarios/paper-hexarotor-realistic.toml"),
+    ),
+];
+
+/// The scenario `cotransport run` runs when given none.
+pub const DEFAULT: &str = "paper-hexarotor";
+
+/// A mission: payload, team, controller, reference, timing, events.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Scenario {
+    /// Short name, used for the output folder.
+    pub name: String,
+    /// What the mission is and which choices it makes.
+    #[serde(default)]
+    pub description: String,
+    /// Simulated time, s.
+    pub duration: f64,
+    /// Physics step of the plant, s.
+    pub physics_step: f64,
+    /// Control period, s: a whole multiple of `physics_step`. Controllers, estimates and
+    /// allocators update once per period (zero-order hold in between).
+    pub control_period: f64,
+    /// Gravity: `"earth"`, `"moon"`, `"mars"`, `"zero"`, or a value in m/s² (as a string or a
+    /// number).
+    #[serde(deserialize_with = "gravity")]
+    pub gravity: Gravity,
+    /// The payload about `P_s`, payload frame: `mass` (kg), `com` (m, the paper's `d̄`) and
+    /// `inertia_com` (kg m², rows).
+    pub payload: InertialParams,
+    /// Custom vehicles by name (the same fields as a vehicle JSON file); agents may name these or
+    /// a preset.
+    #[serde(default)]
+    pub vehicles: BTreeMap<String, Vehicle>,
+    /// The team.
+    pub agents: Vec<AgentSpec>,
+    /// Gains and initial estimates, the same for every agent.
+    pub controller: ControllerSpec,
+    /// The allocation QP.
+    #[serde(default)]
+    pub allocation: AllocationSpec,
+    /// Actuator response.
+    #[serde(default)]
+    pub actuators: ActuatorSpec,
+    /// The desired motion of `P_s`.
+    pub reference: ReferenceSpec,
+    /// The initial state of `P_s`.
+    pub initial: InitialSpec,
+    /// Measurement noise (off unless given).
+    #[serde(default)]
+    pub noise: NoiseSpec,
+    /// Scheduled events.
+    #[serde(default)]
+    pub events: Vec<Event>,
+}
+
+fn gravity<'de, D: Deserializer<'de>>(d: D) -> Result<Gravity, D::Error> {
+    #[derive(Deserialize)]
+    #[serde(untagged)]
+    enum Raw {
+        Number(f64),
+        Name(String),
+    }
+    match Raw::deserialize(d)? {
+        Raw::Number(g) if g.is_finite() && g >= 0.0 => Ok(Gravity(g)),
+        Raw::Number(g) => Err(serde::de::Error::custom(format!(
+            "gravity {g} must be finite and ≥ 0 (m/s²)"
+        ))),
+        Raw::Name(s) => s
+            .parse::<Gravity>()
+            .map_err(|e| serde::de::Error::custom(e.0)),
+    }
+}
+
+/// One agent: which vehicle, where it grasps, what it first believes.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct AgentSpec {
+    /// A preset name or a key of `[vehicles]`.
+    pub vehicle: String,
+    /// The grasp point relative to `P_s`, payload frame, m (the paper's `d_i`... of the gripper;
+    /// the vehicle's centre of mass sits at `grasp − R_BU l_g`).
+    pub grasp: [f64; 3],
+    /// `d̂_i(0)`: the agent's first estimate of its centre of mass relative to `P_s`, m.
+    pub initial_d: [f64; 3],
+}
+
+/// Gains (diagonals) and the initial parameter estimate, shared by the team.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ControllerSpec {
+    /// `β`, 1/s.
+    pub beta: f64,
+    /// Diagonal of `K`: N s/m (first three), N m s/rad (last three).
+    pub k: [f64; 6],
+    /// Diagonal of `Γ_a`, in the units of `a` squared per (wrench·speed·s).
+    pub gamma_a: [f64; 10],
+    /// Diagonal of `Γ_d`, m²/(N m s).
+    pub gamma_d: [f64; 3],
+    /// `â_i(0)`, the same for every agent: `[m, m c_x, m c_y, m c_z, J_xx, J_xy, J_xz, J_yy,
+    /// J_yz, J_zz]` (kg, kg m, kg m²).
+    pub initial_a: [f64; 10],
+    /// Adaptation deadband on `|s|` (0: off; a departure from the proof).
+    #[serde(default)]
+    pub deadband: f64,
+}
+
+/// The allocation method and weights, the same for every agent.
+#[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct AllocationSpec {
+    /// `active-set` (default), `clarabel` or `pseudo-inverse`.
+    pub method: Method,
+    /// QP weights.
+    pub weights: Weights,
+}
+
+/// How actuators follow their commands.
+#[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct ActuatorSpec {
+    /// First-order lag time constant, s (0: outputs follow commands at once).
+    pub lag: f64,
+}
+
+/// The desired motion of `P_s`. Attitudes are rotation vectors (axis × angle, rad).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(tag = "kind", rename_all = "kebab-case", deny_unknown_fields)]
+pub enum ReferenceSpec {
+    /// Hold a pose.
+    Hold {
+        /// m.
+        position: [f64; 3],
+        /// Rotation vector, rad.
+        attitude: [f64; 3],
+    },
+    /// `p_d = [A_x sin(ω_x t), A_y cos(ω_y t), z₀]` at a constant attitude (the paper's path).
+    Lissajous {
+        /// `[A_x, A_y]`, m.
+        amplitude: [f64; 2],
+        /// `[ω_x, ω_y]`, rad/s.
+        frequency: [f64; 2],
+        /// `z₀`, m.
+        height: f64,
+        /// Rotation vector, rad.
+        attitude: [f64; 3],
+    },
+    /// The Lissajous path while swinging `Θ sin(Ω t)` about a world axis.
+    SwingingLissajous {
+        /// `[A_x, A_y]`, m.
+        amplitude: [f64; 2],
+        /// `[ω_x, ω_y]`, rad/s.
+        frequency: [f64; 2],
+        /// `z₀`, m.
+        height: f64,
+        /// Rotation vector, rad.
+        attitude: [f64; 3],
+        /// Swing axis, world frame (normalised).
+        swing_axis: [f64; 3],
+        /// `Θ`, rad.
+        swing_amplitude: f64,
+        /// `Ω`, rad/s.
+        swing_frequency: f64,
+    },
+    /// Hold a position and bring a spin about a world axis to rest (see [`Detumble`]).
+    Detumble {
+        /// m.
+        position: [f64; 3],
+        /// Attitude at `t = 0`, rotation vector, rad.
+        attitude: [f64; 3],
+        /// Spin axis, world frame (normalised).
+        axis: [f64; 3],
+        /// Initial spin rate, rad/s.
+        rate: f64,
+        /// Time to rest, s.
+        duration: f64,
+    },
+}
+
+/// The initial state of `P_s` (world frame).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct InitialSpec {
+    /// m.
+    pub position: [f64; 3],
+    /// Rotation vector, rad.
+    pub attitude: [f64; 3],
+    /// m/s.
+    #[serde(default)]
+    pub velocity: [f64; 3],
+    /// rad/s.
+    #[serde(default)]
+    pub angular_velocity: [f64; 3],
+}
+
+/// Gaussian measurement noise on the shared measurement, standard deviations; seeded.
+#[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct NoiseSpec {
+    /// Seed of the generator (ChaCha8): the same seed gives the same noise.
+    pub seed: u64,
+    /// Position, m.
+    pub position: f64,
+    /// Attitude (a random rotation vector applied on the left), rad.
+    pub attitude: f64,
+    /// Velocity, m/s.
+    pub velocity: f64,
+    /// Angular velocity, rad/s.
+    pub angular_velocity: f64,
+}
+
+impl NoiseSpec {
+    /// Whether any noise is on.
+    pub fn is_on(&self) -> bool {
+        [
+            self.position,
+            self.attitude,
+            self.velocity,
+            self.angular_velocity,
+        ]
+        .iter()
+        .any(|s| *s > 0.0)
+    }
+}
+
+/// A scheduled event.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(from = "RawEvent", into = "RawEvent")]
+pub struct Event {
+    /// When, s.
+    pub at: f64,
+    /// What.
+    pub kind: EventKind,
+}
+
+/// What happens at an event.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum EventKind {
+    /// The agent stops: its actuators go to zero output and its controller halts; its mass stays.
+    AgentLoss {
+        /// Agent index.
+        agent: usize,
+    },
+    /// One actuator freezes at its output at that instant; the agent does not know.
+    ActuatorStuck {
+        /// Agent index.
+        agent: usize,
+        /// Actuator index within the vehicle.
+        actuator: usize,
+    },
+    /// One actuator stops producing anything (zero output); the agent does not know.
+    ActuatorLost {
+        /// Agent index.
+        agent: usize,
+        /// Actuator index within the vehicle.
+        actuator: usize,
+    },
+    /// The payload's mass becomes `mass` (kg): its inertia scales by the same ratio and its
+    /// centre of mass stays (losing or taking on uniformly spread material).
+    PayloadMass {
+        /// New payload mass, kg.
+        mass: f64,
+    },
+}
+
+/// An event as written in a file: `{ at = 10.0, kind = "agent-loss", agent = 0 }`.
+#[derive(Serialize, Deserialize)]
+#[serde(tag = "kind", rename_all = "kebab-case", deny_unknown_fields)]
+enum RawEvent {
+    AgentLoss { at: f64, agent: usize },
+    ActuatorStuck { at: f64, agent: usize, actuator: usize },
+    ActuatorLost { at: f64, agent: usize, actuator: usize },
+    PayloadMass { at: f64, mass: f64 },
+}
+
+impl From<RawEvent> for Event {
+    fn from(raw: RawEvent) -> Self {
+        let (at, kind) = match raw {
+            RawEvent::AgentLoss { at, agent } => (at, EventKind::AgentLoss { agent }),
+            RawEvent::ActuatorStuck { at, agent, actuator } => {
+                (at, EventKind::ActuatorStuck { agent, actuator })
+            }
+            RawEvent::ActuatorLost { at, agent, actuator } => {
+                (at, EventKind::ActuatorLost { agent, actuator })
+            }
+            RawEvent::PayloadMass { at, mass } => (at, EventKind::PayloadMass { mass }),
+        };
+        Self { at, kind }
+    }
+}
+
+impl From<Event> for RawEvent {
+    fn from(e: Event) -> Self {
+        let at = e.at;
+        match e.kind {
+            EventKind::AgentLoss { agent } => Self::AgentLoss { at, agent },
+            EventKind::ActuatorStuck { agent, actuator } => Self::ActuatorStuck { at, agent, actuator },
+            EventKind::ActuatorLost { agent, actuator } => Self::ActuatorLost { at, agent, actuator },
+            EventKind::PayloadMass { mass } => Self::PayloadMass { at, mass },
+        }
+    }
+}
+
+impl EventKind {
+    /// A short label for reports ("agent 0 lost").
+    pub fn label(&self) -> String {
+        match *self {
+            Self::AgentLoss { agent } => format!("agent {agent} lost"),
+            Self::ActuatorStuck { agent, actuator } => {
+                format!("agent {agent} actuator {actuator} stuck")
+            }
+            Self::ActuatorLost { agent, actuator } => {
+                format!("agent {agent} actuator {actuator} lost")
+            }
+            Self::PayloadMass { mass } => format!("payload mass {mass} kg"),
+        }
+    }
+}
+
+fn invalid(field: impl Into<String>, reason: impl Into<String>) -> SimError {
+    SimError::Invalid {
+        field: field.into(),
+        reason: reason.into(),
+    }
+}
+
+fn finite(field: &str, values: &[f64]) -> Result<(), SimError> {
+    match values.iter().position(|v| !v.is_finite()) {
+        None => Ok(()),
+        Some(i) if values.len() == 1 => Err(invalid(field, format!("is {}", values[i]))),
+        Some(i) => Err(invalid(format!("{field}[{i}]"), format!("is {}", values[i]))),
+    }
+}
+
+fn positive(field: &str, v: f64) -> Result<(), SimError> {
+    if v.is_finite() && v > 0.0 {
+        Ok(())
+    } else {
+        Err(invalid(field, format!("must be > 0, got {v}")))
+    }
+}
+
+fn rotation(v: &[f64; 3]) -> Rotation3<f64> {
+    exp(&Vector3::from(*v))
+}
+
+fn unit(field: &str, v: &[f64; 3]) -> Result<Unit<Vector3<f64>>, SimError> {
+    Unit::try_new(Vector3::from(*v), 1e-9).ok_or_else(|| invalid(field, "must not be zero"))
+}
+
+impl Scenario {
+    /// Parses and validates TOML text. Errors name the field and, for syntax, the line.
+    pub fn from_toml(text: &str) -> Result<Self, SimError> {
+        let scenario: Self = toml::from_str(text).map_err(|e| {
+            let line = e
+                .span()
+                .map(|s| text[..s.start.min(text.len())].lines().count().max(1));
+            let message = e.message().replace('\n', " ");
+            match line {
+                Some(l) => invalid(format!("line {l}"), message),
+                None => invalid("scenario", message),
+            }
+        })?;
+        scenario.validate()?;
+        Ok(scenario)
+    }
+
+    /// A built-in scenario by name.
+    pub fn builtin(name: &str) -> Result<Self, SimError> {
+        let text = builtin_text(name)?;
+        Self::from_toml(text).map_err(|e| invalid(format!("built-in {name}"), e.to_string()))
+    }
+
+    /// The scenario as TOML (comments are not kept; the built-ins' commented text is
+    /// [`builtin_text`]).
+    pub fn to_toml(&self) -> Result<String, SimError> {
+        toml::to_string(self).map_err(|e| invalid("scenario", e.to_string()))
+    }
+
+    /// The vehicle agent `i` flies: a `[vehicles]` entry, else a preset.
+    pub fn vehicle(&self, i: usize) -> Result<Vehicle, SimError> {
+        let name = &self.agents[i].vehicle;
+        match self.vehicles.get(name) {
+            Some(v) => Ok(v.clone()),
+            None => presets::by_name(name).map_err(|e| {
+                invalid(
+                    format!("agents[{i}].vehicle"),
+                    format!("{e}, and no [vehicles.{name}] is given"),
+                )
+            }),
+        }
+    }
+
+    /// The number of control ticks.
+    pub fn ticks(&self) -> usize {
+        (self.duration / self.control_period).round() as usize
+    }
+
+    /// Physics steps per control tick.
+    pub fn substeps(&self) -> usize {
+        (self.control_period / self.physics_step).round() as usize
+    }
+
+    /// The reference trajectory.
+    pub fn trajectory(&self) -> Result<Box<dyn Trajectory>, SimError> {
+        Ok(match self.reference {
+            ReferenceSpec::Hold { position, attitude } => Box::new(Hold {
+                position: position.into(),
+                rotation: rotation(&attitude),
+            }),
+            ReferenceSpec::Lissajous {
+                amplitude,
+                frequency,
+                height,
+                attitude,
+            } => Box::new(Lissajous {
+                amplitude,
+                frequency,
+                height,
+                rotation: rotation(&attitude),
+            }),
+            ReferenceSpec::SwingingLissajous {
+                amplitude,
+                frequency,
+                height,
+                attitude,
+                swing_axis,
+                swing_amplitude,
+                swing_frequency,
+            } => Box::new(SwingingLissajous {
+                path: Lissajous {
+                    amplitude,
+                    frequency,
+                    height,
+                    rotation: rotation(&attitude),
+                },
+                axis: unit("reference.swing_axis", &swing_axis)?,
+                amplitude: swing_amplitude,
+                frequency: swing_frequency,
+            }),
+            ReferenceSpec::Detumble {
+                position,
+                attitude,
+                axis,
+                rate,
+                duration,
+            } => {
+                positive("reference.duration", duration)?;
+                Box::new(Detumble {
+                    position: position.into(),
+                    rotation: rotation(&attitude),
+                    axis: unit("reference.axis", &axis)?,
+                    rate,
+                    duration,
+                })
+            }
+        })
+    }
+
+    /// The initial state of `P_s`.
+    pub fn initial_state(&self) -> BodyState {
+        let i = &self.initial;
+        BodyState {
+            position: i.position.into(),
+            rotation: rotation(&i.attitude),
+            twist: Vector6::new(
+                i.velocity[0],
+                i.velocity[1],
+                i.velocity[2],
+                i.angular_velocity[0],
+                i.angular_velocity[1],
+                i.angular_velocity[2],
+            ),
+        }
+    }
+
+    /// The reference at `t` (convenience for reports).
+    pub fn reference_at(&self, t: f64) -> Result<Reference, SimError> {
+        Ok(self.trajectory()?.reference(t))
+    }
+
+    /// Checks what serde cannot: finite numbers, positive times, a whole number of physics
+    /// steps per control period, a non-empty team of known vehicles, events that name existing
+    /// agents and actuators within the run.
+    pub fn validate(&self) -> Result<(), SimError> {
+        positive("duration", self.duration)?;
+        positive("physics_step", self.physics_step)?;
+        positive("control_period", self.control_period)?;
+        let ratio = self.control_period / self.physics_step;
+        if (ratio - ratio.round()).abs() > 1e-9 * ratio || ratio.round() < 1.0 {
+            return Err(invalid(
+                "control_period",
+                format!(
+                    "{} s is not a whole multiple of physics_step {} s",
+                    self.control_period, self.physics_step
+                ),
+            ));
+        }
+        if self.control_period > self.duration {
+            return Err(invalid("control_period", "is longer than duration"));
+        }
+        if self.agents.is_empty() {
+            return Err(invalid("agents", "the team is empty"));
+        }
+        for (name, v) in &self.vehicles {
+            v.effectiveness()
+                .map_err(|e| invalid(format!("vehicles.{name}"), e.to_string()))?;
+        }
+        let mut actuators = Vec::with_capacity(self.agents.len());
+        for (i, a) in self.agents.iter().enumerate() {
+            finite(&format!("agents[{i}].grasp"), &a.grasp)?;
+            finite(&format!("agents[{i}].initial_d"), &a.initial_d)?;
+            let v = self.vehicle(i)?;
+            v.effectiveness()
+                .map_err(|e| invalid(format!("agents[{i}].vehicle"), e.to_string()))?;
+            actuators.push(v.actuators.len());
+        }
+        let c = &self.controller;
+        positive("controller.beta", c.beta)?;
+        for (name, diag) in [
+            ("controller.k", &c.k[..]),
+            ("controller.gamma_a", &c.gamma_a[..]),
+            ("controller.gamma_d", &c.gamma_d[..]),
+        ] {
+            for (j, v) in diag.iter().enumerate() {
+                positive(&format!("{name}[{j}]"), *v)?;
+            }
+        }
+        finite("controller.initial_a", &c.initial_a)?;
+        if !(c.deadband.is_finite() && c.deadband >= 0.0) {
+            return Err(invalid("controller.deadband", "must be ≥ 0"));
+        }
+        if !(self.actuators.lag.is_finite() && self.actuators.lag >= 0.0) {
+            return Err(invalid("actuators.lag", "must be ≥ 0 s"));
+        }
+        let i = &self.initial;
+        finite("initial.position", &i.position)?;
+        finite("initial.attitude", &i.attitude)?;
+        finite("initial.velocity", &i.velocity)?;
+        finite("initial.angular_velocity", &i.angular_velocity)?;
+        let n = &self.noise;
+        for (name, v) in [
+            ("noise.position", n.position),
+            ("noise.attitude", n.attitude),
+            ("noise.velocity", n.velocity),
+            ("noise.angular_velocity", n.angular_velocity),
+        ] {
+            if !(v.is_finite() && v >= 0.0) {
+                return Err(invalid(name, format!("must be ≥ 0, got {v}")));
+            }
+        }
+        self.trajectory()?;
+        for (j, e) in self.events.iter().enumerate() {
+            let field = |f: &str| format!("events[{j}].{f}");
+            if !(e.at.is_finite() && e.at >= 0.0 && e.at <= self.duration) {
+                return Err(invalid(
+                    field("at"),
+                    format!("{} s is outside the run [0, {}] s", e.at, self.duration),
+                ));
+            }
+            let agent = match e.kind {
+                EventKind::AgentLoss { agent } => Some((agent, None)),
+                EventKind::ActuatorStuck { agent, actuator }
+                | EventKind::ActuatorLost { agent, actuator } => Some((agent, Some(actuator))),
+                EventKind::PayloadMass { mass } => {
+                    positive(&field("mass"), mass)?;
+                    None
+                }
+            };
+            if let Some((agent, actuator)) = agent {
+                let Some(&k) = actuators.get(agent) else {
+                    return Err(invalid(
+                        field("agent"),
+                        format!("no agent {agent} (the team has {})", self.agents.len()),
+                    ));
+                };
+                if let Some(a) = actuator
+                    && a >= k
+                {
+                    return Err(invalid(
+                        field("actuator"),
+                        format!("agent {agent}'s vehicle has {k} actuators, no {a}"),
+                    ));
+                }
+            }
+        }
+        Ok(())
+    }
+}
+
+/// The commented TOML text of a built-in scenario.
+pub fn builtin_text(name: &str) -> Result<&'static str, SimError> {
+    BUILTIN
+        .iter()
+        .find(|(n, _)| *n == name)
+        .map(|(_, t)| *t)
+        .ok_or_else(|| {
+            let names: Vec<&str> = BUILTIN.iter().map(|(n, _)| *n).collect();
+            invalid(
+                "scenario",
+                format!("no built-in {name:?} (one of {})", names.join(", ")),
+            )
+        })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn builtins_parse_validate_and_round_trip() {
+        for (name, _) in BUILTIN {
+            let s = Scenario::builtin(name).unwrap();
+            assert_eq!(s.name, name);
+            let again = Scenario::from_toml(&s.to_toml().unwrap()).unwrap();
+            assert_eq!(again, s, "{name}");
+        }
+    }
+
+    fn with(old: &str, new: &str) -> Result<Scenario, SimError> {
+        let text = builtin_text(DEFAULT).unwrap();
+        assert!(text.contains(old), "{old}");
+        Scenario::from_toml(&text.replacen(old, new, 1))
+    }
+
+    #[test]
+    fn refuses_unknown_keys_and_bad_values_naming_the_field() {
+        let e = with("duration = ", "durration = 1.0\nduration = ").unwrap_err();
+        assert!(e.to_string().contains("durration"), "{e}");
+        let e = with("control_period = 0.01", "control_period = 0.0015").unwrap_err();
+        assert!(e.to_string().starts_with("control_period:"), "{e}");
+        let e = with("at = 10.0", "at = 1000.0").unwrap_err();
+        assert!(e.to_string().starts_with("events[0].at:"), "{e}");
+        let e = with("agent = 0", "agent = 7").unwrap_err();
+        assert!(e.to_string().starts_with("events[0].agent:"), "{e}");
+        let e = with("gravity = \"earth\"", "gravity = \"jupiter\"").unwrap_err();
+        assert!(e.to_string().contains("jupiter"), "{e}");
+        let e = with("vehicle = \"hexarotor-wide\"", "vehicle = \"blimp\"").unwrap_err();
+        assert!(e.to_string().starts_with("agents[0].vehicle:"), "{e}");
+    }
+
+    #[test]
+    fn gravity_by_name_or_value() {
+        let s = with("gravity = \"earth\"", "gravity = 3.71").unwrap();
+        assert_eq!(s.gravity, Gravity::MARS);
+        let s = with("gravity = \"earth\"", "gravity = \"moon\"").unwrap();
+        assert_eq!(s.gravity, Gravity::MOON);
+        assert!(with("gravity = \"earth\"", "gravity = -1.0").is_err());
+    }
+}
