@@ -10,10 +10,13 @@
 //!   saturation accounting (MODEL.md §5);
 //! - [`control`] (`cotransport-control`): reference trajectories, the per-agent adaptive law and
 //!   the Lyapunov function of the proof (MODEL.md §4);
+//! - [`sim`] (`cotransport-sim`): the truth plant, scenarios and events, the mission loop and its
+//!   outputs (trajectory CSV, summary, saturation report, SVG plots);
 //! - [`verify`] (`cotransport-verify`): numerical checks of the properties the stability proof
 //!   relies on, returning serializable evidence.
 
 pub use cotransport_alloc as alloc;
 pub use cotransport_control as control;
 pub use cotransport_model as model;
+pub use cotransport_sim as sim;
 pub use cotransport_verify as verify;

@@ -22,6 +22,12 @@ enum Command {
     Verify(cli::verify::VerifyArgs),
     /// Allocate a desired wrench to a vehicle's actuators and show what was realised.
     Allocate(cli::allocate::AllocateArgs),
+    /// Run a mission (default: paper-hexarotor) and write its trajectory, summary, saturation
+    /// report and plots.
+    Run(cli::run::RunArgs),
+    /// List the built-in scenarios or print one as TOML.
+    #[command(subcommand)]
+    Scenario(cli::scenario::ScenarioCommand),
 }
 
 fn main() -> ExitCode {
@@ -29,6 +35,8 @@ fn main() -> ExitCode {
     let result = match &cli.command {
         Command::Verify(args) => cli::verify::run(args),
         Command::Allocate(args) => cli::allocate::run(args),
+        Command::Run(args) => cli::run::run(args),
+        Command::Scenario(command) => cli::scenario::run(command),
     };
     match result {
         Ok(true) => ExitCode::SUCCESS,

@@ -1,6 +1,8 @@
 //! The subcommands, one file each, and the one way they print.
 
 pub mod allocate;
+pub mod run;
+pub mod scenario;
 pub mod verify;
 
 use std::io::Write;

@@ -236,7 +236,9 @@ pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<(), AllocError> {
         field: path.display().to_string(),
         reason: format!("cannot be written: {e}"),
     };
-    let tmp = path.with_extension("tmp");
+    let mut name = path.file_name().unwrap_or_default().to_os_string();
+    name.push(".tmp");
+    let tmp = path.with_file_name(name);
     let mut f = std::fs::File::create(&tmp).map_err(fail)?;
     f.write_all(bytes)
         .and_then(|_| f.sync_all())

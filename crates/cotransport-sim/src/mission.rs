@@ -25,7 +25,7 @@ use cotransport_model::so3::exp;
 use cotransport_model::{
     BodyState, Composite, InertialParams, ParamVector, Part, Placement, Reference, TrackingError,
 };
-use nalgebra::{DMatrix, DVector, SMatrix, Vector3, Vector6};
+use nalgebra::{DVector, Matrix6xX, SMatrix, Vector3, Vector6};
 use rand_chacha::ChaCha8Rng;
 use rand_chacha::rand_core::SeedableRng;
 use rand_distr::{Distribution, StandardNormal};
@@ -91,13 +91,23 @@ struct AgentRun {
     agent: Agent,
     allocator: Box<dyn Allocator>,
     mount: Mount,
-    matrix: DMatrix<f64>,
+    matrix: Matrix6xX<f64>,
     health: Vec<Health>,
     alive: bool,
     target: DVector<f64>,
     output: DVector<f64>,
     log: SaturationLog,
-    last: Option<AgentTick>,
+}
+
+impl AgentRun {
+    /// The vehicle wrench `B u` (vehicle frame, about its centre of mass), without allocating.
+    fn wrench(&self, u: &DVector<f64>) -> Vector6<f64> {
+        let mut w = Vector6::zeros();
+        for (column, u) in self.matrix.column_iter().zip(u.iter()) {
+            w += column * *u;
+        }
+        w
+    }
 }
 
 /// A mission ready to run.
@@ -206,11 +216,7 @@ impl Mission {
             let effectiveness = vehicle
                 .effectiveness()
                 .map_err(|e| invalid(field("vehicle"), e.to_string()))?;
-            let matrix = DMatrix::from_column_slice(
-                6,
-                effectiveness.len(),
-                effectiveness.matrix.as_slice(),
-            );
+            let matrix = effectiveness.matrix.clone();
             let problem = AllocationProblem::new(effectiveness, &scenario.allocation.weights)
                 .map_err(|e| invalid("allocation.weights", e.to_string()))?;
             let log = SaturationLog::new(&problem);
@@ -241,7 +247,6 @@ impl Mission {
                 target: DVector::zeros(k),
                 output: DVector::zeros(k),
                 log,
-                last: None,
             });
         }
         let params = composite(&scenario.payload, &vehicles)?;
@@ -423,7 +428,7 @@ impl Mission {
             if self.tick == 0 {
                 a.output.copy_from(&a.target);
             }
-            let delivered = Vector6::from_column_slice((&a.matrix * &a.target).as_slice());
+            let delivered = a.wrench(&a.target);
             let residual = w_u - delivered;
             let exact = cotransport_alloc::saturation::realised(&residual, &w_u);
             let demand = a.allocator.problem().unconstrained(&w_u);
@@ -450,12 +455,16 @@ impl Mission {
         // Physics at its own step, the actuators following their targets.
         let substeps = self.scenario.substeps();
         let h = self.scenario.physics_step;
+        let lag = self.lag_factor;
         let mut wrenches = vec![Vector6::zeros(); self.agents.len()];
         let mut sums = vec![Vector6::zeros(); self.agents.len()];
-        for _ in 0..substeps {
-            for (a, w) in self.agents.iter_mut().zip(wrenches.iter_mut()) {
-                a.output += (&a.target - &a.output) * self.lag_factor;
-                *w = Vector6::from_column_slice((&a.matrix * &a.output).as_slice());
+        for step in 0..substeps {
+            // Without lag the outputs equal the targets all tick: one product per tick.
+            if lag < 1.0 || step == 0 {
+                for (a, w) in self.agents.iter_mut().zip(wrenches.iter_mut()) {
+                    a.output.zip_apply(&a.target, |u, target| *u += (target - *u) * lag);
+                    *w = a.wrench(&a.output);
+                }
             }
             for (s, w) in sums.iter_mut().zip(&wrenches) {
                 *s += w;
@@ -477,9 +486,6 @@ impl Mission {
                 "state",
                 format!("became non-finite between t = {t} s and t = {} s", t + period),
             ));
-        }
-        for (a, r) in self.agents.iter_mut().zip(&records) {
-            a.last = Some(r.clone());
         }
         self.tick += 1;
         Ok(Tick {
@@ -503,8 +509,18 @@ impl Mission {
             ticks.push(self.step()?);
             progress(self.tick, total);
         }
+        Ok(self.finish(ticks))
+    }
+
+    /// The control ticks this mission runs.
+    pub fn total_ticks(&self) -> usize {
+        self.scenario.ticks()
+    }
+
+    /// The outcome, given the ticks [`Self::step`] returned (for callers that drive the loop).
+    pub fn finish(self, ticks: Vec<Tick>) -> Outcome {
         let period = self.scenario.control_period;
-        Ok(Outcome {
+        Outcome {
             saturation: self.agents.iter().map(|a| a.log.report()).collect(),
             events: self
                 .events
@@ -521,7 +537,7 @@ impl Mission {
                 })
                 .collect(),
             ticks,
-        })
+        }
     }
 }
 

@@ -11,7 +11,7 @@
 //!
 //! with `w_b` the total wrench about `P_s` in the payload frame. Body-fixed actuators under a
 //! zero-order hold give a constant `w_b` over a step (the world-frame wrench turns with the body),
-//! and `M_b` is constant, so its Cholesky factor is computed once per body.
+//! and `M_b` is constant, so its inverse is formed once per body.
 //!
 //! The step is Runge–Kutta–Munthe-Kaas of order 4 on `R³ × SO(3) × R⁶`: within a step the
 //! attitude is `R₀ exp(θ×)` and the local coordinate obeys `θ̇ = J_r⁻¹(θ) ω_b`, where
@@ -27,7 +27,7 @@
 use cotransport_model::dynamics::{angular, linear, stack};
 use cotransport_model::so3::{exp, hat};
 use cotransport_model::{BodyState, InertialParams, RigidBody};
-use nalgebra::{Cholesky, Const, Matrix3, Rotation3, Vector3, Vector6};
+use nalgebra::{Matrix3, Matrix6, Rotation3, Vector3, Vector6};
 
 use crate::SimError;
 
@@ -76,7 +76,9 @@ pub trait Plant {
 #[derive(Debug, Clone)]
 pub struct RigidPlant {
     body: RigidBody,
-    mass_factor: Cholesky<f64, Const<6>>,
+    /// `M_b⁻¹`, formed once per body from its Cholesky factor (a product per stage is cheaper
+    /// than two triangular solves; M_b of a physical body is well conditioned).
+    mass_inverse: Matrix6<f64>,
     mounts: Vec<Mount>,
     position: Vector3<f64>,
     rotation: Rotation3<f64>,
@@ -102,7 +104,7 @@ impl RigidPlant {
         initial: &BodyState,
     ) -> Result<Self, SimError> {
         let body = RigidBody::new(params, gravity);
-        let mass_factor = factor(&body)?;
+        let mass_inverse = inverse_mass(&body)?;
         let r = initial.rotation;
         let nu = stack(
             &(r.inverse() * linear(&initial.twist)),
@@ -110,7 +112,7 @@ impl RigidPlant {
         );
         Ok(Self {
             body,
-            mass_factor,
+            mass_inverse,
             mounts,
             position: initial.position,
             rotation: r,
@@ -147,7 +149,7 @@ impl RigidPlant {
         let c_bottom = h.cross(&wb.cross(&vb)) + wb.cross(&(b.inertia * wb));
         let gb = rotation.inverse() * b.gravity.vector();
         let rhs = body_wrench - stack(&c_top, &c_bottom) + stack(&(gb * b.mass), &h.cross(&gb));
-        self.mass_factor.solve(&rhs)
+        self.mass_inverse * rhs
     }
 
     fn rate(
@@ -202,9 +204,10 @@ pub fn inverse_right_jacobian(theta: &Vector3<f64>) -> Matrix3<f64> {
     Matrix3::identity() + x * 0.5 + x * x * k
 }
 
-fn factor(body: &RigidBody) -> Result<Cholesky<f64, Const<6>>, SimError> {
+fn inverse_mass(body: &RigidBody) -> Result<Matrix6<f64>, SimError> {
     body.body_mass_matrix()
         .cholesky()
+        .map(|c| c.inverse())
         .ok_or_else(|| SimError::Invalid {
             field: "composite".into(),
             reason: "mass matrix is not positive definite".into(),
@@ -231,7 +234,7 @@ impl Plant for RigidPlant {
 
     fn set_body(&mut self, params: &InertialParams) -> Result<(), SimError> {
         let body = RigidBody::new(params, self.body.gravity);
-        self.mass_factor = factor(&body)?;
+        self.mass_inverse = inverse_mass(&body)?;
         self.body = body;
         Ok(())
     }

@@ -393,6 +393,27 @@ impl Scenario {
         Ok(scenario)
     }
 
+    /// A built-in scenario by name, or else a TOML file at that path.
+    pub fn load(spec: &str) -> Result<Self, SimError> {
+        if BUILTIN.iter().any(|(n, _)| *n == spec) {
+            return Self::builtin(spec);
+        }
+        let path = std::path::Path::new(spec);
+        if !path.exists() {
+            let names: Vec<&str> = BUILTIN.iter().map(|(n, _)| *n).collect();
+            return Err(invalid(
+                "scenario",
+                format!(
+                    "{spec:?} is neither a built-in ({}) nor a file",
+                    names.join(", ")
+                ),
+            ));
+        }
+        let text = std::fs::read_to_string(path)
+            .map_err(|e| invalid(spec, format!("cannot be read: {e}")))?;
+        Self::from_toml(&text).map_err(|e| invalid(spec, e.to_string()))
+    }
+
     /// A built-in scenario by name.
     pub fn builtin(name: &str) -> Result<Self, SimError> {
         let text = builtin_text(name)?;

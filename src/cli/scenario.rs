@@ -1,0 +1,32 @@
+//! `cotransport scenario`: list the built-in scenarios or print one as TOML to start from.
+
+use cotransport::sim::scenario::{self, BUILTIN};
+
+/// What to do.
+#[derive(clap::Subcommand)]
+pub enum ScenarioCommand {
+    /// List the built-in scenarios.
+    List,
+    /// Print a built-in scenario's TOML (with its comments) to start a file from.
+    Show {
+        /// The scenario's name.
+        name: String,
+    },
+}
+
+/// Runs the subcommand. `Ok(true)` on success.
+pub fn run(command: &ScenarioCommand) -> Result<bool, String> {
+    match command {
+        ScenarioCommand::List => {
+            for (name, _) in BUILTIN {
+                let s = scenario::Scenario::builtin(name).map_err(|e| e.to_string())?;
+                super::emit(&format!("{name:28} {}", s.description))?;
+            }
+        }
+        ScenarioCommand::Show { name } => {
+            let text = scenario::builtin_text(name).map_err(|e| e.to_string())?;
+            super::emit(text.trim_end())?;
+        }
+    }
+    Ok(true)
+}
