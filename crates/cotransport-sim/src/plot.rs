@@ -166,16 +166,27 @@ fn path_figure(scenario: &Scenario, outcome: &Outcome) -> Result<String, SimErro
             (p.x, p.y, p.z)
         })
         .collect();
-    let range = |k: usize| {
-        let (lo, hi) = actual
+    let bounds = |k: usize| {
+        actual
             .iter()
             .chain(&desired)
             .map(|p| [p.0, p.1, p.2][k])
             .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), v| {
                 (a.min(v), b.max(v))
-            });
-        let pad = ((hi - lo) * 0.05).max(0.05);
-        (lo - pad)..(hi + pad)
+            })
+    };
+    // One scale on all three axes, so the path is not distorted.
+    let span = (0..3)
+        .map(|k| {
+            let (lo, hi) = bounds(k);
+            hi - lo
+        })
+        .fold(0.1, f64::max)
+        * 1.1;
+    let range = |k: usize| {
+        let (lo, hi) = bounds(k);
+        let mid = 0.5 * (lo + hi);
+        (mid - 0.5 * span)..(mid + 0.5 * span)
     };
     let title = format!("{}: path of P_s against the reference", scenario.name);
     figure((800, 700), (1, 1), &title, &|areas| {
@@ -191,9 +202,9 @@ fn path_figure(scenario: &Scenario, outcome: &Outcome) -> Result<String, SimErro
         });
         chart
             .configure_axes()
-            .x_formatter(&|x| format!("x {x:.1}"))
-            .y_formatter(&|z| format!("z {z:.1}"))
-            .z_formatter(&|y| format!("y {y:.1}"))
+            .x_formatter(&|x| format!("x {x:.2}"))
+            .y_formatter(&|z| format!("z {z:.2}"))
+            .z_formatter(&|y| format!("y {y:.2}"))
             .draw()
             .map_err(fail)?;
         chart

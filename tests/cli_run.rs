@@ -1,0 +1,104 @@
+//! `cotransport run` and `cotransport scenario` through the real binary: every output file,
+//! byte-identical reruns, built-ins printed as TOML that parses back, one-line errors.
+
+use std::path::Path;
+use std::process::{Command, Output};
+
+use cotransport::sim::Scenario;
+use cotransport::sim::output::FILES;
+
+fn cotransport(args: &[&str]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_cotransport"))
+        .args(args)
+        .output()
+        .expect("the binary runs")
+}
+
+fn run_into(dir: &Path, scenario: &str) -> Output {
+    let out = cotransport(&["run", scenario, "--quiet", "--out", dir.to_str().unwrap()]);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    out
+}
+
+#[test]
+fn run_writes_every_output_and_reruns_byte_identically() {
+    let tmp = tempfile::tempdir().unwrap();
+    let (a, b) = (tmp.path().join("a"), tmp.path().join("b"));
+    let out = run_into(&a, "paper-tug");
+    run_into(&b, "paper-tug");
+    let stdout = String::from_utf8_lossy(&out.stdout);
+    assert!(stdout.contains("paper-tug on the rigid plant"), "{stdout}");
+    assert!(stdout.contains("agent 0 lost"), "{stdout}");
+    for name in FILES {
+        let (x, y) = (std::fs::read(a.join(name)).unwrap(), std::fs::read(b.join(name)).unwrap());
+        assert!(!x.is_empty(), "{name} is empty");
+        assert!(x == y, "{name} differs between two runs");
+    }
+    assert!(a.join("timing.json").exists());
+    // No temporary file is left behind.
+    for entry in std::fs::read_dir(&a).unwrap() {
+        let name = entry.unwrap().file_name();
+        assert!(!name.to_string_lossy().ends_with(".tmp"), "{name:?}");
+    }
+    // The trajectory has one row per control tick and the promised columns.
+    let csv = std::fs::read_to_string(a.join("trajectory.csv")).unwrap();
+    let mut lines = csv.lines();
+    let header: Vec<&str> = lines.next().unwrap().split(',').collect();
+    assert_eq!(lines.count(), 3000);
+    for column in ["t", "q_w", "s_w_z", "V", "a3_J_zz", "a3_d_z", "a0_desired_tau_z", "a0_realised_f_x", "a0_u8", "total_world_f_x", "total_body_tau_z"] {
+        assert!(header.contains(&column), "no column {column}");
+    }
+    // The copy of the scenario runs as the original.
+    let copy = std::fs::read_to_string(a.join("scenario.toml")).unwrap();
+    assert_eq!(Scenario::from_toml(&copy).unwrap(), Scenario::builtin("paper-tug").unwrap());
+    let summary: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(a.join("summary.json")).unwrap()).unwrap();
+    assert_eq!(summary["phases"].as_array().unwrap().len(), 2);
+    let saturation: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(a.join("saturation.json")).unwrap()).unwrap();
+    assert_eq!(saturation["agents"].as_array().unwrap().len(), 4);
+}
+
+#[test]
+fn scenario_show_prints_toml_that_runs_as_the_built_in() {
+    let list = cotransport(&["scenario", "list"]);
+    let text = String::from_utf8_lossy(&list.stdout);
+    for (name, _) in cotransport::sim::scenario::BUILTIN {
+        assert!(text.contains(name), "{text}");
+        let out = cotransport(&["scenario", "show", name]);
+        assert!(out.status.success());
+        let shown = Scenario::from_toml(&String::from_utf8_lossy(&out.stdout)).unwrap();
+        assert_eq!(shown, Scenario::builtin(name).unwrap());
+    }
+}
+
+#[test]
+fn bad_scenarios_fail_with_one_line_naming_the_field() {
+    let tmp = tempfile::tempdir().unwrap();
+    let base = cotransport::sim::scenario::builtin_text("paper-tug").unwrap();
+    let cases = [
+        ("duration = 30.0", "duration = 30.0\nspeed = 2.0", "speed"),
+        ("control_period = 0.01", "control_period = 0.0125", "control_period"),
+        ("agent = 0", "agent = 9", "events[0].agent"),
+        ("mass = 5.0", "mass = -5.0", "mass"),
+    ];
+    for (old, new, field) in cases {
+        assert!(base.contains(old));
+        let path = tmp.path().join("bad.toml");
+        std::fs::write(&path, base.replacen(old, new, 1)).unwrap();
+        let out = cotransport(&["run", path.to_str().unwrap(), "--quiet", "--out", tmp.path().join("o").to_str().unwrap()]);
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert_eq!(out.status.code(), Some(2), "{err}");
+        assert_eq!(err.trim_end().lines().count(), 1, "{err}");
+        assert!(err.contains(field), "{field}: {err}");
+        assert!(!err.contains("panicked"));
+        assert!(!tmp.path().join("o").exists(), "no output for a refused scenario");
+    }
+    let out = cotransport(&["run", "no-such-scenario"]);
+    assert_eq!(out.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&out.stderr).contains("neither a built-in"));
+}
