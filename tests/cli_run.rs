@@ -34,7 +34,10 @@ fn run_writes_every_output_and_reruns_byte_identically() {
     assert!(stdout.contains("paper-tug on the rigid plant"), "{stdout}");
     assert!(stdout.contains("agent 0 lost"), "{stdout}");
     for name in FILES {
-        let (x, y) = (std::fs::read(a.join(name)).unwrap(), std::fs::read(b.join(name)).unwrap());
+        let (x, y) = (
+            std::fs::read(a.join(name)).unwrap(),
+            std::fs::read(b.join(name)).unwrap(),
+        );
         assert!(!x.is_empty(), "{name} is empty");
         assert!(x == y, "{name} differs between two runs");
     }
@@ -49,12 +52,27 @@ fn run_writes_every_output_and_reruns_byte_identically() {
     let mut lines = csv.lines();
     let header: Vec<&str> = lines.next().unwrap().split(',').collect();
     assert_eq!(lines.count(), 3000);
-    for column in ["t", "q_w", "s_w_z", "V", "a3_J_zz", "a3_d_z", "a0_desired_tau_z", "a0_realised_f_x", "a0_u8", "total_world_f_x", "total_body_tau_z"] {
+    for column in [
+        "t",
+        "q_w",
+        "s_w_z",
+        "V",
+        "a3_J_zz",
+        "a3_d_z",
+        "a0_desired_tau_z",
+        "a0_realised_f_x",
+        "a0_u8",
+        "total_world_f_x",
+        "total_body_tau_z",
+    ] {
         assert!(header.contains(&column), "no column {column}");
     }
     // The copy of the scenario runs as the original.
     let copy = std::fs::read_to_string(a.join("scenario.toml")).unwrap();
-    assert_eq!(Scenario::from_toml(&copy).unwrap(), Scenario::builtin("paper-tug").unwrap());
+    assert_eq!(
+        Scenario::from_toml(&copy).unwrap(),
+        Scenario::builtin("paper-tug").unwrap()
+    );
     let summary: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(a.join("summary.json")).unwrap()).unwrap();
     assert_eq!(summary["phases"].as_array().unwrap().len(), 2);
@@ -82,7 +100,11 @@ fn bad_scenarios_fail_with_one_line_naming_the_field() {
     let base = cotransport::sim::scenario::builtin_text("paper-tug").unwrap();
     let cases = [
         ("duration = 30.0", "duration = 30.0\nspeed = 2.0", "speed"),
-        ("control_period = 0.01", "control_period = 0.0125", "control_period"),
+        (
+            "control_period = 0.01",
+            "control_period = 0.0125",
+            "control_period",
+        ),
         ("agent = 0", "agent = 9", "events[0].agent"),
         ("mass = 5.0", "mass = -5.0", "mass"),
     ];
@@ -90,13 +112,22 @@ fn bad_scenarios_fail_with_one_line_naming_the_field() {
         assert!(base.contains(old));
         let path = tmp.path().join("bad.toml");
         std::fs::write(&path, base.replacen(old, new, 1)).unwrap();
-        let out = cotransport(&["run", path.to_str().unwrap(), "--quiet", "--out", tmp.path().join("o").to_str().unwrap()]);
+        let out = cotransport(&[
+            "run",
+            path.to_str().unwrap(),
+            "--quiet",
+            "--out",
+            tmp.path().join("o").to_str().unwrap(),
+        ]);
         let err = String::from_utf8_lossy(&out.stderr);
         assert_eq!(out.status.code(), Some(2), "{err}");
         assert_eq!(err.trim_end().lines().count(), 1, "{err}");
         assert!(err.contains(field), "{field}: {err}");
         assert!(!err.contains("panicked"));
-        assert!(!tmp.path().join("o").exists(), "no output for a refused scenario");
+        assert!(
+            !tmp.path().join("o").exists(),
+            "no output for a refused scenario"
+        );
     }
     let out = cotransport(&["run", "no-such-scenario"]);
     assert_eq!(out.status.code(), Some(2));

@@ -77,10 +77,17 @@ fn tracks_and_recovers(name: &str, before: f64, after: f64) {
         .filter(|t| t.t >= 10.0)
         .map(|t| t.tracking.position_error.norm())
         .fold(0.0, f64::max);
-    assert!(p1.position_final < 0.1 * peak, "{name}: peak {peak} m, final {p1:?}");
+    assert!(
+        p1.position_final < 0.1 * peak,
+        "{name}: peak {peak} m, final {p1:?}"
+    );
     bounded_estimates(&outcome);
     let rises = v_rises(&outcome);
-    assert!(rises.is_empty(), "{name}: V rose at {:?}", &rises[..rises.len().min(5)]);
+    assert!(
+        rises.is_empty(),
+        "{name}: V rose at {:?}",
+        &rises[..rises.len().min(5)]
+    );
 }
 
 #[test]
@@ -104,7 +111,11 @@ fn paper_hexarotor_reports_its_shortfall() {
     let s = Scenario::builtin("paper-tug").unwrap();
     let (_, summary) = run(&s);
     // The tug is short only during the start's transient.
-    assert_eq!(summary.saturation.unrealised_ticks_after_1s, 0, "{:?}", summary.saturation);
+    assert_eq!(
+        summary.saturation.unrealised_ticks_after_1s, 0,
+        "{:?}",
+        summary.saturation
+    );
 }
 
 #[test]
@@ -114,7 +125,11 @@ fn detumble_brings_the_client_to_rest() {
     let last = outcome.ticks.last().unwrap();
     let w = last.state.twist.fixed_rows::<3>(3).norm();
     assert!(w < 1e-3, "still turning at {w} rad/s");
-    assert!(last.state.position.norm() < 0.01, "drifted to {}", last.state.position);
+    assert!(
+        last.state.position.norm() < 0.01,
+        "drifted to {}",
+        last.state.position
+    );
     assert!(v_rises(&outcome).is_empty());
 }
 
@@ -146,8 +161,22 @@ fn events_and_noise_take_effect() {
         s.events.push(cotransport::sim::Event { at, kind })
     };
     let mut faulty = s.clone();
-    add(&mut faulty, 2.0, EventKind::ActuatorStuck { agent: 1, actuator: 6 });
-    add(&mut faulty, 3.0, EventKind::ActuatorLost { agent: 2, actuator: 7 });
+    add(
+        &mut faulty,
+        2.0,
+        EventKind::ActuatorStuck {
+            agent: 1,
+            actuator: 6,
+        },
+    );
+    add(
+        &mut faulty,
+        3.0,
+        EventKind::ActuatorLost {
+            agent: 2,
+            actuator: 7,
+        },
+    );
     add(&mut faulty, 4.0, EventKind::PayloadMass { mass: 7.0 });
     let (out, summary) = run(&faulty);
     assert_eq!(summary.phases.len(), 4);
@@ -156,7 +185,10 @@ fn events_and_noise_take_effect() {
     assert_eq!(mass(&out, 4.0), 11.0);
     // The stuck wheel holds its output; the lost one gives nothing: the wrenches go unrealised.
     assert!(out.saturation[1].unrealised_ticks > 0 && out.saturation[2].unrealised_ticks > 0);
-    assert_ne!(out.ticks.last().unwrap().state, clean.ticks.last().unwrap().state);
+    assert_ne!(
+        out.ticks.last().unwrap().state,
+        clean.ticks.last().unwrap().state
+    );
 
     let mut noisy = s.clone();
     noisy.noise.seed = 7;

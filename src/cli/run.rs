@@ -36,7 +36,7 @@ pub fn run(args: &RunArgs) -> Result<bool, String> {
     let mut bar: Option<ProgressBar> = None;
     let quiet = args.quiet;
     let mut progress = |done: usize, total: usize| {
-        if quiet || done % 50 != 0 {
+        if quiet || !done.is_multiple_of(50) {
             return;
         }
         if bar.is_none() && start.elapsed() >= SHOW_AFTER {

@@ -101,7 +101,11 @@ impl std::str::FromStr for Method {
         Self::ALL
             .into_iter()
             .find(|m| m.name() == s)
-            .ok_or_else(|| format!("unknown allocation method {s:?} (one of active-set, clarabel, pseudo-inverse)"))
+            .ok_or_else(|| {
+                format!(
+                    "unknown allocation method {s:?} (one of active-set, clarabel, pseudo-inverse)"
+                )
+            })
     }
 }
 

@@ -6,16 +6,16 @@
 //! - [`mission`]: the closed loop, events and the per-tick record;
 //! - [`output`]: trajectory CSV, summary JSON, saturation report, SVG plots.
 
-pub mod plant;
 pub mod mission;
 pub mod output;
+pub mod plant;
 pub mod plot;
 pub mod scenario;
 
-pub use plant::{Mount, Plant, RigidPlant};
 pub use mission::{AgentTick, Mission, Outcome, Tick};
 pub use output::{Summary, Timing};
-pub use scenario::{Event, EventKind, Scenario};
+pub use plant::{Mount, Plant, RigidPlant};
+pub use scenario::{AgentSpec, Event, EventKind, Scenario};
 
 /// Errors from setting up or running a mission.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]

@@ -30,9 +30,9 @@ use rand_chacha::ChaCha8Rng;
 use rand_chacha::rand_core::SeedableRng;
 use rand_distr::{Distribution, StandardNormal};
 
+use crate::SimError;
 use crate::plant::{Mount, Plant, RigidPlant};
 use crate::scenario::{EventKind, Scenario};
-use crate::SimError;
 
 /// One agent's part of a tick.
 #[derive(Debug, Clone, PartialEq)]
@@ -110,6 +110,11 @@ impl AgentRun {
     }
 }
 
+/// Builds a plant from the composite's parameters (about `P_s`, payload frame), the vehicles'
+/// mounts and the initial state.
+pub type PlantFactory<'a> =
+    &'a dyn Fn(&InertialParams, &[Mount], &BodyState) -> Result<Box<dyn Plant>, SimError>;
+
 /// A mission ready to run.
 pub struct Mission {
     scenario: Scenario,
@@ -178,20 +183,11 @@ impl Mission {
 
     /// A mission on another plant, built by `make_plant` from the composite's parameters, the
     /// vehicles' mounts and the initial state.
-    pub fn with_plant(
-        scenario: &Scenario,
-        make_plant: &dyn Fn(&InertialParams, &[Mount], &BodyState) -> Result<Box<dyn Plant>, SimError>,
-    ) -> Result<Self, SimError> {
+    pub fn with_plant(scenario: &Scenario, make_plant: PlantFactory<'_>) -> Result<Self, SimError> {
         Self::build(scenario, Some(make_plant))
     }
 
-    #[allow(clippy::type_complexity)]
-    fn build(
-        scenario: &Scenario,
-        make_plant: Option<
-            &dyn Fn(&InertialParams, &[Mount], &BodyState) -> Result<Box<dyn Plant>, SimError>,
-        >,
-    ) -> Result<Self, SimError> {
+    fn build(scenario: &Scenario, make_plant: Option<PlantFactory<'_>>) -> Result<Self, SimError> {
         scenario.validate()?;
         let c = &scenario.controller;
         let gains = Gains {
@@ -254,7 +250,12 @@ impl Mission {
         let initial = scenario.initial_state();
         let plant = match make_plant {
             Some(f) => f(&params, &mounts, &initial)?,
-            None => Box::new(RigidPlant::new(&params, scenario.gravity, mounts, &initial)?),
+            None => Box::new(RigidPlant::new(
+                &params,
+                scenario.gravity,
+                mounts,
+                &initial,
+            )?),
         };
         let period = scenario.control_period;
         let mut events: Vec<(usize, EventKind)> = scenario
@@ -462,7 +463,8 @@ impl Mission {
             // Without lag the outputs equal the targets all tick: one product per tick.
             if lag < 1.0 || step == 0 {
                 for (a, w) in self.agents.iter_mut().zip(wrenches.iter_mut()) {
-                    a.output.zip_apply(&a.target, |u, target| *u += (target - *u) * lag);
+                    a.output
+                        .zip_apply(&a.target, |u, target| *u += (target - *u) * lag);
                     *w = a.wrench(&a.output);
                 }
             }
@@ -484,7 +486,10 @@ impl Mission {
         if !finite {
             return Err(invalid(
                 "state",
-                format!("became non-finite between t = {t} s and t = {} s", t + period),
+                format!(
+                    "became non-finite between t = {t} s and t = {} s",
+                    t + period
+                ),
             ));
         }
         self.tick += 1;

@@ -305,7 +305,10 @@ mod tests {
         let e1 = distance(&run(&params, Gravity::EARTH, &s0, 1.0 / 32.0, 2.0), &exact);
         let e2 = distance(&run(&params, Gravity::EARTH, &s0, 1.0 / 64.0, 2.0), &exact);
         let order = (e1 / e2).log2();
-        assert!((3.7..4.3).contains(&order), "order {order} ({e1:e} → {e2:e})");
+        assert!(
+            (3.7..4.3).contains(&order),
+            "order {order} ({e1:e} → {e2:e})"
+        );
     }
 
     /// Torque-free in zero gravity: kinetic energy and angular momentum about the centre of mass
@@ -328,7 +331,10 @@ mod tests {
         let e1 = body.kinetic_energy(&s1.rotation, &s1.twist);
         assert!((e1 - e0).abs() <= 1e-9 * e0, "energy {e0} → {e1}");
         assert!((l1 - l0).norm() <= 1e-9 * l0.norm(), "momentum {l0} → {l1}");
-        assert!((p1 - p0).norm() <= 1e-9 * p0.norm(), "linear momentum {p0} → {p1}");
+        assert!(
+            (p1 - p0).norm() <= 1e-9 * p0.norm(),
+            "linear momentum {p0} → {p1}"
+        );
         assert!((c1 - (c0 + p0 / params.mass() * 10.0)).norm() <= 1e-9);
     }
 
@@ -340,7 +346,11 @@ mod tests {
         let v0 = linear(&s0.twist) + angular(&s0.twist).cross(&(s0.rotation * params.com()));
         let s1 = run(&params, Gravity::EARTH, &s0, 1e-3, 3.0);
         let expected = c(&s0) + v0 * 3.0 + Gravity::EARTH.vector() * 4.5;
-        assert!((c(&s1) - expected).norm() <= 1e-8, "{}", (c(&s1) - expected).norm());
+        assert!(
+            (c(&s1) - expected).norm() <= 1e-8,
+            "{}",
+            (c(&s1) - expected).norm()
+        );
     }
 
     proptest! {

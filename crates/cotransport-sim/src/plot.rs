@@ -145,9 +145,7 @@ fn figure(
     {
         let root = SVGBackend::with_string(&mut svg, size).into_drawing_area();
         root.fill(&WHITE).map_err(fail)?;
-        let root = root
-            .titled(title, ("sans-serif", 20))
-            .map_err(fail)?;
+        let root = root.titled(title, ("sans-serif", 20)).map_err(fail)?;
         let areas = root.split_evenly(grid);
         draw(&areas)?;
         root.present().map_err(fail)?;
@@ -248,125 +246,176 @@ pub fn figures(
     let n = ticks.first().map_or(0, |t| t.agents.len());
     let xyz = ["x", "y", "z"];
 
-    let error = || figure((900, 700), (2, 1), &format!("{name}: composite error"), &|a| {
-        let lines = |f: &dyn Fn(&Tick) -> nalgebra::Vector3<f64>| -> Vec<Line> {
-            (0..3)
-                .map(|k| Line {
-                    label: xyz[k].into(),
-                    points: series(ticks, |t| f(t)[k]),
-                    color: color(k),
-                    dashed: false,
-                })
-                .collect()
-        };
-        panel(&a[0], "position error p − p_d", "m", d, &events, &lines(&|t| t.tracking.position_error))?;
-        panel(&a[1], "attitude error e_R", "rad", d, &events, &lines(&|t| t.tracking.attitude_error))
-    });
-
-    let estimates = || figure(
-        (1400, 800),
-        (2, 5),
-        &format!("{name}: parameter estimates (sum over living agents) against the truth"),
-        &|a| {
-            for (j, p) in PARAMETERS.iter().enumerate() {
-                let est = series(ticks, |t| {
-                    t.agents.iter().filter(|x| x.alive).map(|x| x.estimates.a[j]).sum()
-                });
-                let truth = series(ticks, |t| t.truth[j]);
+    let error = || {
+        figure(
+            (900, 700),
+            (2, 1),
+            &format!("{name}: composite error"),
+            &|a| {
+                let lines = |f: &dyn Fn(&Tick) -> nalgebra::Vector3<f64>| -> Vec<Line> {
+                    (0..3)
+                        .map(|k| Line {
+                            label: xyz[k].into(),
+                            points: series(ticks, |t| f(t)[k]),
+                            color: color(k),
+                            dashed: false,
+                        })
+                        .collect()
+                };
                 panel(
-                    &a[j],
-                    p,
-                    "",
+                    &a[0],
+                    "position error p − p_d",
+                    "m",
                     d,
                     &events,
-                    &[
-                        Line { label: String::new(), points: est, color: color(0), dashed: false },
-                        Line { label: String::new(), points: truth, color: BLACK, dashed: true },
-                    ],
+                    &lines(&|t| t.tracking.position_error),
                 )?;
-            }
-            Ok(())
-        },
-    );
+                panel(
+                    &a[1],
+                    "attitude error e_R",
+                    "rad",
+                    d,
+                    &events,
+                    &lines(&|t| t.tracking.attitude_error),
+                )
+            },
+        )
+    };
 
-    let grasp = || figure(
-        (1400, 450),
-        (1, 3),
-        &format!("{name}: grasp-point estimates d̂_i against the truth d_i"),
-        &|a| {
-            for k in 0..3 {
-                let mut lines = Vec::new();
-                for i in 0..n {
-                    lines.push(Line {
-                        label: format!("agent {i}"),
-                        points: series(ticks, |t| t.agents[i].estimates.d[k]),
-                        color: color(i),
-                        dashed: false,
+    let estimates = || {
+        figure(
+            (1400, 800),
+            (2, 5),
+            &format!("{name}: parameter estimates (sum over living agents) against the truth"),
+            &|a| {
+                for (j, p) in PARAMETERS.iter().enumerate() {
+                    let est = series(ticks, |t| {
+                        t.agents
+                            .iter()
+                            .filter(|x| x.alive)
+                            .map(|x| x.estimates.a[j])
+                            .sum()
                     });
-                    let truth = outcome.points[i][k];
-                    lines.push(Line {
-                        label: String::new(),
-                        points: vec![(0.0, truth), (d, truth)],
-                        color: color(i),
-                        dashed: true,
-                    });
+                    let truth = series(ticks, |t| t.truth[j]);
+                    panel(
+                        &a[j],
+                        p,
+                        "",
+                        d,
+                        &events,
+                        &[
+                            Line {
+                                label: String::new(),
+                                points: est,
+                                color: color(0),
+                                dashed: false,
+                            },
+                            Line {
+                                label: String::new(),
+                                points: truth,
+                                color: BLACK,
+                                dashed: true,
+                            },
+                        ],
+                    )?;
                 }
-                panel(&a[k], &format!("d_{}", xyz[k]), "m", d, &events, &lines)?;
-            }
-            Ok(())
-        },
-    );
+                Ok(())
+            },
+        )
+    };
 
-    let lyapunov = || figure((900, 700), (2, 1), &format!("{name}: Lyapunov function"), &|a| {
-        let v = Line {
-            label: "V".into(),
-            points: series(ticks, |t| t.lyapunov.value()),
-            color: color(0),
-            dashed: false,
-        };
-        panel(&a[0], "V(t)", "J", d, &events, &[v])?;
-        let k = Line {
-            label: "log10 ½ sᵀMs".into(),
-            points: series(ticks, |t| t.lyapunov.kinetic.max(1e-15).log10()),
-            color: color(1),
-            dashed: false,
-        };
-        panel(&a[1], "kinetic term", "log10 J", d, &events, &[k])
-    });
+    let grasp = || {
+        figure(
+            (1400, 450),
+            (1, 3),
+            &format!("{name}: grasp-point estimates d̂_i against the truth d_i"),
+            &|a| {
+                for k in 0..3 {
+                    let mut lines = Vec::new();
+                    for i in 0..n {
+                        lines.push(Line {
+                            label: format!("agent {i}"),
+                            points: series(ticks, |t| t.agents[i].estimates.d[k]),
+                            color: color(i),
+                            dashed: false,
+                        });
+                        let truth = outcome.points[i][k];
+                        lines.push(Line {
+                            label: String::new(),
+                            points: vec![(0.0, truth), (d, truth)],
+                            color: color(i),
+                            dashed: true,
+                        });
+                    }
+                    panel(&a[k], &format!("d_{}", xyz[k]), "m", d, &events, &lines)?;
+                }
+                Ok(())
+            },
+        )
+    };
+
+    let lyapunov = || {
+        figure(
+            (900, 700),
+            (2, 1),
+            &format!("{name}: Lyapunov function"),
+            &|a| {
+                let v = Line {
+                    label: "V".into(),
+                    points: series(ticks, |t| t.lyapunov.value()),
+                    color: color(0),
+                    dashed: false,
+                };
+                panel(&a[0], "V(t)", "J", d, &events, &[v])?;
+                let k = Line {
+                    label: "log10 ½ sᵀMs".into(),
+                    points: series(ticks, |t| t.lyapunov.kinetic.max(1e-15).log10()),
+                    color: color(1),
+                    dashed: false,
+                };
+                panel(&a[1], "kinetic term", "log10 J", d, &events, &[k])
+            },
+        )
+    };
 
     let rows = n.div_ceil(2).max(1);
-    let commands = || figure(
-        (1400, 300 * rows as u32 + 40),
-        (rows, 2),
-        &format!("{name}: actuator commands as a fraction of their range (limits at 0 and 1)"),
-        &|a| {
-            for i in 0..n {
-                let (lo, hi) = &outcome.bounds[i];
-                let mut lines: Vec<Line> = (0..lo.len())
-                    .map(|j| Line {
-                        label: format!("u{j}"),
-                        points: series(ticks, |t| {
-                            (t.agents[i].commands[j] - lo[j]) / (hi[j] - lo[j])
-                        }),
-                        color: color(j),
-                        dashed: false,
-                    })
-                    .collect();
-                for limit in [0.0, 1.0] {
-                    lines.push(Line {
-                        label: String::new(),
-                        points: vec![(0.0, limit), (d, limit)],
-                        color: BLACK,
-                        dashed: true,
-                    });
+    let commands = || {
+        figure(
+            (1400, 300 * rows as u32 + 40),
+            (rows, 2),
+            &format!("{name}: actuator commands as a fraction of their range (limits at 0 and 1)"),
+            &|a| {
+                for (i, area) in a.iter().enumerate().take(n) {
+                    let (lo, hi) = &outcome.bounds[i];
+                    let mut lines: Vec<Line> = (0..lo.len())
+                        .map(|j| Line {
+                            label: format!("u{j}"),
+                            points: series(ticks, |t| {
+                                (t.agents[i].commands[j] - lo[j]) / (hi[j] - lo[j])
+                            }),
+                            color: color(j),
+                            dashed: false,
+                        })
+                        .collect();
+                    for limit in [0.0, 1.0] {
+                        lines.push(Line {
+                            label: String::new(),
+                            points: vec![(0.0, limit), (d, limit)],
+                            color: BLACK,
+                            dashed: true,
+                        });
+                    }
+                    panel(area, &format!("agent {i}"), "fraction", d, &events, &lines)?;
                 }
-                panel(&a[i], &format!("agent {i}"), "fraction", d, &events, &lines)?;
-            }
-            Ok(())
-        },
-    );
+                Ok(())
+            },
+        )
+    };
 
-    type Job<'a> = (&'static str, Box<dyn Fn() -> Result<String, SimError> + Sync + 'a>);
+    type Job<'a> = (
+        &'static str,
+        Box<dyn Fn() -> Result<String, SimError> + Sync + 'a>,
+    );
     let jobs: Vec<Job<'_>> = vec![
         ("path.svg", Box::new(|| path_figure(scenario, outcome))),
         ("error.svg", Box::new(error)),

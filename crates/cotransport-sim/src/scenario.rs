@@ -23,7 +23,10 @@ pub const BUILTIN: [(&str, &str); 4] = [
         include_str!("../scenarios/paper-hexarotor.toml"),
     ),
     ("paper-tug", include_str!("../scenarios/paper-tug.toml")),
-    ("tug-detumble", include_str!("../scenarios/tug-detumble.toml")),
+    (
+        "tug-detumble",
+        include_str!("../scenarios/tug-detumble.toml"),
+    ),
     (
         "paper-hexarotor-realistic",
         include_str!("../scenarios/paper-hexarotor-realistic.toml"),
@@ -295,22 +298,40 @@ pub enum EventKind {
 #[derive(Serialize, Deserialize)]
 #[serde(tag = "kind", rename_all = "kebab-case", deny_unknown_fields)]
 enum RawEvent {
-    AgentLoss { at: f64, agent: usize },
-    ActuatorStuck { at: f64, agent: usize, actuator: usize },
-    ActuatorLost { at: f64, agent: usize, actuator: usize },
-    PayloadMass { at: f64, mass: f64 },
+    AgentLoss {
+        at: f64,
+        agent: usize,
+    },
+    ActuatorStuck {
+        at: f64,
+        agent: usize,
+        actuator: usize,
+    },
+    ActuatorLost {
+        at: f64,
+        agent: usize,
+        actuator: usize,
+    },
+    PayloadMass {
+        at: f64,
+        mass: f64,
+    },
 }
 
 impl From<RawEvent> for Event {
     fn from(raw: RawEvent) -> Self {
         let (at, kind) = match raw {
             RawEvent::AgentLoss { at, agent } => (at, EventKind::AgentLoss { agent }),
-            RawEvent::ActuatorStuck { at, agent, actuator } => {
-                (at, EventKind::ActuatorStuck { agent, actuator })
-            }
-            RawEvent::ActuatorLost { at, agent, actuator } => {
-                (at, EventKind::ActuatorLost { agent, actuator })
-            }
+            RawEvent::ActuatorStuck {
+                at,
+                agent,
+                actuator,
+            } => (at, EventKind::ActuatorStuck { agent, actuator }),
+            RawEvent::ActuatorLost {
+                at,
+                agent,
+                actuator,
+            } => (at, EventKind::ActuatorLost { agent, actuator }),
             RawEvent::PayloadMass { at, mass } => (at, EventKind::PayloadMass { mass }),
         };
         Self { at, kind }
@@ -322,8 +343,16 @@ impl From<Event> for RawEvent {
         let at = e.at;
         match e.kind {
             EventKind::AgentLoss { agent } => Self::AgentLoss { at, agent },
-            EventKind::ActuatorStuck { agent, actuator } => Self::ActuatorStuck { at, agent, actuator },
-            EventKind::ActuatorLost { agent, actuator } => Self::ActuatorLost { at, agent, actuator },
+            EventKind::ActuatorStuck { agent, actuator } => Self::ActuatorStuck {
+                at,
+                agent,
+                actuator,
+            },
+            EventKind::ActuatorLost { agent, actuator } => Self::ActuatorLost {
+                at,
+                agent,
+                actuator,
+            },
             EventKind::PayloadMass { mass } => Self::PayloadMass { at, mass },
         }
     }
@@ -356,7 +385,10 @@ fn finite(field: &str, values: &[f64]) -> Result<(), SimError> {
     match values.iter().position(|v| !v.is_finite()) {
         None => Ok(()),
         Some(i) if values.len() == 1 => Err(invalid(field, format!("is {}", values[i]))),
-        Some(i) => Err(invalid(format!("{field}[{i}]"), format!("is {}", values[i]))),
+        Some(i) => Err(invalid(
+            format!("{field}[{i}]"),
+            format!("is {}", values[i]),
+        )),
     }
 }
 
