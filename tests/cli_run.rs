@@ -133,3 +133,21 @@ fn bad_scenarios_fail_with_one_line_naming_the_field() {
     assert_eq!(out.status.code(), Some(2));
     assert!(String::from_utf8_lossy(&out.stderr).contains("neither a built-in"));
 }
+
+/// The figure in the README is the default run's `error.svg`, byte for byte (regenerate with
+/// `cargo run --release -- run && cp runs/paper-hexarotor/error.svg docs/figures/paper-hexarotor-error.svg`).
+#[test]
+fn readme_figure_is_the_default_runs() {
+    let tmp = tempfile::tempdir().unwrap();
+    let out = cotransport(&["run", "--quiet", "--out", tmp.path().to_str().unwrap()]);
+    assert!(out.status.success());
+    let fresh = std::fs::read(tmp.path().join("error.svg")).unwrap();
+    let docs = std::fs::read(
+        Path::new(env!("CARGO_MANIFEST_DIR")).join("docs/figures/paper-hexarotor-error.svg"),
+    )
+    .unwrap();
+    assert!(
+        fresh == docs,
+        "docs/figures/paper-hexarotor-error.svg is stale"
+    );
+}

@@ -107,12 +107,23 @@ fn paper_hexarotor_reports_its_shortfall() {
     let (_, summary) = run(&s);
     assert!(!summary.saturation.feasible);
     assert!(summary.saturation.verdict.starts_with("NOT FEASIBLE"));
-    assert!(summary.saturation.unrealised_ticks_after_1s > 0);
+    assert!(summary.saturation.unrealised_ticks_after_transient > 0);
     let s = Scenario::builtin("paper-tug").unwrap();
     let (_, summary) = run(&s);
     // The tug is short only during the start's transient.
+    assert!(
+        summary.saturation.feasible,
+        "{}",
+        summary.saturation.verdict
+    );
+    assert!(
+        summary
+            .saturation
+            .verdict
+            .starts_with("feasible after the start")
+    );
     assert_eq!(
-        summary.saturation.unrealised_ticks_after_1s, 0,
+        summary.saturation.unrealised_ticks_after_transient, 0,
         "{:?}",
         summary.saturation
     );

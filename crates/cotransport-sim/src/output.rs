@@ -22,6 +22,9 @@ pub const PARAMETERS: [&str; 10] = [
     "m", "h_x", "h_y", "h_z", "J_xx", "J_xy", "J_xz", "J_yy", "J_yz", "J_zz",
 ];
 
+/// The start's transient, s: shortfalls before it do not make a mission infeasible.
+pub const TRANSIENT: f64 = 1.0;
+
 /// Tracking over one stretch between events.
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct Phase {
@@ -82,15 +85,15 @@ pub struct Margin {
 /// The saturation verdict of the whole team.
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct SaturationSummary {
-    /// Whether every living agent's wrench was realised on every tick.
+    /// Whether every living agent's wrench was realised on every tick after the first
+    /// [`TRANSIENT`] seconds (a start off the path may ask for more than the actuators have).
     pub feasible: bool,
     /// The verdict in words.
     pub verdict: String,
     /// Ticks on which some agent's wrench was not realised, of all ticks.
     pub unrealised_ticks: [usize; 2],
-    /// Ticks after the first second on which some wrench was not realised (the start's
-    /// transient excluded).
-    pub unrealised_ticks_after_1s: usize,
+    /// Ticks after the first [`TRANSIENT`] seconds on which some wrench was not realised.
+    pub unrealised_ticks_after_transient: usize,
     /// Largest unrealised force of any agent, N, and when.
     pub worst_force: [f64; 2],
     /// Largest unrealised torque of any agent, N m, and when.
@@ -221,7 +224,7 @@ fn saturation(outcome: &Outcome) -> SaturationSummary {
             .count()
     };
     let total = unrealised(&mut outcome.ticks.iter());
-    let late = unrealised(&mut outcome.ticks.iter().filter(|t| t.t >= 1.0));
+    let late = unrealised(&mut outcome.ticks.iter().filter(|t| t.t >= TRANSIENT));
     let mut worst_force = [0.0, 0.0];
     let mut worst_torque = [0.0, 0.0];
     for r in &outcome.saturation {
@@ -239,6 +242,13 @@ fn saturation(outcome: &Outcome) -> SaturationSummary {
     let n = outcome.ticks.len();
     let verdict = if total == 0 {
         "every agent's wrench was realised on every tick".to_owned()
+    } else if late == 0 {
+        format!(
+            "feasible after the start: every wrench was realised after the first {TRANSIENT} s; \
+             {total} ticks of the start's transient went short (worst {:.3} N at t = {:.2} s, \
+             {:.3} N m at t = {:.2} s)",
+            worst_force[0], worst_force[1], worst_torque[0], worst_torque[1]
+        )
     } else {
         let mut who: Vec<String> = Vec::new();
         for (i, r) in outcome.saturation.iter().enumerate() {
@@ -252,8 +262,8 @@ fn saturation(outcome: &Outcome) -> SaturationSummary {
         }
         format!(
             "NOT FEASIBLE with these actuator limits: wrenches went unrealised on {total} of {n} \
-             ticks ({late} after the first second): {}; worst shortfall {:.3} N at t = {:.2} s \
-             and {:.3} N m at t = {:.2} s",
+             ticks ({late} after the first {TRANSIENT} s): {}; worst shortfall {:.3} N at \
+             t = {:.2} s and {:.3} N m at t = {:.2} s",
             who.join(", "),
             worst_force[0],
             worst_force[1],
@@ -262,10 +272,10 @@ fn saturation(outcome: &Outcome) -> SaturationSummary {
         )
     };
     SaturationSummary {
-        feasible: total == 0,
+        feasible: late == 0,
         verdict,
         unrealised_ticks: [total, n],
-        unrealised_ticks_after_1s: late,
+        unrealised_ticks_after_transient: late,
         worst_force,
         worst_torque,
         tolerance: REALISED_RTOL,
