@@ -30,6 +30,16 @@ pub enum SimError {
     },
 }
 
+impl SimError {
+    /// An [`SimError::Invalid`] for `field`.
+    pub fn invalid(field: impl Into<String>, reason: impl Into<String>) -> Self {
+        Self::Invalid {
+            field: field.into(),
+            reason: reason.into(),
+        }
+    }
+}
+
 /// A finished run: its summary, wall time, and the files written.
 #[derive(Debug, Clone)]
 pub struct Run {

@@ -146,13 +146,6 @@ pub struct Outcome {
     pub bounds: Vec<(DVector<f64>, DVector<f64>)>,
 }
 
-fn invalid(field: impl Into<String>, reason: impl Into<String>) -> SimError {
-    SimError::Invalid {
-        field: field.into(),
-        reason: reason.into(),
-    }
-}
-
 fn composite(
     payload: &InertialParams,
     vehicles: &[(InertialParams, Mount)],
@@ -168,7 +161,8 @@ fn composite(
             },
         });
     }
-    c.params().map_err(|e| invalid("composite", e.to_string()))
+    c.params()
+        .map_err(|e| SimError::invalid("composite", e.to_string()))
 }
 
 fn diag<const N: usize>(d: &[f64; N]) -> SMatrix<f64, N, N> {
@@ -211,16 +205,16 @@ impl Mission {
             };
             let effectiveness = vehicle
                 .effectiveness()
-                .map_err(|e| invalid(field("vehicle"), e.to_string()))?;
+                .map_err(|e| SimError::invalid(field("vehicle"), e.to_string()))?;
             let matrix = effectiveness.matrix.clone();
             let problem = AllocationProblem::new(effectiveness, &scenario.allocation.weights)
-                .map_err(|e| invalid("allocation.weights", e.to_string()))?;
+                .map_err(|e| SimError::invalid("allocation.weights", e.to_string()))?;
             let log = SaturationLog::new(&problem);
             let allocator = scenario
                 .allocation
                 .method
                 .build(problem)
-                .map_err(|e| invalid("allocation.method", e.to_string()))?;
+                .map_err(|e| SimError::invalid("allocation.method", e.to_string()))?;
             let agent = Agent::new(
                 gains,
                 scenario.gravity,
@@ -230,7 +224,7 @@ impl Mission {
                 },
                 options,
             )
-            .map_err(|e| invalid("controller", e.to_string()))?;
+            .map_err(|e| SimError::invalid("controller", e.to_string()))?;
             let k = matrix.ncols();
             vehicles.push((vehicle.body, mount));
             agents.push(AgentRun {
@@ -321,7 +315,7 @@ impl Mission {
                 let p = &self.payload;
                 let ratio = mass / p.mass();
                 self.payload = InertialParams::new(mass, p.com(), p.inertia_com() * ratio)
-                    .map_err(|e| invalid("events.mass", e.to_string()))?;
+                    .map_err(|e| SimError::invalid("events.mass", e.to_string()))?;
                 let params = composite(&self.payload, &self.vehicles)?;
                 self.plant.set_body(&params)?;
             }
@@ -384,7 +378,7 @@ impl Mission {
             .collect();
         let v = if team.iter().any(|m| m.alive) {
             lyapunov(&body, &truth, &reference, &team)
-                .map_err(|e| invalid("lyapunov", e.to_string()))?
+                .map_err(|e| SimError::invalid("lyapunov", e.to_string()))?
         } else {
             Lyapunov {
                 kinetic: 0.0,
@@ -409,16 +403,14 @@ impl Mission {
                 });
                 continue;
             }
-            let out = a
-                .agent
-                .step(&measured, &reference, period)
-                .map_err(|e| invalid(format!("agents[{i}] at t = {t} s"), e.to_string()))?;
+            let out = a.agent.step(&measured, &reference, period).map_err(|e| {
+                SimError::invalid(format!("agents[{i}] at t = {t} s"), e.to_string())
+            })?;
             let to_world = twist_rotation(&(measured.rotation * a.mount.rotation));
             let w_u = to_world.transpose() * out.applied;
-            let allocation = a
-                .allocator
-                .allocate(&w_u)
-                .map_err(|e| invalid(format!("agents[{i}] at t = {t} s"), e.to_string()))?;
+            let allocation = a.allocator.allocate(&w_u).map_err(|e| {
+                SimError::invalid(format!("agents[{i}] at t = {t} s"), e.to_string())
+            })?;
             for (j, h) in a.health.iter().enumerate() {
                 a.target[j] = match *h {
                     Health::Healthy => allocation.commands[j],
@@ -484,7 +476,7 @@ impl Mission {
             && after.twist.iter().all(|x| x.is_finite())
             && after.rotation.matrix().iter().all(|x| x.is_finite());
         if !finite {
-            return Err(invalid(
+            return Err(SimError::invalid(
                 "state",
                 format!(
                     "became non-finite between t = {t} s and t = {} s",

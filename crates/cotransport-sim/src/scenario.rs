@@ -374,18 +374,11 @@ impl EventKind {
     }
 }
 
-fn invalid(field: impl Into<String>, reason: impl Into<String>) -> SimError {
-    SimError::Invalid {
-        field: field.into(),
-        reason: reason.into(),
-    }
-}
-
 fn finite(field: &str, values: &[f64]) -> Result<(), SimError> {
     match values.iter().position(|v| !v.is_finite()) {
         None => Ok(()),
-        Some(i) if values.len() == 1 => Err(invalid(field, format!("is {}", values[i]))),
-        Some(i) => Err(invalid(
+        Some(i) if values.len() == 1 => Err(SimError::invalid(field, format!("is {}", values[i]))),
+        Some(i) => Err(SimError::invalid(
             format!("{field}[{i}]"),
             format!("is {}", values[i]),
         )),
@@ -396,7 +389,7 @@ fn positive(field: &str, v: f64) -> Result<(), SimError> {
     if v.is_finite() && v > 0.0 {
         Ok(())
     } else {
-        Err(invalid(field, format!("must be > 0, got {v}")))
+        Err(SimError::invalid(field, format!("must be > 0, got {v}")))
     }
 }
 
@@ -405,7 +398,8 @@ fn rotation(v: &[f64; 3]) -> Rotation3<f64> {
 }
 
 fn unit(field: &str, v: &[f64; 3]) -> Result<Unit<Vector3<f64>>, SimError> {
-    Unit::try_new(Vector3::from(*v), 1e-9).ok_or_else(|| invalid(field, "must not be zero"))
+    Unit::try_new(Vector3::from(*v), 1e-9)
+        .ok_or_else(|| SimError::invalid(field, "must not be zero"))
 }
 
 impl Scenario {
@@ -417,8 +411,8 @@ impl Scenario {
                 .map(|s| text[..s.start.min(text.len())].lines().count().max(1));
             let message = e.message().replace('\n', " ");
             match line {
-                Some(l) => invalid(format!("line {l}"), message),
-                None => invalid("scenario", message),
+                Some(l) => SimError::invalid(format!("line {l}"), message),
+                None => SimError::invalid("scenario", message),
             }
         })?;
         scenario.validate()?;
@@ -433,7 +427,7 @@ impl Scenario {
         let path = std::path::Path::new(spec);
         if !path.exists() {
             let names: Vec<&str> = BUILTIN.iter().map(|(n, _)| *n).collect();
-            return Err(invalid(
+            return Err(SimError::invalid(
                 "scenario",
                 format!(
                     "{spec:?} is neither a built-in ({}) nor a file",
@@ -442,20 +436,21 @@ impl Scenario {
             ));
         }
         let text = std::fs::read_to_string(path)
-            .map_err(|e| invalid(spec, format!("cannot be read: {e}")))?;
-        Self::from_toml(&text).map_err(|e| invalid(spec, e.to_string()))
+            .map_err(|e| SimError::invalid(spec, format!("cannot be read: {e}")))?;
+        Self::from_toml(&text).map_err(|e| SimError::invalid(spec, e.to_string()))
     }
 
     /// A built-in scenario by name.
     pub fn builtin(name: &str) -> Result<Self, SimError> {
         let text = builtin_text(name)?;
-        Self::from_toml(text).map_err(|e| invalid(format!("built-in {name}"), e.to_string()))
+        Self::from_toml(text)
+            .map_err(|e| SimError::invalid(format!("built-in {name}"), e.to_string()))
     }
 
     /// The scenario as TOML (comments are not kept; the built-ins' commented text is
     /// [`builtin_text`]).
     pub fn to_toml(&self) -> Result<String, SimError> {
-        toml::to_string(self).map_err(|e| invalid("scenario", e.to_string()))
+        toml::to_string(self).map_err(|e| SimError::invalid("scenario", e.to_string()))
     }
 
     /// The vehicle agent `i` flies: a `[vehicles]` entry, else a preset.
@@ -464,7 +459,7 @@ impl Scenario {
         match self.vehicles.get(name) {
             Some(v) => Ok(v.clone()),
             None => presets::by_name(name).map_err(|e| {
-                invalid(
+                SimError::invalid(
                     format!("agents[{i}].vehicle"),
                     format!("{e}, and no [vehicles.{name}] is given"),
                 )
@@ -569,7 +564,7 @@ impl Scenario {
         positive("control_period", self.control_period)?;
         let ratio = self.control_period / self.physics_step;
         if (ratio - ratio.round()).abs() > 1e-9 * ratio || ratio.round() < 1.0 {
-            return Err(invalid(
+            return Err(SimError::invalid(
                 "control_period",
                 format!(
                     "{} s is not a whole multiple of physics_step {} s",
@@ -578,14 +573,17 @@ impl Scenario {
             ));
         }
         if self.control_period > self.duration {
-            return Err(invalid("control_period", "is longer than duration"));
+            return Err(SimError::invalid(
+                "control_period",
+                "is longer than duration",
+            ));
         }
         if self.agents.is_empty() {
-            return Err(invalid("agents", "the team is empty"));
+            return Err(SimError::invalid("agents", "the team is empty"));
         }
         for (name, v) in &self.vehicles {
             v.effectiveness()
-                .map_err(|e| invalid(format!("vehicles.{name}"), e.to_string()))?;
+                .map_err(|e| SimError::invalid(format!("vehicles.{name}"), e.to_string()))?;
         }
         let mut actuators = Vec::with_capacity(self.agents.len());
         for (i, a) in self.agents.iter().enumerate() {
@@ -593,7 +591,7 @@ impl Scenario {
             finite(&format!("agents[{i}].initial_d"), &a.initial_d)?;
             let v = self.vehicle(i)?;
             v.effectiveness()
-                .map_err(|e| invalid(format!("agents[{i}].vehicle"), e.to_string()))?;
+                .map_err(|e| SimError::invalid(format!("agents[{i}].vehicle"), e.to_string()))?;
             actuators.push(v.actuators.len());
         }
         let c = &self.controller;
@@ -609,10 +607,10 @@ impl Scenario {
         }
         finite("controller.initial_a", &c.initial_a)?;
         if !(c.deadband.is_finite() && c.deadband >= 0.0) {
-            return Err(invalid("controller.deadband", "must be ≥ 0"));
+            return Err(SimError::invalid("controller.deadband", "must be ≥ 0"));
         }
         if !(self.actuators.lag.is_finite() && self.actuators.lag >= 0.0) {
-            return Err(invalid("actuators.lag", "must be ≥ 0 s"));
+            return Err(SimError::invalid("actuators.lag", "must be ≥ 0 s"));
         }
         let i = &self.initial;
         finite("initial.position", &i.position)?;
@@ -627,14 +625,14 @@ impl Scenario {
             ("noise.angular_velocity", n.angular_velocity),
         ] {
             if !(v.is_finite() && v >= 0.0) {
-                return Err(invalid(name, format!("must be ≥ 0, got {v}")));
+                return Err(SimError::invalid(name, format!("must be ≥ 0, got {v}")));
             }
         }
         self.trajectory()?;
         for (j, e) in self.events.iter().enumerate() {
             let field = |f: &str| format!("events[{j}].{f}");
             if !(e.at.is_finite() && e.at >= 0.0 && e.at <= self.duration) {
-                return Err(invalid(
+                return Err(SimError::invalid(
                     field("at"),
                     format!("{} s is outside the run [0, {}] s", e.at, self.duration),
                 ));
@@ -650,7 +648,7 @@ impl Scenario {
             };
             if let Some((agent, actuator)) = agent {
                 let Some(&k) = actuators.get(agent) else {
-                    return Err(invalid(
+                    return Err(SimError::invalid(
                         field("agent"),
                         format!("no agent {agent} (the team has {})", self.agents.len()),
                     ));
@@ -658,7 +656,7 @@ impl Scenario {
                 if let Some(a) = actuator
                     && a >= k
                 {
-                    return Err(invalid(
+                    return Err(SimError::invalid(
                         field("actuator"),
                         format!("agent {agent}'s vehicle has {k} actuators, no {a}"),
                     ));
@@ -677,7 +675,7 @@ pub fn builtin_text(name: &str) -> Result<&'static str, SimError> {
         .map(|(_, t)| *t)
         .ok_or_else(|| {
             let names: Vec<&str> = BUILTIN.iter().map(|(n, _)| *n).collect();
-            invalid(
+            SimError::invalid(
                 "scenario",
                 format!("no built-in {name:?} (one of {})", names.join(", ")),
             )
