@@ -27,6 +27,18 @@ pub fn realised(residual: &nalgebra::Vector6<f64>, desired: &nalgebra::Vector6<f
 /// Names of the wrench axes, in order.
 pub const AXES: [&str; 6] = ["f_x", "f_y", "f_z", "tau_x", "tau_y", "tau_z"];
 
+/// How many degraded solves a report lists one by one.
+pub const MAX_DEGRADED_LISTED: usize = 1000;
+
+/// A solve that did not end [`crate::Status::Solved`].
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct Degraded {
+    /// Tick time, s.
+    pub t: f64,
+    /// How it ended.
+    pub status: crate::Status,
+}
+
 /// Per-actuator figures.
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct ActuatorSaturation {
@@ -69,6 +81,8 @@ pub struct SaturationReport {
     pub unrealised_ticks: usize,
     /// Ticks on which the solver fell back or stopped early.
     pub degraded_ticks: usize,
+    /// When and how each of those solves ended (the first [`MAX_DEGRADED_LISTED`]).
+    pub degraded: Vec<Degraded>,
     /// Per actuator.
     pub actuators: Vec<ActuatorSaturation>,
     /// Per wrench axis.
@@ -98,6 +112,7 @@ impl SaturationLog {
                 saturated_ticks: 0,
                 unrealised_ticks: 0,
                 degraded_ticks: 0,
+                degraded: Vec::new(),
                 actuators: (0..k)
                     .map(|index| ActuatorSaturation {
                         index,
@@ -130,7 +145,15 @@ impl SaturationLog {
         r.saturated_ticks += usize::from(allocation.bounds.iter().any(|b| *b != BoundState::Free));
         let desired = allocation.realised + allocation.residual;
         r.unrealised_ticks += usize::from(!realised(&allocation.residual, &desired));
-        r.degraded_ticks += usize::from(allocation.status != crate::Status::Solved);
+        if allocation.status != crate::Status::Solved {
+            r.degraded_ticks += 1;
+            if r.degraded.len() < MAX_DEGRADED_LISTED {
+                r.degraded.push(Degraded {
+                    t,
+                    status: allocation.status.clone(),
+                });
+            }
+        }
         for (a, (state, d)) in r
             .actuators
             .iter_mut()
@@ -258,6 +281,29 @@ mod tests {
             &Weights::default(),
         )
         .unwrap()
+    }
+
+    /// A fallback is counted and listed with its tick's time.
+    #[test]
+    fn lists_degraded_solves_with_their_time() {
+        let p = problem();
+        let mut a = ActiveSet::new(p.clone()).unwrap();
+        let mut log = SaturationLog::new(&p);
+        let w = Vector6::new(0.0, 0.0, 150.0, 0.0, 0.0, 0.0);
+        let mut r = a.allocate(&w).unwrap();
+        log.record(0.0, 0.01, &r, &p.unconstrained(&w));
+        r.status = crate::Status::FellBack("NumericalError".into());
+        log.record(0.01, 0.01, &r, &p.unconstrained(&w));
+        let rep = log.report();
+        assert_eq!(rep.degraded_ticks, 1);
+        assert_eq!(
+            rep.degraded,
+            vec![Degraded {
+                t: 0.01,
+                status: crate::Status::FellBack("NumericalError".into())
+            }]
+        );
+        assert_eq!(rep.unrealised_ticks, 0);
     }
 
     #[test]

@@ -151,6 +151,23 @@ impl Vehicle {
                 reason: format!("is not finite ({v})"),
             });
         }
+        let m = self.mounting.matrix();
+        if let Some(v) = m.iter().find(|v| !v.is_finite()) {
+            return Err(AllocError::Invalid {
+                field: "mounting".into(),
+                reason: format!("is not finite ({v})"),
+            });
+        }
+        let error = (m * m.transpose() - nalgebra::Matrix3::identity()).norm();
+        if error > 1e-9 || m.determinant() < 0.0 {
+            return Err(AllocError::Invalid {
+                field: "mounting".into(),
+                reason: format!(
+                    "is not a rotation (|R Rᵀ − I| = {error:.2e}, det = {:.3})",
+                    m.determinant()
+                ),
+            });
+        }
         let k = self.actuators.len();
         let matrix = Matrix6xX::from_fn(k, |r, c| self.actuators[c].column()[r]);
         let lower = DVector::from_iterator(k, self.actuators.iter().map(|a| a.bounds()[0]));

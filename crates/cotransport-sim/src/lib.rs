@@ -38,6 +38,20 @@ impl SimError {
             reason: reason.into(),
         }
     }
+
+    /// The field the error names.
+    pub fn field(&self) -> &str {
+        match self {
+            Self::Invalid { field, .. } => field,
+        }
+    }
+
+    /// Why.
+    pub fn reason(&self) -> &str {
+        match self {
+            Self::Invalid { reason, .. } => reason,
+        }
+    }
 }
 
 /// A finished run: its summary, wall time, and the files written.
@@ -51,9 +65,66 @@ pub struct Run {
     pub files: Vec<std::path::PathBuf>,
 }
 
+/// Files a failed run leaves in its output folder instead of the complete set.
+pub const INCOMPLETE_FILES: [&str; 2] = ["error.json", "trajectory.incomplete.csv"];
+
+/// Makes `dir` ready for a run: creates it, checks that it can be written, and removes the
+/// outputs of an earlier run, so that a run that fails leaves nothing complete-looking.
+fn prepare(dir: &std::path::Path) -> Result<(), SimError> {
+    let field = "--out";
+    std::fs::create_dir_all(dir).map_err(|e| {
+        SimError::invalid(field, format!("{} cannot be created: {e}", dir.display()))
+    })?;
+    let probe = dir.join(".cotransport-write-check");
+    std::fs::write(&probe, b"").map_err(|e| {
+        SimError::invalid(field, format!("{} cannot be written: {e}", dir.display()))
+    })?;
+    let _ = std::fs::remove_file(&probe);
+    for name in output::FILES
+        .iter()
+        .chain(&["timing.json"])
+        .chain(&INCOMPLETE_FILES)
+    {
+        let path = dir.join(name);
+        if path.exists() {
+            std::fs::remove_file(&path).map_err(|e| {
+                SimError::invalid(field, format!("{} cannot be replaced: {e}", path.display()))
+            })?;
+        }
+    }
+    Ok(())
+}
+
+/// After a fault: the rows so far as `trajectory.incomplete.csv` and the reason as
+/// `error.json`, so the partial outputs cannot pass for a complete run.
+fn write_incomplete(dir: &std::path::Path, error: &SimError, csv: &[u8], ticks: usize) {
+    #[derive(serde::Serialize)]
+    struct Failure<'a> {
+        complete: bool,
+        error: String,
+        ticks_completed: usize,
+        files: &'a [&'a str],
+    }
+    let failure = Failure {
+        complete: false,
+        error: error.to_string(),
+        ticks_completed: ticks,
+        files: &INCOMPLETE_FILES,
+    };
+    let json = serde_json::to_string_pretty(&failure).unwrap_or_default() + "\n";
+    // Best effort: the run's own error is what the caller reports.
+    let _ =
+        cotransport_alloc::saturation::write_atomic(&dir.join("trajectory.incomplete.csv"), csv);
+    let _ = cotransport_alloc::saturation::write_atomic(&dir.join("error.json"), json.as_bytes());
+}
+
 /// Runs `scenario` on our rigid plant end to end and, if `out` is given, writes every output
 /// there ([`output::write`]); the trajectory CSV is formatted on a second thread while the
 /// mission runs. `progress(done, total)` is called every control tick.
+///
+/// The folder is checked and cleared of an earlier run's outputs first. If the run fails (a
+/// non-finite state, an agent refusing its input), the folder holds only
+/// [`INCOMPLETE_FILES`]: the rows computed so far and the error.
 pub fn run(
     scenario: &Scenario,
     out: Option<&std::path::Path>,
@@ -64,7 +135,8 @@ pub fn run(
     let plant = mission.plant().name().to_owned();
     let total = mission.total_ticks();
     let mut ticks = Vec::with_capacity(total);
-    let csv = if out.is_some() {
+    let csv = if let Some(dir) = out {
+        prepare(dir)?;
         let (send, receive) = std::sync::mpsc::channel::<Tick>();
         let (csv, result) = std::thread::scope(|scope| {
             let writer = scope.spawn(move || -> Result<Vec<u8>, SimError> {
@@ -90,14 +162,26 @@ pub fn run(
             })();
             drop(send);
             let csv = writer.join().unwrap_or_else(|_| {
-                Err(SimError::Invalid {
-                    field: "trajectory.csv".into(),
-                    reason: "the CSV writer panicked".into(),
-                })
+                Err(SimError::invalid(
+                    "trajectory.csv",
+                    "the CSV writer panicked",
+                ))
             });
             (csv, result)
         });
-        result?;
+        if let Err(e) = result {
+            write_incomplete(dir, &e, csv.as_deref().unwrap_or_default(), ticks.len());
+            return Err(SimError::invalid(
+                e.field(),
+                format!(
+                    "{}; the run stopped after {} of {total} ticks and {} holds only {}",
+                    e.reason(),
+                    ticks.len(),
+                    dir.display(),
+                    INCOMPLETE_FILES.join(" and ")
+                ),
+            ));
+        }
         Some(csv?)
     } else {
         while !mission.finished() {

@@ -472,14 +472,27 @@ impl Mission {
             r.realised = twist_rotation(&(truth.rotation * a.mount.rotation)) * mean;
         }
         let after = self.plant.state();
-        let finite = after.position.iter().all(|x| x.is_finite())
-            && after.twist.iter().all(|x| x.is_finite())
-            && after.rotation.matrix().iter().all(|x| x.is_finite());
-        if !finite {
+        let bad = [
+            ("position", after.position.iter().all(|x| x.is_finite())),
+            (
+                "attitude",
+                after.rotation.matrix().iter().all(|x| x.is_finite()),
+            ),
+            (
+                "velocity",
+                after.twist.iter().take(3).all(|x| x.is_finite()),
+            ),
+            (
+                "angular velocity",
+                after.twist.iter().skip(3).all(|x| x.is_finite()),
+            ),
+        ];
+        if let Some((what, _)) = bad.iter().find(|(_, ok)| !ok) {
             return Err(SimError::invalid(
                 "state",
                 format!(
-                    "became non-finite between t = {t} s and t = {} s",
+                    "the {what} of P_s became non-finite between t = {t} s and t = {} s \
+                     (the plant diverged: check the gains, the physics step and the masses)",
                     t + period
                 ),
             ));

@@ -33,6 +33,13 @@ pub const BUILTIN: [(&str, &str); 4] = [
     ),
 ];
 
+/// Most control ticks a run may have (memory: every tick is kept for the summary and plots).
+pub const MAX_TICKS: usize = 1_000_000;
+/// Most physics steps per control tick.
+pub const MAX_SUBSTEPS: usize = 10_000;
+/// Most agents in a team.
+pub const MAX_AGENTS: usize = 1024;
+
 /// The scenario `cotransport run` runs when given none.
 pub const DEFAULT: &str = "paper-hexarotor";
 
@@ -393,6 +400,29 @@ fn positive(field: &str, v: f64) -> Result<(), SimError> {
     }
 }
 
+/// Rotation vectors must be finite with a finite length (a component near `f64::MAX` is not).
+fn rotation_vector(field: &str, v: &[f64; 3]) -> Result<(), SimError> {
+    finite(field, v)?;
+    if Vector3::from(*v).norm().is_finite() {
+        Ok(())
+    } else {
+        Err(SimError::invalid(
+            field,
+            "is too long to be a rotation vector",
+        ))
+    }
+}
+
+/// An allocation-crate error about a field of the object at `prefix`, with the paths joined.
+fn nest(prefix: &str, e: cotransport_alloc::AllocError) -> SimError {
+    match e {
+        cotransport_alloc::AllocError::Invalid { field, reason } => {
+            SimError::invalid(format!("{prefix}.{field}"), reason)
+        }
+        other => SimError::invalid(prefix, other.to_string()),
+    }
+}
+
 fn rotation(v: &[f64; 3]) -> Rotation3<f64> {
     exp(&Vector3::from(*v))
 }
@@ -403,17 +433,26 @@ fn unit(field: &str, v: &[f64; 3]) -> Result<Unit<Vector3<f64>>, SimError> {
 }
 
 impl Scenario {
-    /// Parses and validates TOML text. Errors name the field and, for syntax, the line.
+    /// Parses and validates TOML text. Errors name the field by its path in the file
+    /// (`agents[2].grasp`, `vehicles.big.actuators[4].k_f`) and its line.
     pub fn from_toml(text: &str) -> Result<Self, SimError> {
-        let scenario: Self = toml::from_str(text).map_err(|e| {
-            let line = e
-                .span()
-                .map(|s| text[..s.start.min(text.len())].lines().count().max(1));
-            let message = e.message().replace('\n', " ");
-            match line {
-                Some(l) => SimError::invalid(format!("line {l}"), message),
-                None => SimError::invalid("scenario", message),
-            }
+        let line = |span: Option<std::ops::Range<usize>>| {
+            span.map(|s| text[..s.start.min(text.len())].lines().count().max(1))
+        };
+        let de = toml::Deserializer::parse(text).map_err(|e| {
+            let at = line(e.span()).map_or("scenario".to_owned(), |l| format!("line {l}"));
+            SimError::invalid(at, e.message().replace('\n', " "))
+        })?;
+        let scenario: Self = serde_path_to_error::deserialize(de).map_err(|e| {
+            let path = e.path().to_string();
+            let e = e.into_inner();
+            let at = match (path.as_str(), line(e.span())) {
+                (".", Some(l)) => format!("line {l}"),
+                (".", None) => "scenario".to_owned(),
+                (p, Some(l)) => format!("{p} (line {l})"),
+                (p, None) => p.to_owned(),
+            };
+            SimError::invalid(at, e.message().replace('\n', " "))
         })?;
         scenario.validate()?;
         Ok(scenario)
@@ -578,12 +617,33 @@ impl Scenario {
                 "is longer than duration",
             ));
         }
+        if ratio.round() > MAX_SUBSTEPS as f64 {
+            return Err(SimError::invalid(
+                "physics_step",
+                format!(
+                    "gives {ratio:.0} physics steps per control period (at most {MAX_SUBSTEPS})"
+                ),
+            ));
+        }
+        let ticks = self.duration / self.control_period;
+        if ticks > MAX_TICKS as f64 {
+            return Err(SimError::invalid(
+                "duration",
+                format!("gives {ticks:.0} control ticks (at most {MAX_TICKS})"),
+            ));
+        }
         if self.agents.is_empty() {
             return Err(SimError::invalid("agents", "the team is empty"));
         }
+        if self.agents.len() > MAX_AGENTS {
+            return Err(SimError::invalid(
+                "agents",
+                format!("has {} agents (at most {MAX_AGENTS})", self.agents.len()),
+            ));
+        }
         for (name, v) in &self.vehicles {
             v.effectiveness()
-                .map_err(|e| SimError::invalid(format!("vehicles.{name}"), e.to_string()))?;
+                .map_err(|e| nest(&format!("vehicles.{name}"), e))?;
         }
         let mut actuators = Vec::with_capacity(self.agents.len());
         for (i, a) in self.agents.iter().enumerate() {
@@ -591,7 +651,7 @@ impl Scenario {
             finite(&format!("agents[{i}].initial_d"), &a.initial_d)?;
             let v = self.vehicle(i)?;
             v.effectiveness()
-                .map_err(|e| SimError::invalid(format!("agents[{i}].vehicle"), e.to_string()))?;
+                .map_err(|e| nest(&format!("agents[{i}].vehicle"), e))?;
             actuators.push(v.actuators.len());
         }
         let c = &self.controller;
@@ -628,6 +688,54 @@ impl Scenario {
                 return Err(SimError::invalid(name, format!("must be ≥ 0, got {v}")));
             }
         }
+        match &self.reference {
+            ReferenceSpec::Hold { position, attitude } => {
+                finite("reference.position", position)?;
+                rotation_vector("reference.attitude", attitude)?;
+            }
+            ReferenceSpec::Lissajous {
+                amplitude,
+                frequency,
+                height,
+                attitude,
+            } => {
+                finite("reference.amplitude", amplitude)?;
+                finite("reference.frequency", frequency)?;
+                finite("reference.height", &[*height])?;
+                rotation_vector("reference.attitude", attitude)?;
+            }
+            ReferenceSpec::SwingingLissajous {
+                amplitude,
+                frequency,
+                height,
+                attitude,
+                swing_axis,
+                swing_amplitude,
+                swing_frequency,
+            } => {
+                finite("reference.amplitude", amplitude)?;
+                finite("reference.frequency", frequency)?;
+                finite("reference.height", &[*height])?;
+                rotation_vector("reference.attitude", attitude)?;
+                finite("reference.swing_axis", swing_axis)?;
+                finite("reference.swing_amplitude", &[*swing_amplitude])?;
+                finite("reference.swing_frequency", &[*swing_frequency])?;
+            }
+            ReferenceSpec::Detumble {
+                position,
+                attitude,
+                axis,
+                rate,
+                duration,
+            } => {
+                finite("reference.position", position)?;
+                rotation_vector("reference.attitude", attitude)?;
+                finite("reference.axis", axis)?;
+                finite("reference.rate", &[*rate])?;
+                positive("reference.duration", *duration)?;
+            }
+        }
+        rotation_vector("initial.attitude", &self.initial.attitude)?;
         self.trajectory()?;
         for (j, e) in self.events.iter().enumerate() {
             let field = |f: &str| format!("events[{j}].{f}");
