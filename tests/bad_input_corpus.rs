@@ -46,52 +46,247 @@ fn run_refused(dir: &Path, case: &str, text: &str, expect: &[&str]) {
     std::fs::write(&file, text).unwrap();
     let out_dir = dir.join(format!("{case}-out"));
     let out = cotransport(
-        &["run", file.to_str().unwrap(), "--quiet", "--out", out_dir.to_str().unwrap()],
+        &[
+            "run",
+            file.to_str().unwrap(),
+            "--quiet",
+            "--out",
+            out_dir.to_str().unwrap(),
+        ],
         None,
     );
     refused(case, &out, expect);
-    assert!(!out_dir.exists(), "{case}: a refused scenario wrote {}", out_dir.display());
+    assert!(
+        !out_dir.exists(),
+        "{case}: a refused scenario wrote {}",
+        out_dir.display()
+    );
 }
 
 /// Text edits of the `paper-tug` built-in: (case, old, new, what the error must contain).
 const EDITS: &[(&str, &str, &str, &[&str])] = &[
-    ("malformed-toml", "[initial]", "[initial", &["line", "unclosed table"]),
-    ("unknown-key", "duration = 30.0", "duration = 30.0\nspeed = 1.0", &["speed", "unknown field"]),
-    ("unknown-nested-key", "beta = 1.0", "beta = 1.0\nkappa = 2.0", &["controller", "kappa"]),
-    ("unknown-event-key", "agent = 0", "agent = 0\ncolor = 1", &["events[0]", "color"]),
-    ("unknown-event-kind", "kind = \"agent-loss\"", "kind = \"agent-lost\"", &["events[0].kind", "agent-lost"]),
-    ("wrong-type", "beta = 1.0", "beta = \"fast\"", &["controller.beta", "invalid type"]),
-    ("wrong-type-vehicle", "vehicle = \"space-tug\"", "vehicle = 3", &["agents[0].vehicle", "invalid type"]),
-    ("wrong-length", "grasp = [1.0, 1.0, 0.1]", "grasp = [1.0, 1.0]", &["agents[1].grasp", "length"]),
-    ("nan-grasp", "grasp = [1.0, 1.0, 0.1]", "grasp = [1.0, nan, 0.1]", &["agents[1].grasp[1]", "NaN"]),
-    ("inf-gain", "k = [10.0", "k = [inf", &["controller.k[0]", "inf"]),
-    ("nan-initial", "position = [0.15, 0.85, -0.05]", "position = [0.15, nan, -0.05]", &["initial.position[1]"]),
-    ("nan-reference", "height = 0.0", "height = nan", &["reference.height"]),
-    ("huge-attitude", "attitude = [0.05, -0.05, 0.07]", "attitude = [1e308, 1e308, 0.0]", &["initial.attitude", "rotation vector"]),
-    ("nan-payload", "com = [0.74, 0.1, -0.2]", "com = [0.74, nan, -0.2]", &["payload"]),
-    ("zero-mass", "mass = 5.0", "mass = 0.0", &["payload", "mass"]),
-    ("negative-mass", "mass = 5.0", "mass = -5.0", &["payload", "mass"]),
-    ("inertia-not-pd", "[[1.4255, 0.0, 0.0], [0.0, 1.4255, 0.0], [0.0, 0.0, 0.8411]]", "[[1.0, 0.0, 0.0], [0.0, -1.0, 0.0], [0.0, 0.0, 1.0]]", &["payload", "positive definite"]),
-    ("inertia-triangle", "[[1.4255, 0.0, 0.0], [0.0, 1.4255, 0.0], [0.0, 0.0, 0.8411]]", "[[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 3.0]]", &["payload", "triangle"]),
-    ("bad-gravity", "gravity = \"zero\"", "gravity = \"jupiter\"", &["gravity", "jupiter"]),
-    ("negative-gravity", "gravity = \"zero\"", "gravity = -9.81", &["gravity"]),
-    ("event-unknown-agent", "agent = 0", "agent = 9", &["events[0].agent", "no agent 9"]),
-    ("event-unknown-actuator", "kind = \"agent-loss\"\nagent = 0", "kind = \"actuator-stuck\"\nagent = 0\nactuator = 99", &["events[0].actuator", "no 99"]),
-    ("event-after-end", "at = 10.0", "at = 100.0", &["events[0].at", "outside the run"]),
-    ("event-bad-mass", "kind = \"agent-loss\"\nagent = 0", "kind = \"payload-mass\"\nmass = -1.0", &["events[0].mass"]),
-    ("not-fully-actuated", "vehicle = \"space-tug\"", "vehicle = \"quadrotor\"", &["agents[0].vehicle", "rank"]),
-    ("unknown-vehicle", "vehicle = \"space-tug\"", "vehicle = \"blimp\"", &["agents[0].vehicle", "blimp"]),
-    ("zero-physics-step", "physics_step = 0.001", "physics_step = 0.0", &["physics_step", "> 0"]),
-    ("negative-control-period", "control_period = 0.01", "control_period = -0.01", &["control_period", "> 0"]),
-    ("zero-duration", "duration = 30.0", "duration = 0.0", &["duration", "> 0"]),
-    ("period-not-multiple", "control_period = 0.01", "control_period = 0.0125", &["control_period", "whole multiple"]),
-    ("too-many-ticks", "duration = 30.0", "duration = 1e9", &["duration", "at most"]),
-    ("too-many-substeps", "physics_step = 0.001", "physics_step = 1e-9", &["physics_step", "at most"]),
-    ("zero-gain", "gamma_a = [50.0", "gamma_a = [0.0", &["controller.gamma_a[0]", "> 0"]),
-    ("negative-gain", "beta = 1.0", "beta = -1.0", &["controller.beta", "> 0"]),
-    ("negative-lag", "[allocation]", "[actuators]\nlag = -0.1\n\n[allocation]", &["actuators.lag"]),
-    ("negative-noise", "[allocation]", "[noise]\nposition = -1.0\n\n[allocation]", &["noise.position"]),
-    ("unknown-method", "method = \"active-set\"", "method = \"simplex\"", &["allocation.method", "simplex"]),
+    (
+        "malformed-toml",
+        "[initial]",
+        "[initial",
+        &["line", "unclosed table"],
+    ),
+    (
+        "unknown-key",
+        "duration = 30.0",
+        "duration = 30.0\nspeed = 1.0",
+        &["speed", "unknown field"],
+    ),
+    (
+        "unknown-nested-key",
+        "beta = 1.0",
+        "beta = 1.0\nkappa = 2.0",
+        &["controller", "kappa"],
+    ),
+    (
+        "unknown-event-key",
+        "agent = 0",
+        "agent = 0\ncolor = 1",
+        &["events[0]", "color"],
+    ),
+    (
+        "unknown-event-kind",
+        "kind = \"agent-loss\"",
+        "kind = \"agent-lost\"",
+        &["events[0].kind", "agent-lost"],
+    ),
+    (
+        "wrong-type",
+        "beta = 1.0",
+        "beta = \"fast\"",
+        &["controller.beta", "invalid type"],
+    ),
+    (
+        "wrong-type-vehicle",
+        "vehicle = \"space-tug\"",
+        "vehicle = 3",
+        &["agents[0].vehicle", "invalid type"],
+    ),
+    (
+        "wrong-length",
+        "grasp = [1.0, 1.0, 0.1]",
+        "grasp = [1.0, 1.0]",
+        &["agents[1].grasp", "length"],
+    ),
+    (
+        "nan-grasp",
+        "grasp = [1.0, 1.0, 0.1]",
+        "grasp = [1.0, nan, 0.1]",
+        &["agents[1].grasp[1]", "NaN"],
+    ),
+    (
+        "inf-gain",
+        "k = [10.0",
+        "k = [inf",
+        &["controller.k[0]", "inf"],
+    ),
+    (
+        "nan-initial",
+        "position = [0.15, 0.85, -0.05]",
+        "position = [0.15, nan, -0.05]",
+        &["initial.position[1]"],
+    ),
+    (
+        "nan-reference",
+        "height = 0.0",
+        "height = nan",
+        &["reference.height"],
+    ),
+    (
+        "huge-attitude",
+        "attitude = [0.05, -0.05, 0.07]",
+        "attitude = [1e308, 1e308, 0.0]",
+        &["initial.attitude", "rotation vector"],
+    ),
+    (
+        "nan-payload",
+        "com = [0.74, 0.1, -0.2]",
+        "com = [0.74, nan, -0.2]",
+        &["payload"],
+    ),
+    (
+        "zero-mass",
+        "mass = 5.0",
+        "mass = 0.0",
+        &["payload", "mass"],
+    ),
+    (
+        "negative-mass",
+        "mass = 5.0",
+        "mass = -5.0",
+        &["payload", "mass"],
+    ),
+    (
+        "inertia-not-pd",
+        "[[1.4255, 0.0, 0.0], [0.0, 1.4255, 0.0], [0.0, 0.0, 0.8411]]",
+        "[[1.0, 0.0, 0.0], [0.0, -1.0, 0.0], [0.0, 0.0, 1.0]]",
+        &["payload", "positive definite"],
+    ),
+    (
+        "inertia-triangle",
+        "[[1.4255, 0.0, 0.0], [0.0, 1.4255, 0.0], [0.0, 0.0, 0.8411]]",
+        "[[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 3.0]]",
+        &["payload", "triangle"],
+    ),
+    (
+        "bad-gravity",
+        "gravity = \"zero\"",
+        "gravity = \"jupiter\"",
+        &["gravity", "jupiter"],
+    ),
+    (
+        "negative-gravity",
+        "gravity = \"zero\"",
+        "gravity = -9.81",
+        &["gravity"],
+    ),
+    (
+        "event-unknown-agent",
+        "agent = 0",
+        "agent = 9",
+        &["events[0].agent", "no agent 9"],
+    ),
+    (
+        "event-unknown-actuator",
+        "kind = \"agent-loss\"\nagent = 0",
+        "kind = \"actuator-stuck\"\nagent = 0\nactuator = 99",
+        &["events[0].actuator", "no 99"],
+    ),
+    (
+        "event-after-end",
+        "at = 10.0",
+        "at = 100.0",
+        &["events[0].at", "outside the run"],
+    ),
+    (
+        "event-bad-mass",
+        "kind = \"agent-loss\"\nagent = 0",
+        "kind = \"payload-mass\"\nmass = -1.0",
+        &["events[0].mass"],
+    ),
+    (
+        "not-fully-actuated",
+        "vehicle = \"space-tug\"",
+        "vehicle = \"quadrotor\"",
+        &["agents[0].vehicle", "rank"],
+    ),
+    (
+        "unknown-vehicle",
+        "vehicle = \"space-tug\"",
+        "vehicle = \"blimp\"",
+        &["agents[0].vehicle", "blimp"],
+    ),
+    (
+        "zero-physics-step",
+        "physics_step = 0.001",
+        "physics_step = 0.0",
+        &["physics_step", "> 0"],
+    ),
+    (
+        "negative-control-period",
+        "control_period = 0.01",
+        "control_period = -0.01",
+        &["control_period", "> 0"],
+    ),
+    (
+        "zero-duration",
+        "duration = 30.0",
+        "duration = 0.0",
+        &["duration", "> 0"],
+    ),
+    (
+        "period-not-multiple",
+        "control_period = 0.01",
+        "control_period = 0.0125",
+        &["control_period", "whole multiple"],
+    ),
+    (
+        "too-many-ticks",
+        "duration = 30.0",
+        "duration = 1e9",
+        &["duration", "at most"],
+    ),
+    (
+        "too-many-substeps",
+        "physics_step = 0.001",
+        "physics_step = 1e-9",
+        &["physics_step", "at most"],
+    ),
+    (
+        "zero-gain",
+        "gamma_a = [50.0",
+        "gamma_a = [0.0",
+        &["controller.gamma_a[0]", "> 0"],
+    ),
+    (
+        "negative-gain",
+        "beta = 1.0",
+        "beta = -1.0",
+        &["controller.beta", "> 0"],
+    ),
+    (
+        "negative-lag",
+        "[allocation]",
+        "[actuators]\nlag = -0.1\n\n[allocation]",
+        &["actuators.lag"],
+    ),
+    (
+        "negative-noise",
+        "[allocation]",
+        "[noise]\nposition = -1.0\n\n[allocation]",
+        &["noise.position"],
+    ),
+    (
+        "unknown-method",
+        "method = \"active-set\"",
+        "method = \"simplex\"",
+        &["allocation.method", "simplex"],
+    ),
 ];
 
 #[test]
@@ -119,9 +314,7 @@ fn with_vehicle(edit: impl Fn(&mut cotransport::alloc::Vehicle)) -> String {
 #[test]
 fn bad_vehicles_are_refused_naming_the_actuator_field() {
     let dir = tempfile::tempdir().unwrap();
-    let set_rotor = |i: usize, f: fn(&mut Actuator)| {
-        with_vehicle(move |v| f(&mut v.actuators[i]))
-    };
+    let set_rotor = |i: usize, f: fn(&mut Actuator)| with_vehicle(move |v| f(&mut v.actuators[i]));
     let cases: Vec<(&str, String, &[&str])> = vec![
         (
             "rotor-bounds-inverted",
@@ -154,9 +347,8 @@ fn bad_vehicles_are_refused_naming_the_actuator_field() {
         (
             "vehicle-mounting-not-rotation",
             with_vehicle(|v| {
-                v.mounting = nalgebra::Rotation3::from_matrix_unchecked(
-                    nalgebra::Matrix3::identity() * 2.0,
-                )
+                v.mounting =
+                    nalgebra::Rotation3::from_matrix_unchecked(nalgebra::Matrix3::identity() * 2.0)
             }),
             &["vehicles.v.mounting", "not a rotation"],
         ),
@@ -172,7 +364,12 @@ fn empty_team_is_refused() {
     s.agents.clear();
     s.events.clear();
     let dir = tempfile::tempdir().unwrap();
-    run_refused(dir.path(), "empty-team", &s.to_toml().unwrap(), &["agents", "empty"]);
+    run_refused(
+        dir.path(),
+        "empty-team",
+        &s.to_toml().unwrap(),
+        &["agents", "empty"],
+    );
 }
 
 #[test]
@@ -181,7 +378,13 @@ fn an_output_folder_that_cannot_be_written_is_refused_before_the_run() {
     let file = dir.path().join("a-file");
     std::fs::write(&file, "").unwrap();
     let out = cotransport(
-        &["run", "paper-tug", "--quiet", "--out", file.join("sub").to_str().unwrap()],
+        &[
+            "run",
+            "paper-tug",
+            "--quiet",
+            "--out",
+            file.join("sub").to_str().unwrap(),
+        ],
         None,
     );
     refused("out-under-a-file", &out, &["--out", "cannot be created"]);
@@ -197,11 +400,20 @@ fn bad_json_for_allocate_is_refused() {
     let file = dir.path().join("v.json");
     std::fs::write(&file, serde_json::to_string(&v).unwrap()).unwrap();
     let out = cotransport(
-        &["allocate", "--vehicle", file.to_str().unwrap(), "--wrench", "0,0,100,0,0,0"],
+        &[
+            "allocate",
+            "--vehicle",
+            file.to_str().unwrap(),
+            "--wrench",
+            "0,0,100,0,0,0",
+        ],
         None,
     );
     refused("allocate-bad-vehicle", &out, &["actuators[2].k_f"]);
-    let out = cotransport(&["allocate", "--stdin"], Some("{\"vehicle\": \"hexarotor\", "));
+    let out = cotransport(
+        &["allocate", "--stdin"],
+        Some("{\"vehicle\": \"hexarotor\", "),
+    );
     refused("allocate-malformed-json", &out, &["request"]);
     let out = cotransport(
         &["allocate", "--stdin"],

@@ -151,3 +151,46 @@ fn readme_figure_is_the_default_runs() {
         "docs/figures/paper-hexarotor-error.svg is stale"
     );
 }
+
+/// A run stopped by a fault leaves nothing that looks complete: the earlier run's files in the
+/// same folder are gone, and only the rows so far and the error remain, under names that say so.
+#[test]
+fn a_fault_leaves_no_complete_looking_output() {
+    let tmp = tempfile::tempdir().unwrap();
+    let dir = tmp.path().join("out");
+    run_into(&dir, "paper-tug");
+    assert!(dir.join("summary.json").exists());
+    let base = cotransport::sim::scenario::builtin_text("paper-tug").unwrap();
+    let old = "k = [10.0, 10.0, 10.0";
+    assert!(base.contains(old));
+    let file = tmp.path().join("diverges.toml");
+    std::fs::write(&file, base.replacen(old, "k = [1e200, 10.0, 10.0", 1)).unwrap();
+    let out = cotransport(&[
+        "run",
+        file.to_str().unwrap(),
+        "--quiet",
+        "--out",
+        dir.to_str().unwrap(),
+    ]);
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(2), "{err}");
+    assert_eq!(err.trim_end().lines().count(), 1, "{err}");
+    assert!(
+        err.contains("at t = ") && err.contains("error.json"),
+        "{err}"
+    );
+    let mut left: Vec<String> = std::fs::read_dir(&dir)
+        .unwrap()
+        .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+        .collect();
+    left.sort();
+    assert_eq!(left, ["error.json", "trajectory.incomplete.csv"]);
+    let error: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(dir.join("error.json")).unwrap()).unwrap();
+    assert_eq!(error["complete"], false);
+    let rows = std::fs::read_to_string(dir.join("trajectory.incomplete.csv")).unwrap();
+    assert_eq!(
+        rows.lines().count(),
+        1 + error["ticks_completed"].as_u64().unwrap() as usize
+    );
+}

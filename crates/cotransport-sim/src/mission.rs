@@ -581,6 +581,52 @@ mod tests {
         }
     }
 
+    /// A plant that diverges on its third step.
+    struct Diverging {
+        inner: RigidPlant,
+        steps: usize,
+    }
+
+    impl Plant for Diverging {
+        fn name(&self) -> &'static str {
+            "diverging"
+        }
+        fn state(&self) -> BodyState {
+            self.inner.state()
+        }
+        fn body(&self) -> cotransport_model::RigidBody {
+            self.inner.body()
+        }
+        fn set_body(&mut self, params: &InertialParams) -> Result<(), SimError> {
+            self.inner.set_body(params)
+        }
+        fn step(&mut self, w: &[Vector6<f64>], dt: f64) -> Result<(), SimError> {
+            self.steps += 1;
+            let nan = vec![Vector6::repeat(f64::NAN); w.len()];
+            self.inner.step(if self.steps == 3 { &nan } else { w }, dt)
+        }
+    }
+
+    /// Another plant plugs in through `with_plant`; a non-finite state stops the run with an
+    /// error that says what and when.
+    #[test]
+    fn a_diverging_plant_stops_the_run_saying_when() {
+        let s = short("paper-tug", 1.0);
+        let factory = |p: &InertialParams, m: &[Mount], i: &BodyState| {
+            let inner = RigidPlant::new(p, s.gravity, m.to_vec(), i)?;
+            Ok(Box::new(Diverging { inner, steps: 0 }) as Box<dyn Plant>)
+        };
+        let mut mission = Mission::with_plant(&s, &factory).unwrap();
+        assert_eq!(mission.plant().name(), "diverging");
+        let e = mission.step().unwrap_err().to_string();
+        assert!(
+            e.starts_with(
+                "state: the position of P_s became non-finite between t = 0 s and t = 0.01 s"
+            ),
+            "{e}"
+        );
+    }
+
     /// A dead agent produces nothing and keeps its estimates.
     #[test]
     fn agent_loss_silences_the_agent() {

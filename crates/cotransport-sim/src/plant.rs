@@ -186,7 +186,11 @@ impl RigidPlant {
         let dp = sum(|k| stack(&k.p, &k.theta));
         self.position = p0 + linear(&dp);
         let mut r = r0 * exp(&angular(&dp));
-        r.renormalize();
+        // nalgebra's renormalization iterates to convergence, which a non-finite matrix never
+        // reaches: leave such a state as it is for the caller's finiteness check to stop.
+        if r.matrix().iter().all(|x| x.is_finite()) {
+            r.renormalize();
+        }
         self.rotation = r;
         self.nu = nu0 + sum(|k| k.nu);
     }
@@ -351,6 +355,18 @@ mod tests {
             "{}",
             (c(&s1) - expected).norm()
         );
+    }
+
+    /// A non-finite wrench gives a non-finite state, promptly: nalgebra's rotation
+    /// renormalization never converges on NaN and once hung a fuzzed run here.
+    #[test]
+    fn a_non_finite_wrench_ends_in_a_non_finite_state() {
+        let (params, s0) = tumbling();
+        let mut p = plant(&params, Gravity::EARTH, &s0);
+        p.advance(&Vector6::repeat(f64::NAN), 1e-3);
+        assert!(p.state().position.iter().all(|x| x.is_nan()));
+        p.advance(&Vector6::zeros(), 1e-3);
+        assert!(p.state().rotation.matrix().iter().any(|x| !x.is_finite()));
     }
 
     proptest! {
