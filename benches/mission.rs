@@ -5,8 +5,9 @@
 //!   set, ≥ 10× with Clarabel (real-time factor = 30 s / median).
 //! - `closed_loop/<n>`: 2 s of a team of `n` space tugs around the paper's payload (grasp points
 //!   on a 1.2 m circle), no outputs: the cost per simulated second should grow linearly in `n`.
+//! - `plant/<rigid|mujoco>` (feature `mujoco`): the `paper-tug` closed loop on each plant.
 //!
-//! Run: `cargo bench --bench mission`.
+//! Run: `cargo bench --bench mission` (add `--features mujoco` for the plants).
 
 use std::hint::black_box;
 
@@ -69,5 +70,33 @@ fn closed_loop(c: &mut Criterion) {
     group.finish();
 }
 
-criterion_group!(benches, end_to_end, closed_loop);
+/// `paper-tug` closed loop (30 s, no outputs) on each plant, side by side (feature `mujoco`).
+#[cfg(feature = "mujoco")]
+fn plants(c: &mut Criterion) {
+    use cotransport::sim::mujoco_plant::MujocoPlant;
+    let mut group = c.benchmark_group("plant");
+    group.sample_size(10);
+    let scenario = Scenario::builtin("paper-tug").expect("built-in");
+    group.bench_function("rigid", |b| {
+        b.iter(|| {
+            let o = Mission::new(&scenario).expect("valid").run(&mut |_, _| {});
+            black_box(o.expect("runs").ticks.len())
+        })
+    });
+    let factory = MujocoPlant::factory(&scenario);
+    group.bench_function("mujoco", |b| {
+        b.iter(|| {
+            let o = Mission::with_plant(&scenario, &factory)
+                .expect("valid")
+                .run(&mut |_, _| {});
+            black_box(o.expect("runs").ticks.len())
+        })
+    });
+    group.finish();
+}
+
+#[cfg(not(feature = "mujoco"))]
+fn plants(_: &mut Criterion) {}
+
+criterion_group!(benches, end_to_end, closed_loop, plants);
 criterion_main!(benches);

@@ -25,6 +25,8 @@ enum Command {
     /// Run a mission (default: paper-hexarotor) and write its trajectory, summary, saturation
     /// report and plots.
     Run(cli::run::RunArgs),
+    /// Write a scenario as a MuJoCo scene (MJCF) to open in MuJoCo's viewer.
+    ExportMjcf(cli::export_mjcf::ExportMjcfArgs),
     /// List the built-in scenarios or print one as TOML.
     #[command(subcommand)]
     Scenario(cli::scenario::ScenarioCommand),
@@ -37,6 +39,7 @@ fn main() -> ExitCode {
         Command::Allocate(args) => cli::allocate::run(args),
         Command::Run(args) => cli::run::run(args),
         Command::Scenario(command) => cli::scenario::run(command),
+        Command::ExportMjcf(args) => cli::export_mjcf::run(args),
     };
     match result {
         Ok(true) => ExitCode::SUCCESS,

@@ -194,3 +194,28 @@ fn a_fault_leaves_no_complete_looking_output() {
         1 + error["ticks_completed"].as_u64().unwrap() as usize
     );
 }
+
+#[test]
+fn export_mjcf_writes_the_scene() {
+    let tmp = tempfile::tempdir().unwrap();
+    let file = tmp.path().join("scene.xml");
+    let out = cotransport(&[
+        "export-mjcf",
+        "paper-hexarotor",
+        "--out",
+        file.to_str().unwrap(),
+    ]);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let xml = std::fs::read_to_string(&file).unwrap();
+    assert!(xml.starts_with("<mujoco model=\"paper-hexarotor\">"));
+    assert_eq!(xml.matches("<body name=\"agent").count(), 4);
+    let stdout = cotransport(&["export-mjcf", "paper-hexarotor"]);
+    assert_eq!(
+        String::from_utf8_lossy(&stdout.stdout).trim_end(),
+        xml.trim_end()
+    );
+}

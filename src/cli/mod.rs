@@ -1,6 +1,7 @@
 //! The subcommands, one file each, and the one way they print.
 
 pub mod allocate;
+pub mod export_mjcf;
 pub mod run;
 pub mod scenario;
 pub mod verify;

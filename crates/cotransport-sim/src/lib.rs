@@ -7,6 +7,9 @@
 //! - [`output`]: trajectory CSV, summary JSON, saturation report, SVG plots.
 
 pub mod mission;
+pub mod mjcf;
+#[cfg(feature = "mujoco")]
+pub mod mujoco_plant;
 pub mod output;
 pub mod plant;
 pub mod plot;

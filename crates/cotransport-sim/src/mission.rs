@@ -196,13 +196,10 @@ impl Mission {
         };
         let mut agents = Vec::with_capacity(scenario.agents.len());
         let mut vehicles = Vec::with_capacity(scenario.agents.len());
-        for (i, spec) in scenario.agents.iter().enumerate() {
+        for (i, (spec, (vehicle, mount))) in
+            scenario.agents.iter().zip(scenario.team()?).enumerate()
+        {
             let field = |f: &str| format!("agents[{i}].{f}");
-            let vehicle = scenario.vehicle(i)?;
-            let mount = Mount {
-                centre: Vector3::from(spec.grasp) - vehicle.mounting * vehicle.gripper_offset,
-                rotation: vehicle.mounting,
-            };
             let effectiveness = vehicle
                 .effectiveness()
                 .map_err(|e| SimError::invalid(field("vehicle"), e.to_string()))?;

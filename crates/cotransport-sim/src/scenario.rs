@@ -506,6 +506,22 @@ impl Scenario {
         }
     }
 
+    /// Each agent's vehicle and where it sits: its centre of mass at `grasp − R_BU l_g` (payload
+    /// frame, relative to `P_s`), its frame turned by the vehicle's mounting `R_BU`.
+    pub fn team(&self) -> Result<Vec<(Vehicle, crate::Mount)>, SimError> {
+        (0..self.agents.len())
+            .map(|i| {
+                let vehicle = self.vehicle(i)?;
+                let mount = crate::Mount {
+                    centre: Vector3::from(self.agents[i].grasp)
+                        - vehicle.mounting * vehicle.gripper_offset,
+                    rotation: vehicle.mounting,
+                };
+                Ok((vehicle, mount))
+            })
+            .collect()
+    }
+
     /// The number of control ticks.
     pub fn ticks(&self) -> usize {
         (self.duration / self.control_period).round() as usize

@@ -1,0 +1,182 @@
+//! Our rigid plant against MuJoCo 3.17 (feature `mujoco`; run `scripts/setup-mujoco.sh` first).
+//!
+//! 1. Open loop: the vehicle wrenches of a recorded mission (10 s) replayed on both plants from
+//!    the same initial state give the same motion. MuJoCo holds `xfrc_applied` fixed in the world
+//!    frame over a step while the actuators (and our plant) hold it in the body frame; the MuJoCo
+//!    plant applies it at the step's predicted mid-point attitude, which leaves a difference of
+//!    second order in the step (MuJoCo's RK4 itself converges at second order on a free body,
+//!    issue 7). So the test checks both size and order: at 1 ms the largest differences must be
+//!    below 1e-5 m and 1e-6 rad (measured 4.8e-6 m, 3.2e-8 rad on the hexarotor mission), and
+//!    halving the step must divide them by 4 ± 0.5 (measured 4.0). Without the mid-point the
+//!    difference was 2.9 cm and first order (ratio 2.0).
+//! 2. Closed loop: both paper missions on MuJoCo track, survive the loss and estimate the mass as
+//!    on our plant.
+#![cfg(feature = "mujoco")]
+
+use cotransport::model::BodyState;
+use cotransport::model::dynamics::twist_rotation;
+use cotransport::model::so3::log;
+use cotransport::sim::mission::{Mission, Outcome};
+use cotransport::sim::mujoco_plant::MujocoPlant;
+use cotransport::sim::output::summarise;
+use cotransport::sim::{Plant, RigidPlant, Scenario};
+use nalgebra::Vector6;
+
+/// The largest position (m) and attitude (rad) difference between two state sequences.
+fn difference(a: &[BodyState], b: &[BodyState]) -> (f64, f64) {
+    a.iter().zip(b).fold((0.0, 0.0), |(p, r), (x, y)| {
+        (
+            f64::max(p, (x.position - y.position).norm()),
+            f64::max(r, log(&(x.rotation.inverse() * y.rotation)).norm()),
+        )
+    })
+}
+
+fn replay(
+    plant: &mut dyn Plant,
+    wrenches: &[Vec<Vector6<f64>>],
+    substeps: usize,
+    h: f64,
+) -> Vec<BodyState> {
+    let mut states = vec![plant.state()];
+    for tick in wrenches {
+        for _ in 0..substeps {
+            plant.step(tick, h).unwrap();
+        }
+        states.push(plant.state());
+    }
+    states
+}
+
+#[test]
+fn open_loop_replay_agrees() {
+    for name in ["paper-tug", "paper-hexarotor"] {
+        let mut s = Scenario::builtin(name).unwrap();
+        s.duration = 10.0;
+        s.events.clear();
+        let outcome = Mission::new(&s).unwrap().run(&mut |_, _| {}).unwrap();
+        let team = s.team().unwrap();
+        // Each tick's vehicle wrenches (constant over the tick without lag).
+        let wrenches: Vec<Vec<Vector6<f64>>> = outcome
+            .ticks
+            .iter()
+            .map(|t| {
+                t.agents
+                    .iter()
+                    .zip(&team)
+                    .map(|(a, (_, m))| {
+                        twist_rotation(&(t.state.rotation * m.rotation)).transpose() * a.realised
+                    })
+                    .collect()
+            })
+            .collect();
+        let mission = Mission::new(&s).unwrap();
+        let params = mission.plant().body();
+        let params =
+            cotransport::model::InertialParams::from_vector(&params.parameter_vector()).unwrap();
+        let initial = s.initial_state();
+        let mounts: Vec<_> = team.iter().map(|(_, m)| *m).collect();
+        let at_step = |h: f64| {
+            let mut fine = s.clone();
+            fine.physics_step = h;
+            let n = fine.substeps();
+            let mut rigid = RigidPlant::new(&params, s.gravity, mounts.clone(), &initial).unwrap();
+            let mut mujoco = MujocoPlant::new(&fine, &params, &initial).unwrap();
+            let a = replay(&mut rigid, &wrenches, n, h);
+            let b = replay(&mut mujoco, &wrenches, n, h);
+            let d = difference(&a, &b);
+            (a, d)
+        };
+        let (a, (dp, dr)) = at_step(s.physics_step);
+        let (_, (dp2, dr2)) = at_step(s.physics_step / 2.0);
+        eprintln!(
+            "{name}: open loop over 10 s, largest difference {dp:.3e} m, {dr:.3e} rad at {} s; {dp2:.3e} m, {dr2:.3e} rad at half the step",
+            s.physics_step
+        );
+        assert!(dp <= 1e-5 && dr <= 1e-6, "{name}: {dp} m, {dr} rad");
+        for ratio in [dp / dp2, dr / dr2] {
+            assert!(
+                (3.5..=4.5).contains(&ratio),
+                "{name}: halving the step divided the difference by {ratio}"
+            );
+        }
+        // Against the recorded mission itself, our replay is the same computation.
+        let recorded: Vec<BodyState> = outcome.ticks.iter().map(|t| t.state).collect();
+        let (dp, dr) = difference(&a, &recorded);
+        assert!(
+            dp <= 1e-12 && dr <= 1e-12,
+            "{name}: replay drifted {dp} m, {dr} rad"
+        );
+    }
+}
+
+fn closed_loop(s: &Scenario) -> (Outcome, Outcome) {
+    let rigid = Mission::new(s).unwrap().run(&mut |_, _| {}).unwrap();
+    let factory = MujocoPlant::factory(s);
+    let mujoco = Mission::with_plant(s, &factory)
+        .unwrap()
+        .run(&mut |_, _| {})
+        .unwrap();
+    (rigid, mujoco)
+}
+
+#[test]
+fn paper_missions_reach_the_same_outcomes_on_mujoco() {
+    for name in ["paper-tug", "paper-hexarotor"] {
+        let s = Scenario::builtin(name).unwrap();
+        let (rigid, mujoco) = closed_loop(&s);
+        let (a, b) = (
+            summarise(&s, "rigid", &rigid),
+            summarise(&s, "mujoco", &mujoco),
+        );
+        let states = |o: &Outcome| o.ticks.iter().map(|t| t.state).collect::<Vec<_>>();
+        let (dp, dr) = difference(&states(&rigid), &states(&mujoco));
+        eprintln!(
+            "{name}: closed loop over {} s, largest difference {dp:.3e} m, {dr:.3e} rad",
+            s.duration
+        );
+        for (pa, pb) in a.phases.iter().zip(&b.phases) {
+            assert!(
+                pb.position_final <= 0.02 && pb.attitude_final <= 0.02,
+                "{name} on mujoco: {pb:?}"
+            );
+            assert!(
+                (pa.position_final - pb.position_final).abs() <= 1e-3,
+                "{name}: {pa:?} vs {pb:?}"
+            );
+        }
+        let mass = |x: &cotransport::sim::Summary| x.team_estimate[0].1;
+        assert!(
+            (mass(&a) - mass(&b)).abs() <= 0.01 * mass(&a),
+            "{name}: Σm̂ {} vs {}",
+            mass(&a),
+            mass(&b)
+        );
+        assert_eq!(a.saturation.feasible, b.saturation.feasible, "{name}");
+        assert!(dp <= 1e-5 && dr <= 1e-6, "{name}: {dp} m, {dr} rad");
+    }
+}
+
+/// Every built-in's exported scene compiles in MuJoCo with the payload, one body per agent, and
+/// the masses of our composite.
+#[test]
+fn exported_scenes_compile_with_our_masses() {
+    use cotransport::sim::mujoco_plant::mujoco_rs::prelude::MjModel;
+    for (name, _) in cotransport::sim::scenario::BUILTIN {
+        let s = Scenario::builtin(name).unwrap();
+        let xml = cotransport::sim::mjcf::scene(&s).unwrap();
+        let model = MjModel::from_xml_string(&xml).unwrap();
+        let masses = model.body_mass();
+        assert_eq!(
+            masses.len(),
+            2 + s.agents.len(),
+            "{name}: world, payload, agents"
+        );
+        let total: f64 = masses.iter().sum();
+        let ours = Mission::new(&s).unwrap().plant().body().mass;
+        assert!(
+            (total - ours).abs() <= 1e-12 * ours,
+            "{name}: {total} vs {ours}"
+        );
+    }
+}
