@@ -219,3 +219,12 @@ fn export_mjcf_writes_the_scene() {
         xml.trim_end()
     );
 }
+
+/// Without the feature, `--plant mujoco` is refused in one line saying how to get it.
+#[cfg(not(feature = "mujoco"))]
+#[test]
+fn plant_mujoco_needs_the_feature() {
+    let out = cotransport(&["run", "paper-tug", "--plant", "mujoco", "--quiet"]);
+    assert_eq!(out.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&out.stderr).contains("--features mujoco"));
+}

@@ -20,6 +20,9 @@ pub struct RunArgs {
     /// No progress bar.
     #[arg(long)]
     pub quiet: bool,
+    /// The physics: `rigid` (ours) or `mujoco` (needs a build with `--features mujoco`).
+    #[arg(long, default_value = "rigid", value_parser = ["rigid", "mujoco"])]
+    pub plant: String,
 }
 
 /// The progress bar appears only once a run has taken this long.
@@ -51,7 +54,10 @@ pub fn run(args: &RunArgs) -> Result<bool, String> {
             b.set_position(done as u64);
         }
     };
-    let result = sim::run(&scenario, Some(&out), &mut progress);
+    let result = match args.plant.as_str() {
+        "mujoco" => run_on_mujoco(&scenario, &out, &mut progress),
+        _ => sim::run(&scenario, Some(&out), &mut progress),
+    };
     if let Some(b) = bar {
         b.finish_and_clear();
     }
@@ -63,6 +69,28 @@ pub fn run(args: &RunArgs) -> Result<bool, String> {
         out.display()
     ))?;
     Ok(true)
+}
+
+#[cfg(feature = "mujoco")]
+fn run_on_mujoco(
+    scenario: &Scenario,
+    out: &std::path::Path,
+    progress: &mut dyn FnMut(usize, usize),
+) -> Result<sim::Run, sim::SimError> {
+    let factory = sim::mujoco_plant::MujocoPlant::factory(scenario);
+    sim::run_on(scenario, Some(&factory), Some(out), progress)
+}
+
+#[cfg(not(feature = "mujoco"))]
+fn run_on_mujoco(
+    _: &Scenario,
+    _: &std::path::Path,
+    _: &mut dyn FnMut(usize, usize),
+) -> Result<sim::Run, sim::SimError> {
+    Err(sim::SimError::invalid(
+        "--plant",
+        "mujoco needs a build with --features mujoco (after scripts/setup-mujoco.sh)",
+    ))
 }
 
 fn table(s: &Summary, timing: &sim::Timing) -> String {

@@ -133,8 +133,21 @@ pub fn run(
     out: Option<&std::path::Path>,
     progress: &mut dyn FnMut(usize, usize),
 ) -> Result<Run, SimError> {
+    run_on(scenario, None, out, progress)
+}
+
+/// [`run`] on the plant `make_plant` builds (`None`: our rigid plant).
+pub fn run_on(
+    scenario: &Scenario,
+    make_plant: Option<mission::PlantFactory<'_>>,
+    out: Option<&std::path::Path>,
+    progress: &mut dyn FnMut(usize, usize),
+) -> Result<Run, SimError> {
     let start = std::time::Instant::now();
-    let mut mission = Mission::new(scenario)?;
+    let mut mission = match make_plant {
+        Some(f) => Mission::with_plant(scenario, f)?,
+        None => Mission::new(scenario)?,
+    };
     let plant = mission.plant().name().to_owned();
     let total = mission.total_ticks();
     let mut ticks = Vec::with_capacity(total);
