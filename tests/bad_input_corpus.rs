@@ -3,31 +3,14 @@
 //! (its path in the file) and the reason, never say "panicked", and leave no output behind.
 
 use std::path::Path;
-use std::process::{Command, Output, Stdio};
+use std::process::Output;
+
+mod common;
+use common::cotransport;
 
 use cotransport::alloc::{Actuator, presets};
 use cotransport::sim::Scenario;
 use cotransport::sim::scenario::builtin_text;
-
-fn cotransport(args: &[&str], stdin: Option<&str>) -> Output {
-    let mut child = Command::new(env!("CARGO_BIN_EXE_cotransport"))
-        .args(args)
-        .stdin(Stdio::piped())
-        .stdout(Stdio::piped())
-        .stderr(Stdio::piped())
-        .spawn()
-        .expect("the binary runs");
-    if let Some(text) = stdin {
-        use std::io::Write;
-        child
-            .stdin
-            .take()
-            .unwrap()
-            .write_all(text.as_bytes())
-            .unwrap();
-    }
-    child.wait_with_output().unwrap()
-}
 
 /// Asserts the refusal: exit 2, one line on stderr containing every `expect`, no panic.
 fn refused(case: &str, out: &Output, expect: &[&str]) {

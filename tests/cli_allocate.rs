@@ -3,28 +3,10 @@
 //! (unknown preset, an under-actuated vehicle, a non-finite or short wrench, unknown JSON keys)
 //! with a one-line error naming the cause, a non-zero exit code, and no panic.
 
-use std::io::Write;
-use std::process::{Command, Output, Stdio};
+mod common;
 
-fn run(args: &[&str], stdin: Option<&str>) -> Output {
-    let mut child = Command::new(env!("CARGO_BIN_EXE_cotransport"))
-        .args(args)
-        .stdin(Stdio::piped())
-        .stdout(Stdio::piped())
-        .stderr(Stdio::piped())
-        .spawn()
-        .expect("the binary runs");
-    if let Some(text) = stdin {
-        child
-            .stdin
-            .take()
-            .unwrap()
-            .write_all(text.as_bytes())
-            .unwrap();
-    }
-    drop(child.stdin.take());
-    child.wait_with_output().unwrap()
-}
+use common::cotransport as run;
+use std::process::Output;
 
 fn json(out: &Output) -> serde_json::Value {
     assert!(

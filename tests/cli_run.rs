@@ -2,16 +2,15 @@
 //! byte-identical reruns, built-ins printed as TOML that parses back, one-line errors.
 
 use std::path::Path;
-use std::process::{Command, Output};
+use std::process::Output;
 
 use cotransport::sim::Scenario;
 use cotransport::sim::output::FILES;
 
+mod common;
+
 fn cotransport(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_cotransport"))
-        .args(args)
-        .output()
-        .expect("the binary runs")
+    common::cotransport(args, None)
 }
 
 fn run_into(dir: &Path, scenario: &str) -> Output {

@@ -2,13 +2,12 @@
 //! hold), exits 0 only when the model passes and the paper's printed matrices are caught, gives byte-identical output for the same seed, and refuses bad
 //! arguments with a one-line error and a non-zero exit code.
 
-use std::process::{Command, Output};
+mod common;
+
+use std::process::Output;
 
 fn run(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_cotransport"))
-        .args(args)
-        .output()
-        .expect("the binary runs")
+    common::cotransport(args, None)
 }
 
 #[test]

@@ -57,3 +57,26 @@ pub fn random_body() -> impl Strategy<Value = RigidBody> {
 }
 
 pub mod team;
+
+/// Runs the `cotransport` binary with `args`, feeding `stdin` (or nothing) to it.
+pub fn cotransport(args: &[&str], stdin: Option<&str>) -> std::process::Output {
+    use std::io::Write;
+    use std::process::{Command, Stdio};
+    let mut child = Command::new(env!("CARGO_BIN_EXE_cotransport"))
+        .args(args)
+        .stdin(Stdio::piped())
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .expect("the binary runs");
+    if let Some(text) = stdin {
+        child
+            .stdin
+            .take()
+            .expect("piped stdin")
+            .write_all(text.as_bytes())
+            .expect("stdin written");
+    }
+    drop(child.stdin.take());
+    child.wait_with_output().expect("the binary ends")
+}
