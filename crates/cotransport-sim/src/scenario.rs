@@ -9,7 +9,7 @@ use cotransport_alloc::{Method, Vehicle, Weights, presets};
 use cotransport_control::reference::Detumble;
 use cotransport_control::{Hold, Lissajous, SwingingLissajous, Trajectory};
 use cotransport_model::so3::exp;
-use cotransport_model::{BodyState, Gravity, InertialParams, Reference};
+use cotransport_model::{BodyState, Gravity, InertialParams};
 use nalgebra::{Rotation3, Unit, Vector3, Vector6};
 use serde::{Deserialize, Deserializer, Serialize};
 use std::collections::BTreeMap;
@@ -603,11 +603,6 @@ impl Scenario {
                 i.angular_velocity[2],
             ),
         }
-    }
-
-    /// The reference at `t` (convenience for reports).
-    pub fn reference_at(&self, t: f64) -> Result<Reference, SimError> {
-        Ok(self.trajectory()?.reference(t))
     }
 
     /// Checks what serde cannot: finite numbers, positive times, a whole number of physics
