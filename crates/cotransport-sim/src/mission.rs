@@ -362,14 +362,12 @@ impl Mission {
         let measured = self.measure(&truth);
         let reference = self.trajectory.reference(t);
         let body = self.plant.body();
-        let points = self.points();
         let team: Vec<TeamMember<'_>> = self
             .agents
             .iter()
-            .zip(&points)
-            .map(|(a, p)| TeamMember {
+            .map(|a| TeamMember {
                 agent: &a.agent,
-                point: *p,
+                point: a.mount.centre,
                 alive: a.alive,
             })
             .collect();
