@@ -47,9 +47,20 @@ fn verify_json_is_complete_and_deterministic() {
     assert!(worst["worst"].as_f64().unwrap() <= 1e-9);
     assert!(worst["worst_case"]["motion"]["twist"].is_array());
     // the paper team's closed loop, linearized at a hold
-    let cl = &v["closed_loop"];
-    assert!(cl["tracking_max_real"].as_f64().unwrap() < 0.0, "{cl}");
-    assert_eq!(cl["dimension"], 12 + 13 * 4);
+    let laws = v["closed_loop"].as_array().unwrap();
+    assert_eq!(
+        laws.len(),
+        2,
+        "the paper's law and own-point sharing with own-point feedback"
+    );
+    for law in laws {
+        assert_eq!(law["passed"], true, "{law}");
+        let cl = &law["evidence"];
+        assert!(cl["tracking_max_real"].as_f64().unwrap() < 0.0, "{cl}");
+        assert_eq!(cl["dimension"], 12 + 13 * 4);
+    }
+    assert_eq!(laws[1]["sharing"], "own-point");
+    assert_eq!(laws[1]["feedback"], "own-point");
 }
 
 #[test]

@@ -7,9 +7,10 @@
 
 mod common;
 
-use common::team::{TeamCase, team};
+use common::team::{Mode, TeamCase, team, team_in};
 use cotransport::control::{Agent, EstimateRates, LawOutput};
-use cotransport::model::{BodyState, Reference};
+use cotransport::model::strategies::param_vector;
+use cotransport::model::{BodyState, ParamVector, Reference};
 use cotransport::verify::ClosedLoop;
 use cotransport::verify::closed_loop::Rates;
 use proptest::prelude::*;
@@ -39,7 +40,11 @@ fn flipped(agent: &Agent, state: &BodyState, out: &LawOutput) -> EstimateRates {
 }
 
 fn check(case: &TeamCase, rates: &Rates) -> Result<(), TestCaseError> {
-    let e = closed_loop(case, rates)
+    check_evidence(&closed_loop(case, rates))
+}
+
+fn check_evidence(l: &ClosedLoop<'_>) -> Result<(), TestCaseError> {
+    let e = l
         .linearize()
         .map_err(|e| TestCaseError::fail(e.to_string()))?;
     let scale = e
@@ -65,6 +70,7 @@ fn check(case: &TeamCase, rates: &Rates) -> Result<(), TestCaseError> {
 
 fn closed_loop<'a>(case: &TeamCase, rates: &'a Rates) -> ClosedLoop<'a> {
     ClosedLoop {
+        split: ClosedLoop::equal_split(&case.body, case.agents.len()),
         body: case.body,
         points: case.points.clone(),
         agents: case.agents.clone(),
@@ -79,6 +85,34 @@ proptest! {
     #[test]
     fn equilibrium_tracking_modes_are_strictly_stable(case in team(false, false)) {
         check(&case, &real_law)?;
+    }
+}
+
+/// The team's case with its equilibrium split moved off `a/n`: `a/n + o_i − mean(o)`, still
+/// adding up to `a` (own-point sharing settles on such splits).
+fn uneven_split(case: &TeamCase, offsets: &[ParamVector]) -> Vec<ParamVector> {
+    let n = case.agents.len();
+    let mean = offsets[..n].iter().sum::<ParamVector>() / n as f64;
+    (0..n)
+        .map(|i| case.body.parameter_vector() / n as f64 + offsets[i] - mean)
+        .collect()
+}
+
+proptest! {
+    #![proptest_config(common::cases(10_000))]
+
+    /// Own-point sharing, own-point feedback, or both (MODEL.md §7), at an uneven split: the
+    /// tracking modes are `−β` and `eig(−M⁻¹ Σ D_i)` with `D_i = G_i K_i G_iᵀ` for own-point
+    /// feedback, strictly stable, and no mode is unstable.
+    #[test]
+    fn agent_frame_modes_are_strictly_stable(
+        case in prop_oneof![Just(Mode::ALL[1]), Just(Mode::ALL[2]), Just(Mode::ALL[3])]
+            .prop_flat_map(|m| team_in(m, false, false)),
+        offsets in proptest::collection::vec(param_vector(), 12),
+    ) {
+        let mut l = closed_loop(&case, &real_law);
+        l.split = uneven_split(&case, &offsets);
+        check_evidence(&l)?;
     }
 }
 
@@ -119,5 +153,43 @@ fn a_flipped_adaptation_sign_creates_an_unstable_mode() {
             assert!(reason.message().contains("unstable mode"), "{reason}");
         }
         other => panic!("the flipped law was not caught: {other:?}"),
+    }
+}
+
+/// Own-point feedback whose prediction forgets the lever (`Σ K_i` instead of `Σ G_i K_i G_iᵀ`)
+/// does not match the linearized loop: the prediction check can fail.
+#[test]
+fn own_point_tracking_modes_are_not_those_of_k_alone() {
+    let mut runner = common::must_fail_runner(200);
+    match runner.run(&team_in(Mode::ALL[1], false, false), |case| {
+        let mut paper_gains = case.clone();
+        for a in &mut paper_gains.agents {
+            let mut g = *a.gains();
+            g.feedback = cotransport::control::Feedback::MeasurementPoint;
+            *a = Agent::new(g, case.body.gravity, *a.estimates(), Default::default()).unwrap();
+        }
+        // the loop flies own-point feedback; the prediction is formed for `−K s` about P_s
+        let e = closed_loop(&case, &real_law).linearize().unwrap();
+        let wrong = closed_loop(&paper_gains, &real_law).linearize().unwrap();
+        let mismatch = e
+            .tracking
+            .iter()
+            .zip(&wrong.predicted_tracking)
+            .map(|((re, im), p)| (re - p).hypot(*im))
+            .fold(0.0f64, f64::max)
+            / wrong
+                .predicted_tracking
+                .iter()
+                .fold(0.0f64, |a, b| a.max(b.abs()));
+        prop_assert!(
+            mismatch <= MATCH_RTOL,
+            "tracking modes differ from the prediction: {mismatch}"
+        );
+        Ok(())
+    }) {
+        Err(proptest::test_runner::TestError::Fail(reason, _)) => {
+            assert!(reason.message().contains("differ"), "{reason}");
+        }
+        other => panic!("the wrong prediction was not caught: {other:?}"),
     }
 }

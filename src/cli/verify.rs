@@ -1,7 +1,7 @@
 //! `cotransport verify`: the proof-property checks on the paper's payload and random bodies.
 
 use cotransport::alloc::presets;
-use cotransport::control::{Agent, AgentOptions, Estimates, Gains};
+use cotransport::control::{Agent, AgentOptions, Estimates, Feedback, Gains, Sharing};
 use cotransport::model::{Gravity, ParamVector, Reference, RigidBody, paper};
 use cotransport::verify::{
     ClosedLoop, DynamicsModel, LinearizationEvidence, Motion, PaperPrinted, Report, sample_bodies,
@@ -37,33 +37,69 @@ struct VerifyOutput {
     model: Vec<Report>,
     /// The paper's printed matrices: every check must report a violation.
     paper_printed: Report,
-    /// The paper's team (four `hexarotor-wide` bodies at the grasp points, default gains)
-    /// linearized while holding a pose with exact estimates.
-    closed_loop: LinearizationEvidence,
+    /// The paper's team (four `hexarotor` bodies at the grasp points, default gains) linearized
+    /// while holding a pose with exact estimates, under each law of MODEL.md §7.
+    closed_loop: Vec<LawEvidence>,
 }
+
+/// One law's linearization.
+#[derive(serde::Serialize)]
+struct LawEvidence {
+    /// `"equal"` or `"own-point"`.
+    sharing: &'static str,
+    /// `"p_s"` or `"own-point"`.
+    feedback: &'static str,
+    /// Whether it shows what the proof predicts.
+    passed: bool,
+    /// The eigenvalues.
+    evidence: LinearizationEvidence,
+}
+
+/// The laws `verify` linearizes: the paper's, and agent-frame sharing with own-point feedback.
+const LAWS: [(Sharing, Feedback); 2] = [
+    (Sharing::Equal, Feedback::MeasurementPoint),
+    (Sharing::OwnPoint, Feedback::OwnPoint),
+];
 
 /// Relative bound on the full loop's largest real part (difference noise; see
 /// `tests/closed_loop_linearization.rs`).
 const NEUTRAL_RTOL: f64 = 1e-6;
 
-/// Linearizes the paper's team at a hold: composite of the payload and four `hexarotor-wide`
-/// bodies, default gains, exact estimates.
-fn paper_closed_loop(gravity: Gravity) -> Result<LinearizationEvidence, String> {
-    let vehicle = presets::by_name("hexarotor-wide").map_err(|e| e.to_string())?;
+/// Linearizes the paper's team at a hold under one law: composite of the payload and four
+/// `hexarotor` bodies, default gains (read about each agent's point under own-point sharing),
+/// exact estimates (the equal split `a/n`, an equilibrium of every law).
+fn paper_closed_loop(
+    gravity: Gravity,
+    sharing: Sharing,
+    feedback: Feedback,
+) -> Result<LinearizationEvidence, String> {
+    let vehicle = presets::by_name("hexarotor").map_err(|e| e.to_string())?;
     let (composite, points) = presets::paper_team(&vehicle).map_err(|e| e.to_string())?;
     let body = RigidBody::new(&composite.params().map_err(|e| e.to_string())?, gravity);
-    let initial = Estimates {
-        a: ParamVector::zeros(),
-        d: Vector3::zeros(),
-    };
-    let agents = (0..points.len())
-        .map(|_| Agent::new(Gains::default(), gravity, initial, AgentOptions::default()))
+    let agents = points
+        .iter()
+        .map(|d| {
+            let base = Gains::default();
+            let (gamma_a, a) = sharing.agent_start(&base.gamma_a, &ParamVector::zeros(), d);
+            let gains = Gains {
+                feedback,
+                gamma_a,
+                ..base
+            };
+            Agent::new(
+                gains,
+                gravity,
+                Estimates { a, d: *d },
+                AgentOptions::default(),
+            )
+        })
         .collect::<Result<Vec<_>, _>>()
         .map_err(|e| e.to_string())?;
     let rates = |a: &Agent,
                  s: &cotransport::model::BodyState,
                  o: &cotransport::control::LawOutput| a.rates(s, o);
     let loop_ = ClosedLoop {
+        split: ClosedLoop::equal_split(&body, points.len()),
         body,
         points,
         agents,
@@ -84,7 +120,8 @@ fn closed_loop_ok(e: &LinearizationEvidence) -> bool {
         && e.full_max_real <= NEUTRAL_RTOL * scale
 }
 
-fn closed_loop_table(e: &LinearizationEvidence, ok: bool) -> String {
+fn closed_loop_table(law: &LawEvidence) -> String {
+    let (e, ok) = (&law.evidence, law.passed);
     let mut t = comfy_table::Table::new();
     t.load_style(comfy_table::presets::UTF8_FULL_CONDENSED);
     t.set_header(["figure", "value", "must be"]);
@@ -107,7 +144,7 @@ fn closed_loop_table(e: &LinearizationEvidence, ok: bool) -> String {
         "< 0".to_owned(),
     ]);
     t.add_row([
-        "predicted: −β ×6 and eig(−n M⁻¹K) (1/s)".to_owned(),
+        "predicted: −β ×6 and eig(−M⁻¹ Σ D_i) (1/s)".to_owned(),
         range(&e.predicted_tracking),
         String::new(),
     ]);
@@ -127,7 +164,10 @@ fn closed_loop_table(e: &LinearizationEvidence, ok: bool) -> String {
         "≈ 0".to_owned(),
     ]);
     format!(
-        "closed loop at a hold: paper team of 4 hexarotor-wide, default gains, exact estimates: {}\n{t}",
+        "closed loop at a hold: paper team of 4 hexarotor, default gains, exact estimates, \
+         sharing {}, feedback {}: {}\n{t}",
+        law.sharing,
+        law.feedback,
         if ok { "pass" } else { "FAIL" }
     )
 }
@@ -168,8 +208,19 @@ pub fn run(args: &VerifyArgs) -> Result<bool, String> {
         &motions,
     );
 
-    let closed_loop = paper_closed_loop(args.gravity)?;
-    let loop_ok = closed_loop_ok(&closed_loop);
+    let closed_loop = LAWS
+        .iter()
+        .map(|(sharing, feedback)| {
+            let evidence = paper_closed_loop(args.gravity, *sharing, *feedback)?;
+            Ok(LawEvidence {
+                sharing: sharing.name(),
+                feedback: feedback.name(),
+                passed: closed_loop_ok(&evidence),
+                evidence,
+            })
+        })
+        .collect::<Result<Vec<_>, String>>()?;
+    let loop_ok = closed_loop.iter().all(|l| l.passed);
     let model_ok = paper_report.passed() && random_report.passed() && loop_ok;
     let printed_caught = printed_report.evidence.iter().all(|e| !e.passed);
     let out = VerifyOutput {
@@ -187,10 +238,9 @@ pub fn run(args: &VerifyArgs) -> Result<bool, String> {
             text.push_str(&format!("{}\n\n", r.table()));
         }
         text.push_str(&format!("{}\n\n", out.paper_printed.table()));
-        text.push_str(&format!(
-            "{}\n\n",
-            closed_loop_table(&out.closed_loop, loop_ok)
-        ));
+        for law in &out.closed_loop {
+            text.push_str(&format!("{}\n\n", closed_loop_table(law)));
+        }
         text.push_str(&format!(
             "model: {}; paper's printed M and C: {}",
             if model_ok {

@@ -1,7 +1,9 @@
 //! Strategies for teams: a true composite, agents with random gains and estimates, a state and
 //! a reference.
 
-use cotransport::control::{Agent, AgentOptions, Estimates, Gains, Matrix10, TeamMember};
+use cotransport::control::{
+    Agent, AgentOptions, Estimates, Feedback, Gains, Matrix10, Sharing, TeamMember,
+};
 use cotransport::model::strategies::{
     body_state, inertial_params, param_vector, placement, reference, twist, vector3,
 };
@@ -18,14 +20,47 @@ pub fn spd<const N: usize>(scale: f64) -> impl Strategy<Value = SMatrix<f64, N, 
     })
 }
 
-/// Random gains with the given `β`.
-pub fn gains(beta: f64) -> impl Strategy<Value = Gains> {
+/// Random gains with the given `β` and feedback; `gamma_a` is the team's `Γ` (about `P_s`) or
+/// `Γ_θ` (about the agent's point), as the sharing reads it.
+pub fn gains(beta: f64, feedback: Feedback) -> impl Strategy<Value = Gains> {
     (spd::<6>(10.0), spd::<10>(0.2), spd::<3>(0.05)).prop_map(move |(k, gamma_a, gamma_d)| Gains {
         beta,
         k,
+        feedback,
         gamma_a: Matrix10::from(gamma_a),
         gamma_d,
     })
+}
+
+/// The two choices of MODEL.md §7.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Mode {
+    pub sharing: Sharing,
+    pub feedback: Feedback,
+}
+
+impl Mode {
+    /// The paper's law: equal shares, `−K s` about `P_s`.
+    pub const PAPER: Self = Self {
+        sharing: Sharing::Equal,
+        feedback: Feedback::MeasurementPoint,
+    };
+    /// Every combination.
+    pub const ALL: [Self; 4] = [
+        Self::PAPER,
+        Self {
+            sharing: Sharing::Equal,
+            feedback: Feedback::OwnPoint,
+        },
+        Self {
+            sharing: Sharing::OwnPoint,
+            feedback: Feedback::MeasurementPoint,
+        },
+        Self {
+            sharing: Sharing::OwnPoint,
+            feedback: Feedback::OwnPoint,
+        },
+    ];
 }
 
 /// A team case: the true body, each agent's true point, the agents, a state, a reference, a
@@ -39,6 +74,11 @@ pub struct TeamCase {
     pub reference: Reference,
     pub errors: Vec<Vector6<f64>>,
     pub alive: Vec<bool>,
+    /// Each agent's nominal point `d_i⁰` (what own-point sharing formed its gain about), m.
+    pub nominal: Vec<Vector3<f64>>,
+    /// Each agent's `Γ_θ` (own-point sharing) or `Γ_a` (equal sharing) before the shift.
+    pub gamma_theta: Vec<Matrix10>,
+    pub mode: Mode,
 }
 
 impl TeamCase {
@@ -56,14 +96,23 @@ impl TeamCase {
     }
 }
 
-/// Teams of 1 to 12 agents on a random composite. With `same_gains` every agent has the same
-/// gains; with `losses` some agents (never all) are dead.
+/// Teams of 1 to 12 agents on a random composite under the paper's law. With `same_gains`
+/// every agent has the same gains; with `losses` some agents (never all) are dead.
 pub fn team(same_gains: bool, losses: bool) -> impl Strategy<Value = TeamCase> {
+    team_in(Mode::PAPER, same_gains, losses)
+}
+
+/// [`team`] under the sharing and feedback of `mode`. Each agent's estimates are random (its
+/// `d̂_i` anywhere within 2 m, not its true point), and under own-point sharing its gain is
+/// `T(d_i⁰) Γ_θ T(d_i⁰)ᵀ` about a random nominal point `d_i⁰` of its own.
+pub fn team_in(mode: Mode, same_gains: bool, losses: bool) -> impl Strategy<Value = TeamCase> {
     (1usize..=12, 0.1..5.0f64, super::gravity()).prop_flat_map(move |(n, beta, g)| {
         let agent_gains = if same_gains {
-            gains(beta).prop_map(move |k| vec![k; n]).boxed()
+            gains(beta, mode.feedback)
+                .prop_map(move |k| vec![k; n])
+                .boxed()
         } else {
-            proptest::collection::vec(gains(beta), n).boxed()
+            proptest::collection::vec(gains(beta, mode.feedback), n).boxed()
         };
         let alive = if losses {
             (proptest::collection::vec(any::<bool>(), n), 0..n)
@@ -79,7 +128,7 @@ pub fn team(same_gains: bool, losses: bool) -> impl Strategy<Value = TeamCase> {
             inertial_params(),
             proptest::collection::vec((inertial_params(), placement()), n),
             agent_gains,
-            proptest::collection::vec((param_vector(), vector3(2.0)), n),
+            proptest::collection::vec((param_vector(), vector3(2.0), vector3(2.0)), n),
             body_state(),
             reference(),
             proptest::collection::vec(twist(50.0, 50.0), n),
@@ -98,10 +147,13 @@ pub fn team(same_gains: bool, losses: bool) -> impl Strategy<Value = TeamCase> {
                         });
                     }
                     let body = RigidBody::new(&composite.params().expect("consistent parts"), g);
+                    let gamma_theta: Vec<Matrix10> = gains.iter().map(|k| k.gamma_a).collect();
+                    let nominal: Vec<Vector3<f64>> = estimates.iter().map(|e| e.2).collect();
                     let agents = gains
                         .into_iter()
                         .zip(estimates)
-                        .map(|(k, (a, d))| {
+                        .map(|(mut k, (a, d, d0))| {
+                            k.gamma_a = mode.sharing.agent_start(&k.gamma_a, &a, &d0).0;
                             Agent::new(k, g, Estimates { a, d }, AgentOptions::default())
                                 .expect("valid")
                         })
@@ -114,6 +166,9 @@ pub fn team(same_gains: bool, losses: bool) -> impl Strategy<Value = TeamCase> {
                         reference,
                         errors,
                         alive,
+                        nominal,
+                        gamma_theta,
+                        mode,
                     }
                 },
             )

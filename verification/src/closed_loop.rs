@@ -1,7 +1,8 @@
 //! The closed loop linearized at its equilibrium (MODEL.md §4), eigenvalues by faer.
 //!
 //! The team holds a pose; at the equilibrium the body sits on it at rest, every agent's
-//! estimates are exact (`â_i = a/n`, `d̂_i = d_i`) and `s = 0`. The state, in tangent
+//! estimates are exact (`â_i = a_i*` for a split with `Σ a_i* = a` — `a/n`, or any other, as
+//! own-point sharing settles on —, `d̂_i = d_i`) and `s = 0`. The state, in tangent
 //! coordinates about the equilibrium, is
 //! `x = [δp, δθ, δv, δω, δâ_1, δd̂_1, …, δâ_n, δd̂_n]` (dimension `12 + 13n`) with
 //! `R = exp(δθ) R_d`; its vector field is the true composite's forward dynamics under the wrenches
@@ -10,8 +11,10 @@
 //!
 //! What the proof predicts, and the evidence reports:
 //! - the tracking block (`δp, δθ, δv, δω` with the estimates frozen) is, in the coordinates
-//!   `e = (δp, δθ)`, `s = ξ − ξ_r`, block-triangular with `ė = −βe + s`, `M ṡ = −nK s`: its
-//!   eigenvalues are `−β` (six times) and those of `−n M⁻¹K`, all strictly negative;
+//!   `e = (δp, δθ)`, `s = ξ − ξ_r`, block-triangular with `ė = −βe + s`, `M ṡ = −D s`,
+//!   `D = Σ D_i` (`D_i = K_i` about `P_s`, `G_i K_i G_iᵀ` for own-point feedback, MODEL.md §7): its
+//!   eigenvalues are `−β` (six times) and those of `−M⁻¹D` (`−n M⁻¹K` for the paper's law), all
+//!   strictly negative;
 //! - the full loop has no eigenvalue with positive real part; the parameter directions that the
 //!   equilibrium's regressor does not see are neutral (zero eigenvalues), which is why the
 //!   estimates converge only under persistent excitation.
@@ -23,10 +26,12 @@
 //! reduction (cheap for large teams) and reports `‖D‖` so the premise is checked every time;
 //! [`ClosedLoop::full_spectrum`] gives the unreduced spectrum for cross-checking.
 
-use cotransport_control::{Agent, EstimateRates, Estimates, LawOutput, wrench_on_body};
+use cotransport_control::{
+    Agent, EstimateRates, Estimates, LawOutput, damping_matrix, wrench_on_body,
+};
 use cotransport_model::dynamics::stack;
 use cotransport_model::so3::exp;
-use cotransport_model::{BodyState, Reference, RigidBody};
+use cotransport_model::{BodyState, ParamVector, Reference, RigidBody};
 use faer::Mat;
 use nalgebra::{DMatrix, Matrix6, Vector3};
 use serde::Serialize;
@@ -45,6 +50,9 @@ pub struct ClosedLoop<'a> {
     pub points: Vec<Vector3<f64>>,
     /// The agents (their estimates are overwritten with the state's).
     pub agents: Vec<Agent>,
+    /// Each agent's share `a_i*` of the body's 10-vector at the equilibrium; they must add up to
+    /// `a` ([`ClosedLoop::equal_split`] gives `a/n`).
+    pub split: Vec<ParamVector>,
     /// The held pose.
     pub hold: Reference,
     /// The adaptation law.
@@ -66,6 +74,9 @@ pub enum LinearizationError {
     /// The team is empty.
     #[error("the team has no agent")]
     EmptyTeam,
+    /// `points` or `split` do not have one entry per agent.
+    #[error("points and split need one entry per agent")]
+    Length,
 }
 
 /// The eigenvalue evidence of one linearization.
@@ -73,7 +84,8 @@ pub enum LinearizationError {
 pub struct LinearizationEvidence {
     /// Eigenvalues of the tracking block, `(re, im)`, sorted by real part.
     pub tracking: Vec<(f64, f64)>,
-    /// The proof's prediction for them: `−β` six times and the eigenvalues of `−n M⁻¹K`, sorted.
+    /// The proof's prediction for them: `−β` six times and the eigenvalues of `−M⁻¹ Σ D_i`,
+    /// sorted.
     pub predicted_tracking: Vec<f64>,
     /// Largest distance between a tracking eigenvalue and its prediction, relative to the
     /// largest predicted magnitude.
@@ -93,15 +105,19 @@ pub struct LinearizationEvidence {
 }
 
 impl ClosedLoop<'_> {
+    /// The paper's split: `a/n` for each of `n` agents.
+    pub fn equal_split(body: &RigidBody, n: usize) -> Vec<ParamVector> {
+        vec![body.parameter_vector() / n.max(1) as f64; n]
+    }
+
     fn dimension(&self) -> usize {
         12 + 13 * self.agents.len()
     }
 
     /// The equilibrium estimates of agent `i`.
     fn exact(&self, i: usize) -> Estimates {
-        let n = self.agents.len() as f64;
         Estimates {
-            a: self.body.parameter_vector() / n,
+            a: self.split[i],
             d: self.points[i],
         }
     }
@@ -161,6 +177,9 @@ impl ClosedLoop<'_> {
     /// Linearizes and gathers the eigenvalue evidence.
     pub fn linearize(&self) -> Result<LinearizationEvidence, LinearizationError> {
         let first = self.agents.first().ok_or(LinearizationError::EmptyTeam)?;
+        if self.split.len() != self.agents.len() || self.points.len() != self.agents.len() {
+            return Err(LinearizationError::Length);
+        }
         let jac = self.jacobian()?;
         let dimension = jac.nrows();
         let tracking_block = jac.as_ref().submatrix(0, 0, 12, 12).to_owned();
@@ -172,9 +191,15 @@ impl ClosedLoop<'_> {
             .collect();
         tracking.sort_by(|a, b| a.0.total_cmp(&b.0).then(a.1.total_cmp(&b.1)));
 
-        // The prediction: −β ×6 and eig(−n M⁻¹ K) = eig(−n L⁻¹ K L⁻ᵀ) with M = L Lᵀ (symmetric).
+        // The prediction: −β ×6 and eig(−M⁻¹ D) = eig(−L⁻¹ D L⁻ᵀ) with M = L Lᵀ (symmetric),
+        // D = Σ D_i at the equilibrium (d̂_i = d_i).
         let m = self.body.mass_matrix(&self.hold.rotation);
-        let k: Matrix6<f64> = self.agents.iter().map(|a| a.gains().k).sum();
+        let k: Matrix6<f64> = self
+            .agents
+            .iter()
+            .zip(&self.points)
+            .map(|(a, d)| damping_matrix(a.gains(), &self.hold.rotation, d))
+            .sum();
         let l = m.cholesky().ok_or(LinearizationError::MassMatrix)?.l();
         let l_inv = l.try_inverse().ok_or(LinearizationError::MassMatrix)?;
         let sym = -(l_inv * k * l_inv.transpose());

@@ -2,11 +2,15 @@
 //! that holds its estimates and integrates them.
 //!
 //! ```text
-//! ŵ_i = [f̂_i; τ̂_i] = Y â_i − K s                 desired wrench about P_s, world frame
+//! ŵ_i = [f̂_i; τ̂_i] = Y â_i − D_i s               desired wrench about P_s, world frame
 //! f_i = f̂_i,  τ_i = τ̂_i − (R d̂_i) × f̂_i            applied at the agent's own point
 //! â̇_i = −Γ_a Yᵀ s
 //! ḋ̂_i = Γ_d Rᵀ (f̂_i × s_ω)
 //! ```
+//!
+//! with the damping `D_i s = K s` about `P_s` (the paper's law) or `G_i K G_iᵀ s` at the agent's
+//! own point (MODEL.md §7a, [`Feedback`]). How the team's parameters are split among the agents
+//! is set by each agent's `Γ_a` and first estimate ([`crate::sharing`]); the law does not change.
 //!
 //! The agent sees only the shared measurement, the reference, its own gains and its own
 //! estimates: no communication.
@@ -15,9 +19,10 @@ use cotransport_model::dynamics::{angular, linear, stack};
 use cotransport_model::{
     BodyState, Gravity, ParamVector, Reference, Regressor, TrackingError, regressor,
 };
-use nalgebra::{Vector3, Vector6};
+use nalgebra::{Matrix3, Matrix6, Rotation3, Vector3, Vector6};
 use serde::{Deserialize, Serialize};
 
+use crate::gains::Feedback;
 use crate::{ControlError, Gains};
 
 /// An agent's estimates.
@@ -47,10 +52,58 @@ pub struct LawOutput {
     pub tracking: TrackingError,
     /// The regressor `Y(R, ξ, ξ_r, ξ̇_r)`.
     pub regressor: Regressor,
-    /// `ŵ_i = Y â_i − K s`: desired wrench about `P_s`, world frame, N and N·m.
+    /// `ŵ_i = Y â_i − D_i s`: desired wrench about `P_s`, world frame, N and N·m.
     pub wrench: Vector6<f64>,
     /// `[f_i; τ_i]`: the wrench to apply about the agent's own point, world frame, N and N·m.
     pub applied: Vector6<f64>,
+}
+
+/// The damping term `D_i s` of the law, about `P_s`, world frame (N, N·m): `K s` for
+/// [`Feedback::MeasurementPoint`]; for [`Feedback::OwnPoint`], with `r = R d̂_i`,
+/// `G_iᵀ s = [s_v + s_ω × r; s_ω]` (the error twist at the agent's point) and
+/// `G_i w = [w_f; w_τ + r × w_f]` (a wrench at the agent's point, moved to `P_s`).
+pub fn damping_wrench(
+    gains: &Gains,
+    rotation: &Rotation3<f64>,
+    d_hat: &Vector3<f64>,
+    s: &Vector6<f64>,
+) -> Vector6<f64> {
+    match gains.feedback {
+        Feedback::MeasurementPoint => gains.k * s,
+        Feedback::OwnPoint => {
+            let r = rotation * d_hat;
+            let at_point = stack(&(linear(s) + angular(s).cross(&r)), &angular(s));
+            let w = gains.k * at_point;
+            stack(&linear(&w), &(angular(&w) + r.cross(&linear(&w))))
+        }
+    }
+}
+
+/// `G = [I 0; (r×) I]`: a wrench applied at the point `r` (world frame, from `P_s`) as the same
+/// wrench about `P_s`. `Gᵀ` maps a twist at `P_s` to the twist at the point.
+pub fn point_to_reference(r: &Vector3<f64>) -> Matrix6<f64> {
+    let mut g = Matrix6::identity();
+    g.fixed_view_mut::<3, 3>(3, 0).copy_from(&Matrix3::new(
+        0.0, -r.z, r.y, r.z, 0.0, -r.x, -r.y, r.x, 0.0,
+    ));
+    g
+}
+
+/// The damping matrix `D_i` of [`damping_wrench`] as a 6×6 matrix, built from `G` explicitly:
+/// `K`, or `G_i K G_iᵀ` with `G_i` = [`point_to_reference`]`(R d̂_i)`. Symmetric positive definite
+/// whenever `K` is. For the proof's prediction `V̇ = −Σ sᵀ D_i s` and for linearizations.
+pub fn damping_matrix(
+    gains: &Gains,
+    rotation: &Rotation3<f64>,
+    d_hat: &Vector3<f64>,
+) -> Matrix6<f64> {
+    match gains.feedback {
+        Feedback::MeasurementPoint => gains.k,
+        Feedback::OwnPoint => {
+            let g = point_to_reference(&(rotation * d_hat));
+            g * gains.k * g.transpose()
+        }
+    }
 }
 
 /// The stateless law: measurement, reference and estimates to wrench.
@@ -69,7 +122,8 @@ pub fn control_law(
         &tracking.reference_twist_rate,
         gravity,
     );
-    let wrench = y * estimates.a - gains.k * tracking.s;
+    let wrench =
+        y * estimates.a - damping_wrench(gains, &state.rotation, &estimates.d, &tracking.s);
     let f = linear(&wrench);
     let arm = state.rotation * estimates.d;
     let applied = stack(&f, &(angular(&wrench) - arm.cross(&f)));
@@ -185,6 +239,11 @@ impl Agent {
         Ok(())
     }
 
+    /// `D_i` at the attitude `rotation` and the current `d̂_i` ([`damping_matrix`]).
+    pub fn damping(&self, rotation: &Rotation3<f64>) -> Matrix6<f64> {
+        damping_matrix(&self.gains, rotation, &self.estimates.d)
+    }
+
     /// The law at the current estimates, without changing them. Refuses non-finite inputs.
     pub fn law(&self, state: &BodyState, reference: &Reference) -> Result<LawOutput, ControlError> {
         check_finite("state.position", state.position.as_slice())?;
@@ -293,6 +352,34 @@ mod tests {
             rotation: Rotation3::identity(),
             twist: Vector6::zeros(),
         }
+    }
+
+    /// The law's cheap own-point damping (cross products) equals `G K Gᵀ s` built from `G`, and
+    /// its local part at the agent's point is `−K Gᵀ s`: no lever arm.
+    #[test]
+    fn own_point_damping_is_g_k_g_transpose() {
+        let gains = Gains {
+            feedback: Feedback::OwnPoint,
+            k: Matrix6::from_fn(|i, j| if i == j { 10.0 + i as f64 } else { 0.3 }),
+            ..Gains::default()
+        };
+        let rotation = Rotation3::from_scaled_axis(Vector3::new(0.3, -0.5, 0.2));
+        let d = Vector3::new(-0.8, 1.2, 0.1);
+        let s = Vector6::new(0.1, -0.2, 0.3, 0.05, 0.4, -0.1);
+        let fast = damping_wrench(&gains, &rotation, &d, &s);
+        let g = point_to_reference(&(rotation * d));
+        let slow = g * gains.k * g.transpose() * s;
+        assert!((fast - slow).norm() <= 1e-13 * slow.norm(), "{fast} {slow}");
+        assert!((damping_matrix(&gains, &rotation, &d) * s - slow).norm() <= 1e-13 * slow.norm());
+        let local = g.try_inverse().unwrap() * fast;
+        assert!((local - gains.k * g.transpose() * s).norm() <= 1e-13 * slow.norm());
+        // `G` moves a wrench at r to P_s: τ_P = τ + r × f.
+        let r = rotation * d;
+        let w = Vector6::new(1.0, 2.0, 3.0, 0.0, 0.0, 0.0);
+        let moved = g * w;
+        assert!((angular(&moved) - r.cross(&linear(&w))).norm() <= 1e-14);
+        let paper = Gains::default();
+        assert_eq!(damping_wrench(&paper, &rotation, &d, &s), paper.k * s);
     }
 
     #[test]

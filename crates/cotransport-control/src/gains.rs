@@ -6,7 +6,35 @@ use serde::{Deserialize, Serialize};
 use crate::ControlError;
 
 /// A 10×10 matrix (the parameter adaptation gain).
-pub type Matrix10 = SMatrix<f64, 10, 10>;
+pub type Matrix10 = cotransport_model::ParamMatrix;
+
+/// Where the damping `K` acts (MODEL.md §7a).
+///
+/// - [`Feedback::MeasurementPoint`] (`"p_s"`, the paper's law): `−K s` about `P_s`; at the
+///   agent's own point that is `−K s` plus the lever arm `−(R d̂_i) × (K s)_f`.
+/// - [`Feedback::OwnPoint`] (`"own-point"`): `−G_i K G_iᵀ s` with `G_i = [I 0; (R d̂_i)× I]`:
+///   `G_iᵀ s` is the composite error seen at the agent's point, and the agent applies `−K G_iᵀ s`
+///   there, with no lever arm. `V̇ = −Σ (G_iᵀ s)ᵀ K (G_iᵀ s) ≤ 0` still holds exactly.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+pub enum Feedback {
+    /// `−K s` about the measurement point `P_s` (the paper's law).
+    #[default]
+    #[serde(rename = "p_s")]
+    MeasurementPoint,
+    /// `−G_i K G_iᵀ s`: the damping acts at the agent's own (estimated) point.
+    #[serde(rename = "own-point")]
+    OwnPoint,
+}
+
+impl Feedback {
+    /// The name used in scenario files (`"p_s"`, `"own-point"`).
+    pub fn name(&self) -> &'static str {
+        match self {
+            Self::MeasurementPoint => "p_s",
+            Self::OwnPoint => "own-point",
+        }
+    }
+}
 
 /// One agent's gains (MODEL.md §3–4).
 ///
@@ -25,6 +53,8 @@ pub struct Gains {
     /// N·s/m, the bottom-right in N·m·s/rad. Each agent's share of the damping; the team's is
     /// `n K`. Typical diagonal 1–50 per agent for a 5–20 kg payload.
     pub k: Matrix6<f64>,
+    /// Where `K` acts: about `P_s` (the paper's law, default) or at the agent's own point.
+    pub feedback: Feedback,
     /// `Γ_a`, symmetric positive definite, 10×10: adaptation gain of `â_i`. The Lyapunov function
     /// is in joules, so a diagonal entry has units of `[a_k]²/J` (kg²/J for the mass, kg²m²/J for
     /// the first moments, kg²m⁴/J for the inertia entries). Typical 0.01–1.
@@ -35,7 +65,7 @@ pub struct Gains {
 }
 
 impl Default for Gains {
-    /// `β = 1 /s`, `K = diag(10, 10, 10, 5, 5, 5)`, `Γ_a = diag(0.5, 0.1 ×3, 0.05 ×6)`,
+    /// `β = 1 /s`, `K = diag(10, 10, 10, 5, 5, 5)` about `P_s`, `Γ_a = diag(0.5, 0.1 ×3, 0.05 ×6)`,
     /// `Γ_d = 0.01 I`.
     fn default() -> Self {
         let mut ga = [0.05; 10];
@@ -44,6 +74,7 @@ impl Default for Gains {
         Self {
             beta: 1.0,
             k: Matrix6::from_diagonal(&Vector6::new(10.0, 10.0, 10.0, 5.0, 5.0, 5.0)),
+            feedback: Feedback::MeasurementPoint,
             gamma_a: Matrix10::from_diagonal(&SMatrix::<f64, 10, 1>::from_column_slice(&ga)),
             gamma_d: Matrix3::from_diagonal(&Vector3::repeat(0.01)),
         }

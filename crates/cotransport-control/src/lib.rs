@@ -2,7 +2,9 @@
 //!
 //! - [`mod@reference`]: trajectories with analytic derivatives ([`Hold`], the paper's [`Lissajous`],
 //!   and [`SwingingLissajous`], which also rotates the payload);
-//! - [`gains`]: one agent's gains, with units and typical ranges;
+//! - [`gains`]: one agent's gains, with units and typical ranges, and where its damping acts
+//!   ([`Feedback`]);
+//! - [`sharing`]: how the team's parameters are split among the agents ([`Sharing`]);
 //! - [`agent`]: the stateless law ([`control_law`]), the adaptation rates
 //!   ([`adaptation_rates`]) and the [`Agent`] that holds and integrates its estimates;
 //! - [`mod@lyapunov`]: `V` and `V̇` along the true dynamics, for reports and tests.
@@ -11,14 +13,16 @@ pub mod agent;
 pub mod gains;
 pub mod lyapunov;
 pub mod reference;
+pub mod sharing;
 
 pub use agent::{
     Agent, AgentOptions, EstimateBounds, EstimateRates, Estimates, LawOutput, adaptation_rates,
-    control_law,
+    control_law, damping_matrix, damping_wrench, point_to_reference,
 };
-pub use gains::{Gains, Matrix10};
+pub use gains::{Feedback, Gains, Matrix10};
 pub use lyapunov::{Lyapunov, LyapunovRate, TeamMember, lyapunov, lyapunov_rate, wrench_on_body};
 pub use reference::{Hold, Lissajous, SwingingLissajous, Trajectory};
+pub use sharing::Sharing;
 
 /// Why a controller input or setting was refused.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]

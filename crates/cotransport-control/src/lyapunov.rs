@@ -1,24 +1,36 @@
-//! The Lyapunov function of the proof and its derivative along the true dynamics (MODEL.md §4).
+//! The Lyapunov function of the proof and its derivative along the true dynamics (MODEL.md §4, §7).
 //!
 //! ```text
-//! V = ½ sᵀ M s + ½ Σ ã_iᵀ Γ_a⁻¹ ã_i + ½ Σ d̃_iᵀ Γ_d⁻¹ d̃_i,   ã_i = â_i − a/n,  d̃_i = d_i − d̂_i
+//! V = ½ sᵀ M s + ½ ãᵀ Γ⁻¹ ã + ½ Σ d̃_iᵀ Γ_{d,i}⁻¹ d̃_i,   ã = Σ â_i − a,  Γ = Σ Γ_{a,i},  d̃_i = d_i − d̂_i
 //! ```
 //!
-//! summed over the agents alive; `n` counts them, so when an agent dies `V` is re-based on the
-//! survivors and jumps. It needs the true parameters and grasp points: it is for reports and tests,
-//! never for the controller.
+//! summed over the agents alive, so when an agent dies `V` is re-based on the survivors and
+//! jumps. It needs the true parameters and grasp points: it is for reports and tests, never for
+//! the controller.
+//!
+//! The parameter term is MODEL.md §4's `½ Σ (â_i − a_i*)ᵀ Γ_{a,i}⁻¹ (â_i − a_i*)` at the split
+//! `a_i*` of the truth that makes it least. Every constant split with `Σ a_i* = a` gives a valid
+//! `V` with the same `V̇` (the term's rate is `−(Σ â_i − a)ᵀ Yᵀ s` whatever the split), so the
+//! proof never needed one. Minimising over the splits (`a_i* = â_i + Γ_{a,i} λ`,
+//! `λ = Γ⁻¹(a − Σ â_i)`) leaves `½ ãᵀ Γ⁻¹ ã`, whose rate `ãᵀ Γ⁻¹ Σ â̇_i = −ãᵀ Γ⁻¹ Σ Γ_{a,i} Yᵀ s
+//! = −ãᵀ Yᵀ s` is the same again: the team adapts its total like one agent of gain `Γ`. With
+//! equal gains and equal estimates (the paper's case) this is exactly `½ Σ ã_iᵀ Γ_a⁻¹ ã_i` with
+//! `ã_i = â_i − a/n`, and it is never above that form. Under own-point sharing the `a/n` split
+//! would be a large constant (each agent's first moment about its own point is far from
+//! `a/n`'s), so this form is the one a figure of `V` can be read from.
 //!
 //! [`lyapunov_rate`] computes `V̇` from the physics, not from the proof: the acceleration comes from
 //! the true body's forward dynamics under the wrenches the agents actually put on it, `Ṁ` from
 //! `ΩM − MΩ`, and the estimate rates from the adaptation law given to it. The proof's prediction
-//! `−sᵀ(Σ K_i)s + sᵀ Σ Δw_i` is returned beside it, so a test can compare them.
+//! `−Σ sᵀ D_i s + sᵀ Σ Δw_i` (`D_i = K_i`, or `G_i K_i G_iᵀ` for own-point feedback) is returned
+//! beside it, so a test can compare them.
 
 use cotransport_model::dynamics::{angular, linear, stack, twist_omega};
 use cotransport_model::{BodyState, ParamVector, Reference, RigidBody};
 use nalgebra::{Cholesky, Const, Vector3, Vector6};
 
-use crate::ControlError;
 use crate::agent::{Agent, EstimateRates, LawOutput};
+use crate::{ControlError, Matrix10};
 
 /// One agent as the truth sees it.
 #[derive(Debug, Clone, Copy)]
@@ -36,9 +48,9 @@ pub struct TeamMember<'a> {
 pub struct Lyapunov {
     /// `½ sᵀ M s`.
     pub kinetic: f64,
-    /// `½ Σ ã_iᵀ Γ_a⁻¹ ã_i`.
+    /// `½ ãᵀ Γ⁻¹ ã`, `ã = Σ â_i − a`, `Γ = Σ Γ_{a,i}` (the least over the splits of `a`).
     pub parameters: f64,
-    /// `½ Σ d̃_iᵀ Γ_d⁻¹ d̃_i`.
+    /// `½ Σ d̃_iᵀ Γ_{d,i}⁻¹ d̃_i`.
     pub grasp: f64,
 }
 
@@ -52,9 +64,9 @@ impl Lyapunov {
 /// `V̇` along the true dynamics, and the proof's prediction of it, W.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct LyapunovRate {
-    /// `sᵀ M ṡ + ½ sᵀ Ṁ s + Σ ã_iᵀ Γ_a⁻¹ â̇_i − Σ d̃_iᵀ Γ_d⁻¹ ḋ̂_i` from the physics.
+    /// `sᵀ M ṡ + ½ sᵀ Ṁ s + ãᵀ Γ⁻¹ Σ â̇_i − Σ d̃_iᵀ Γ_{d,i}⁻¹ ḋ̂_i` from the physics.
     pub actual: f64,
-    /// `−sᵀ (Σ K_i) s + sᵀ Σ Δw_i`.
+    /// `−Σ sᵀ D_i s + sᵀ Σ Δw_i`.
     pub predicted: f64,
     /// The sum of the magnitudes of the terms added up in `actual`, for relative tolerances.
     pub scale: f64,
@@ -65,41 +77,46 @@ fn alive<'a, 'b>(team: &'b [TeamMember<'a>]) -> impl Iterator<Item = &'b TeamMem
 }
 
 /// The common `β` of the living agents (they share `s` only if they share `β`).
-fn common_beta(team: &[TeamMember<'_>]) -> Result<(f64, usize), ControlError> {
+fn common_beta(team: &[TeamMember<'_>]) -> Result<f64, ControlError> {
     let mut living = alive(team);
     let first = living.next().ok_or(ControlError::EmptyTeam)?;
     let beta = first.agent.gains().beta;
-    let mut n = 1;
-    for m in living {
-        if m.agent.gains().beta != beta {
-            return Err(ControlError::MixedBeta);
-        }
-        n += 1;
+    if living.any(|m| m.agent.gains().beta != beta) {
+        return Err(ControlError::MixedBeta);
     }
-    Ok((beta, n))
+    Ok(beta)
 }
 
-/// Cholesky factors of an agent's `Γ_a` and `Γ_d`.
-type GammaFactors = (Cholesky<f64, Const<10>>, Cholesky<f64, Const<3>>);
-
-/// Factors an agent's `Γ_a` and `Γ_d` (validated positive definite at construction).
-fn gamma_factors(m: &TeamMember<'_>) -> Result<GammaFactors, ControlError> {
-    let g = m.agent.gains();
-    let ga = g
-        .gamma_a
+/// The team's parameter error `ã = Σ_alive â_i − a` and the Cholesky factor of its gain
+/// `Γ = Σ_alive Γ_{a,i}` (positive definite: a sum of positive definite gains).
+fn team_parameters(
+    body: &RigidBody,
+    team: &[TeamMember<'_>],
+) -> Result<(ParamVector, Cholesky<f64, Const<10>>), ControlError> {
+    let mut error = -body.parameter_vector();
+    let mut gain = Matrix10::zeros();
+    for m in alive(team) {
+        error += m.agent.estimates().a;
+        gain += m.agent.gains().gamma_a;
+    }
+    let gain = gain
         .cholesky()
         .ok_or(ControlError::NotPositiveDefinite { field: "gamma_a" })?;
-    let gd = g
-        .gamma_d
-        .cholesky()
-        .ok_or(ControlError::NotPositiveDefinite { field: "gamma_d" })?;
-    Ok((ga, gd))
+    Ok((error, gain))
 }
 
-/// `ã_i = â_i − a/n` and `d̃_i = d_i − d̂_i`.
-fn errors(m: &TeamMember<'_>, share: &ParamVector) -> (ParamVector, Vector3<f64>) {
-    let e = m.agent.estimates();
-    (e.a - share, m.point - e.d)
+/// Cholesky factor of an agent's `Γ_d` (validated positive definite at construction).
+fn grasp_gain(m: &TeamMember<'_>) -> Result<Cholesky<f64, Const<3>>, ControlError> {
+    m.agent
+        .gains()
+        .gamma_d
+        .cholesky()
+        .ok_or(ControlError::NotPositiveDefinite { field: "gamma_d" })
+}
+
+/// `d̃_i = d_i − d̂_i`.
+fn grasp_error(m: &TeamMember<'_>) -> Vector3<f64> {
+    m.point - m.agent.estimates().d
 }
 
 /// `V` for the true `body` (the whole composite, dead vehicles included), at `state`.
@@ -109,19 +126,17 @@ pub fn lyapunov(
     reference: &Reference,
     team: &[TeamMember<'_>],
 ) -> Result<Lyapunov, ControlError> {
-    let (beta, n) = common_beta(team)?;
+    let beta = common_beta(team)?;
     let s = cotransport_model::TrackingError::new(state, reference, beta).s;
-    let share = body.parameter_vector() / n as f64;
+    let (error, gain) = team_parameters(body, team)?;
     let mut v = Lyapunov {
         kinetic: 0.5 * s.dot(&(body.mass_matrix(&state.rotation) * s)),
-        parameters: 0.0,
+        parameters: 0.5 * error.dot(&gain.solve(&error)),
         grasp: 0.0,
     };
     for m in alive(team) {
-        let (at, dt) = errors(m, &share);
-        let (ga, gd) = gamma_factors(m)?;
-        v.parameters += 0.5 * at.dot(&ga.solve(&at));
-        v.grasp += 0.5 * dt.dot(&gd.solve(&dt));
+        let d = grasp_error(m);
+        v.grasp += 0.5 * d.dot(&grasp_gain(m)?.solve(&d));
     }
     Ok(v)
 }
@@ -155,8 +170,8 @@ pub fn lyapunov_rate(
             found: realisation_errors.len(),
         });
     }
-    let (_, n) = common_beta(team)?;
-    let share = body.parameter_vector() / n as f64;
+    common_beta(team)?;
+    let (error, gain) = team_parameters(body, team)?;
     let mut total = Vector6::zeros();
     let mut outputs = Vec::with_capacity(team.len());
     for (m, dw) in team.iter().zip(realisation_errors) {
@@ -179,15 +194,14 @@ pub fn lyapunov_rate(
     let om = twist_omega(&state.twist);
     let m_dot = om * mm - mm * om;
 
+    let weighted_error = gain.solve(&error);
     let mut terms = vec![s.dot(&(mm * s_dot)), 0.5 * s.dot(&(m_dot * s))];
     let mut predicted = 0.0;
     for (m, out, dw) in &outputs {
-        let (ga, gd) = gamma_factors(m)?;
         let rate = rates(m.agent, state, out);
-        let (at, dt) = errors(m, &share);
-        terms.push(at.dot(&ga.solve(&rate.a)));
-        terms.push(-dt.dot(&gd.solve(&rate.d)));
-        predicted += -s.dot(&(m.agent.gains().k * s)) + s.dot(dw);
+        terms.push(weighted_error.dot(&rate.a));
+        terms.push(-grasp_error(m).dot(&grasp_gain(m)?.solve(&rate.d)));
+        predicted += -s.dot(&(m.agent.damping(r) * s)) + s.dot(dw);
     }
     Ok(LyapunovRate {
         actual: terms.iter().sum(),

@@ -14,11 +14,15 @@
 //! [`ParamVector`] (an estimate, say) need not be one, and [`InertialParams::from_vector`] says
 //! why not.
 
-use nalgebra::{Matrix3, SVector, Vector3};
+use nalgebra::{Matrix3, SMatrix, SVector, Vector3};
 use serde::{Deserialize, Serialize};
 
 /// The 10-vector `a = [m, m c, J_xx, J_xy, J_xz, J_yy, J_yz, J_zz]` (kg, kg m, kg m²).
 pub type ParamVector = SVector<f64, 10>;
+
+/// A 10×10 matrix acting on 10-vectors: a change of reference point ([`point_shift`]), an
+/// adaptation gain.
+pub type ParamMatrix = SMatrix<f64, 10, 10>;
 
 /// Relative tolerance for the symmetry of an inertia matrix and for the triangle inequalities
 /// (a flat plate sits exactly on `I_z = I_x + I_y`, so equality within round-off is accepted).
@@ -249,6 +253,41 @@ pub fn unpack_inertia(a: &ParamVector) -> Matrix3<f64> {
     Matrix3::new(a[4], a[5], a[6], a[5], a[7], a[8], a[6], a[8], a[9])
 }
 
+/// `T(d) θ`: the 10-vector of a body about the reference point, given its 10-vector `θ` about a
+/// point at `d` from the reference point (same frame), MODEL.md §7:
+///
+/// ```text
+/// m → m,   h → h_d + m d,   J → J_d + m(|d|² I − d dᵀ) + 2(d·h_d) I − d h_dᵀ − h_d dᵀ
+/// ```
+///
+/// (`h` first moment, `J` inertia, each about its point). Linear in `θ`, and exact for any
+/// `θ`, physical or not (an estimate need not be a body).
+pub fn shift_point(theta: &ParamVector, d: &Vector3<f64>) -> ParamVector {
+    let m = theta[0];
+    let h = Vector3::new(theta[1], theta[2], theta[3]);
+    let j = unpack_inertia(theta) + steiner(m, d) + Matrix3::identity() * (2.0 * d.dot(&h))
+        - d * h.transpose()
+        - h * d.transpose();
+    pack(m, &(h + d * m), &j)
+}
+
+/// `T(d)`: the matrix of [`shift_point`], mapping the 10 parameters about a point at `d`
+/// (relative to the reference point, same frame, m) to those about the reference point. It is
+/// invertible, `T(d)⁻¹ = T(−d)` ([`point_shift_inverse`]), `T(0) = I`, and the shifts compose:
+/// `T(d₁) T(d₂) = T(d₁ + d₂)`.
+pub fn point_shift(d: &Vector3<f64>) -> ParamMatrix {
+    let mut t = ParamMatrix::zeros();
+    for k in 0..10 {
+        t.set_column(k, &shift_point(&ParamVector::ith(k, 1.0), d));
+    }
+    t
+}
+
+/// `T(d)⁻¹ = T(−d)`: the 10 parameters about the reference point to those about the point `d`.
+pub fn point_shift_inverse(d: &Vector3<f64>) -> ParamMatrix {
+    point_shift(&-d)
+}
+
 fn finite(field: &str, value: f64) -> Result<(), InertiaError> {
     if value.is_finite() {
         Ok(())
@@ -304,6 +343,62 @@ mod tests {
                 prop_assert!((b.inertia_about_reference() - j_ref).norm() <= 1e-12 * (1.0 + j_ref.norm()));
             }
         }
+    }
+
+    proptest! {
+        /// `T(d)` of a body's parameters about the point `d` equals its parameters about the
+        /// reference point, computed from the body itself (mass, centre of mass, inertia about
+        /// the centre of mass, moved by parallel axes).
+        #[test]
+        fn point_shift_moves_the_reference_point(b in inertial_params(), d in crate::strategies::vector3(3.0)) {
+            let about_d = InertialParams::new(b.mass(), b.com() - d, b.inertia_com()).unwrap().to_vector();
+            let about_ps = b.to_vector();
+            let shifted = point_shift(&d) * about_d;
+            prop_assert!((shifted - about_ps).norm() <= 1e-12 * (1.0 + about_ps.norm()));
+            prop_assert!((shift_point(&about_d, &d) - about_ps).norm() <= 1e-12 * (1.0 + about_ps.norm()));
+            // and back
+            let back = point_shift_inverse(&d) * about_ps;
+            prop_assert!((back - about_d).norm() <= 1e-12 * (1.0 + about_d.norm()));
+        }
+
+        /// `T(0) = I`, `T(d)⁻¹ = T(−d)` and `T(d₁) T(d₂) = T(d₁ + d₂)`.
+        #[test]
+        fn point_shifts_form_a_group(d1 in crate::strategies::vector3(3.0), d2 in crate::strategies::vector3(3.0)) {
+            let i = ParamMatrix::identity();
+            prop_assert_eq!(point_shift(&Vector3::zeros()), i);
+            let t1 = point_shift(&d1);
+            let scale = 1.0 + t1.norm() * t1.norm();
+            prop_assert!((t1 * point_shift_inverse(&d1) - i).norm() <= 1e-13 * scale);
+            prop_assert!((t1.try_inverse().unwrap() - point_shift(&-d1)).norm() <= 1e-11 * scale);
+            let composed = t1 * point_shift(&d2);
+            prop_assert!((composed - point_shift(&(d1 + d2))).norm() <= 1e-13 * scale * (1.0 + d2.norm_squared()));
+        }
+    }
+
+    /// The identity catches a wrong sign in `T`: with `− d h_dᵀ − h_d dᵀ` added instead of
+    /// subtracted, a body with its centre of mass off the point is moved wrongly.
+    #[test]
+    fn a_sign_flipped_in_the_shift_is_caught() {
+        let b =
+            InertialParams::new(2.0, Vector3::new(0.3, -0.2, 0.5), diag(0.2, 0.3, 0.4)).unwrap();
+        let d = Vector3::new(0.7, 0.1, -0.4);
+        let about_d = InertialParams::new(2.0, b.com() - d, b.inertia_com())
+            .unwrap()
+            .to_vector();
+        let m = about_d[0];
+        let h = Vector3::new(about_d[1], about_d[2], about_d[3]);
+        let flipped = unpack_inertia(&about_d)
+            + steiner(m, &d)
+            + Matrix3::identity() * (2.0 * d.dot(&h))
+            + d * h.transpose()
+            + h * d.transpose();
+        let broken = pack(m, &(h + d * m), &flipped);
+        assert!(
+            (broken - b.to_vector()).norm() > 0.1,
+            "{}",
+            (broken - b.to_vector()).norm()
+        );
+        assert!((shift_point(&about_d, &d) - b.to_vector()).norm() <= 1e-13);
     }
 
     #[test]

@@ -1,7 +1,8 @@
 //! The payload model of cooperative transport (MODEL.md §1–3).
 //!
 //! - [`so3`]: hat, vee, `Pa`, exponential and logarithm;
-//! - [`inertia`]: inertial parameters and their 10-vector `a`, validated for physical consistency;
+//! - [`inertia`]: inertial parameters and their 10-vector `a`, validated for physical consistency,
+//!   and `T(d)`, the change of the point they are taken about ([`point_shift`]);
 //! - [`composite`]: a payload with rigidly attached vehicles, combined by parallel axes;
 //! - [`dynamics`]: the world-frame `M(R)`, `C(R, ξ)`, `g(R)` about the body point `P_s`;
 //! - [`mod@regressor`]: `Y(R, ξ, ξ_r, ξ̇_r)` with `Y a = M ξ̇_r + C ξ_r + g`;
@@ -23,6 +24,9 @@ pub mod tracking;
 
 pub use composite::{Composite, Part, Placement};
 pub use dynamics::{Gravity, RigidBody};
-pub use inertia::{InertiaError, InertialParams, ParamVector};
+pub use inertia::{
+    InertiaError, InertialParams, ParamMatrix, ParamVector, point_shift, point_shift_inverse,
+    shift_point,
+};
 pub use regressor::{Regressor, regressor};
 pub use tracking::{BodyState, Reference, TrackingError};

@@ -50,6 +50,10 @@ pub struct AgentTick {
     /// Whether the desired wrench was realised (residual within
     /// [`cotransport_alloc::saturation::REALISED_RTOL`], counting faults).
     pub exact: bool,
+    /// The shortfall `|w − B u| / max(|w|, 1)` of the commands held over the tick (vehicle
+    /// frame, N and N m together, as [`cotransport_alloc::saturation::realised`] measures it;
+    /// 0 for a dead agent).
+    pub shortfall: f64,
     /// The allocator's status.
     pub status: Status,
 }
@@ -184,12 +188,10 @@ impl Mission {
     fn build(scenario: &Scenario, make_plant: Option<PlantFactory<'_>>) -> Result<Self, SimError> {
         scenario.validate()?;
         let c = &scenario.controller;
-        let gains = Gains {
-            beta: c.beta,
-            k: diag(&c.k),
-            gamma_a: diag(&c.gamma_a),
-            gamma_d: diag(&c.gamma_d),
-        };
+        let (gamma_a, initial_a) = (
+            diag(&c.gamma_a),
+            ParamVector::from_column_slice(&c.initial_a),
+        );
         let options = AgentOptions {
             bounds: None,
             deadband: c.deadband,
@@ -212,16 +214,17 @@ impl Mission {
                 .method
                 .build(problem)
                 .map_err(|e| SimError::invalid("allocation.method", e.to_string()))?;
-            let agent = Agent::new(
-                gains,
-                scenario.gravity,
-                Estimates {
-                    a: ParamVector::from_column_slice(&c.initial_a),
-                    d: Vector3::from(spec.initial_d),
-                },
-                options,
-            )
-            .map_err(|e| SimError::invalid("controller", e.to_string()))?;
+            let d0 = Vector3::from(spec.initial_d);
+            let (gamma_a, a0) = c.sharing.agent_start(&gamma_a, &initial_a, &d0);
+            let gains = Gains {
+                beta: c.beta,
+                k: diag(&c.k),
+                feedback: c.feedback,
+                gamma_a,
+                gamma_d: diag(&c.gamma_d),
+            };
+            let agent = Agent::new(gains, scenario.gravity, Estimates { a: a0, d: d0 }, options)
+                .map_err(|e| SimError::invalid("controller", e.to_string()))?;
             let k = matrix.ncols();
             vehicles.push((vehicle.body, mount));
             agents.push(AgentRun {
@@ -287,6 +290,11 @@ impl Mission {
     /// The plant.
     pub fn plant(&self) -> &dyn Plant {
         self.plant.as_ref()
+    }
+
+    /// Each agent's controller: its gains (formed for its sharing) and current estimates.
+    pub fn agents(&self) -> impl Iterator<Item = &Agent> {
+        self.agents.iter().map(|a| &a.agent)
     }
 
     /// Each agent's true point (its centre of mass relative to `P_s`, payload frame), m.
@@ -394,6 +402,7 @@ impl Mission {
                     realised: Vector6::zeros(),
                     commands: DVector::zeros(a.target.len()),
                     exact: true,
+                    shortfall: 0.0,
                     status: Status::Solved,
                 });
                 continue;
@@ -437,6 +446,7 @@ impl Mission {
                 realised: Vector6::zeros(),
                 commands: allocation.commands,
                 exact,
+                shortfall: residual.norm() / w_u.norm().max(1.0),
                 status: allocation.status,
             });
         }

@@ -25,6 +25,19 @@ pub const PARAMETERS: [&str; 10] = [
 /// The start's transient, s: shortfalls before it do not make a mission infeasible.
 pub const TRANSIENT: f64 = 1.0;
 
+/// After an event (an agent lost, say), s: shortfalls within this window that stay within
+/// [`EVENT_SHORTFALL`] are reported as the event's transient, not as infeasibility.
+pub const EVENT_WINDOW: f64 = 2.0;
+
+/// Largest relative shortfall (`|Δw| / max(|w|, 1)`) an event's transient may have and the
+/// mission still count as feasible.
+pub const EVENT_SHORTFALL: f64 = 0.01;
+
+/// Settled: `|p − p_d|` within this, m, ...
+pub const SETTLE_POSITION: f64 = 0.01;
+/// ... and `|e_R|` within this, rad, from then to the end of the phase.
+pub const SETTLE_ATTITUDE: f64 = 0.01;
+
 /// Tracking over one stretch between events.
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct Phase {
@@ -48,6 +61,17 @@ pub struct Phase {
     pub rotation_metric_final: f64,
     /// `V` at the start and end of the phase, J.
     pub lyapunov: [f64; 2],
+    /// Ticks of the phase on which some living agent's wrench was not realised.
+    pub unrealised_ticks: usize,
+    /// Largest relative shortfall `|Δw| / max(|w|, 1)` of any living agent in the phase, and
+    /// when (s).
+    pub worst_shortfall: [f64; 2],
+    /// Per agent, the largest local torque it asked for about its own centre of mass in the
+    /// phase, `max |τ_i|`, N m (0 once dead).
+    pub local_torque_max: Vec<f64>,
+    /// Seconds from the phase's start after which `|p − p_d| ≤` [`SETTLE_POSITION`] and
+    /// `|e_R| ≤` [`SETTLE_ATTITUDE`] hold to its end; `None` if they never do.
+    pub settle_time: Option<f64>,
 }
 
 /// One agent's estimates at the end against the truth.
@@ -57,11 +81,12 @@ pub struct AgentEstimate {
     pub agent: usize,
     /// Alive at the end.
     pub alive: bool,
-    /// `m̂_i` and the true share `m / n_alive`, kg.
+    /// `m̂_i` and the equal share `m / n_alive`, kg (the agent's own truth only under equal
+    /// sharing: under own-point sharing only the team's sum has a truth).
     pub mass: [f64; 2],
-    /// `|ĥ_i − h/n_alive|`, kg m.
+    /// `|ĥ_i − h/n_alive|`, kg m (against the equal share, as `mass`).
     pub first_moment_error: f64,
-    /// `‖Ĵ_i − J/n_alive‖_F`, kg m².
+    /// `‖Ĵ_i − J/n_alive‖_F`, kg m² (against the equal share, as `mass`).
     pub inertia_error: f64,
     /// `d̂_i` and the true `d_i`, m.
     pub grasp: [[f64; 3]; 2],
@@ -94,6 +119,11 @@ pub struct SaturationSummary {
     pub unrealised_ticks: [usize; 2],
     /// Ticks after the first [`TRANSIENT`] seconds on which some wrench was not realised.
     pub unrealised_ticks_after_transient: usize,
+    /// Of those, the ticks within [`EVENT_WINDOW`] after an event whose every shortfall was
+    /// within [`EVENT_SHORTFALL`]: the event's transient.
+    pub event_transient_ticks: usize,
+    /// Largest relative shortfall after the first [`TRANSIENT`] seconds, and when (s).
+    pub worst_shortfall_after_transient: [f64; 2],
     /// Largest unrealised force of any agent, N, and when.
     pub worst_force: [f64; 2],
     /// Largest unrealised torque of any agent, N m, and when.
@@ -111,6 +141,10 @@ pub struct Summary {
     pub plant: String,
     /// The allocation method.
     pub allocator: String,
+    /// How the parameters are shared (`"equal"`, `"own-point"`).
+    pub sharing: String,
+    /// Where the damping acts (`"p_s"`, `"own-point"`).
+    pub feedback: String,
     /// Simulated time, s.
     pub duration: f64,
     /// Control ticks.
@@ -160,6 +194,26 @@ fn phases(outcome: &Outcome, duration: f64) -> Vec<Phase> {
             continue;
         };
         let mid = 0.5 * (from + to);
+        let mut worst_shortfall = [0.0, *from];
+        let mut local_torque_max = vec![0.0; first.agents.len()];
+        for t in &ticks {
+            for (a, m) in t.agents.iter().zip(local_torque_max.iter_mut()) {
+                if a.alive {
+                    *m = f64::max(*m, a.desired.fixed_rows::<3>(3).norm());
+                    if a.shortfall > worst_shortfall[0] {
+                        worst_shortfall = [a.shortfall, t.t];
+                    }
+                }
+            }
+        }
+        let unsettled = ticks.iter().rposition(|t| {
+            t.tracking.position_error.norm() > SETTLE_POSITION
+                || t.tracking.attitude_error.norm() > SETTLE_ATTITUDE
+        });
+        let settle_time = match unsettled {
+            None => Some(0.0),
+            Some(i) => ticks.get(i + 1).map(|t| t.t - from),
+        };
         out.push(Phase {
             label: label.clone(),
             from: *from,
@@ -175,6 +229,13 @@ fn phases(outcome: &Outcome, duration: f64) -> Vec<Phase> {
             attitude_final: last.tracking.attitude_error.norm(),
             rotation_metric_final: last.tracking.rotation_metric,
             lyapunov: [first.lyapunov.value(), last.lyapunov.value()],
+            unrealised_ticks: ticks
+                .iter()
+                .filter(|t| t.agents.iter().any(|a| a.alive && !a.exact))
+                .count(),
+            worst_shortfall,
+            local_torque_max,
+            settle_time,
         });
     }
     out
@@ -218,13 +279,35 @@ fn estimates(outcome: &Outcome) -> (Vec<AgentEstimate>, Vec<(String, f64, f64)>)
 }
 
 fn saturation(outcome: &Outcome) -> SaturationSummary {
-    let unrealised = |ticks: &mut dyn Iterator<Item = &Tick>| {
-        ticks
-            .filter(|t| t.agents.iter().any(|a| a.alive && !a.exact))
-            .count()
+    let short = |t: &Tick| t.agents.iter().any(|a| a.alive && !a.exact);
+    let worst = |t: &Tick| {
+        t.agents
+            .iter()
+            .filter(|a| a.alive)
+            .map(|a| a.shortfall)
+            .fold(0.0, f64::max)
     };
-    let total = unrealised(&mut outcome.ticks.iter());
-    let late = unrealised(&mut outcome.ticks.iter().filter(|t| t.t >= TRANSIENT));
+    let after_event = |t: &Tick| {
+        outcome
+            .events
+            .iter()
+            .any(|(at, _)| t.t >= *at - 1e-9 && t.t < *at + EVENT_WINDOW - 1e-9)
+    };
+    let total = outcome.ticks.iter().filter(|t| short(t)).count();
+    let late: Vec<&Tick> = outcome
+        .ticks
+        .iter()
+        .filter(|t| t.t >= TRANSIENT && short(t))
+        .collect();
+    let event_ticks = late
+        .iter()
+        .filter(|t| after_event(t) && worst(t) <= EVENT_SHORTFALL)
+        .count();
+    let beyond = late.len() - event_ticks;
+    let worst_late = late
+        .iter()
+        .map(|t| [worst(t), t.t])
+        .fold([0.0, 0.0], |a, b| if b[0] > a[0] { b } else { a });
     let mut worst_force = [0.0, 0.0];
     let mut worst_torque = [0.0, 0.0];
     for r in &outcome.saturation {
@@ -240,14 +323,23 @@ fn saturation(outcome: &Outcome) -> SaturationSummary {
         }
     }
     let n = outcome.ticks.len();
+    let start = total - late.len();
     let verdict = if total == 0 {
         "every agent's wrench was realised on every tick".to_owned()
-    } else if late == 0 {
+    } else if late.is_empty() {
         format!(
             "feasible after the start: every wrench was realised after the first {TRANSIENT} s; \
              {total} ticks of the start's transient went short (worst {:.3} N at t = {:.2} s, \
              {:.3} N m at t = {:.2} s)",
             worst_force[0], worst_force[1], worst_torque[0], worst_torque[1]
+        )
+    } else if beyond == 0 {
+        format!(
+            "feasible: every wrench was realised after the first {TRANSIENT} s except on \
+             {event_ticks} ticks within {EVENT_WINDOW} s after an event, each short by at most \
+             {:.2} % of its demand (t = {:.2} s); {start} ticks of the start's transient went short",
+            100.0 * worst_late[0],
+            worst_late[1]
         )
     } else {
         let mut who: Vec<String> = Vec::new();
@@ -262,8 +354,9 @@ fn saturation(outcome: &Outcome) -> SaturationSummary {
         }
         format!(
             "NOT FEASIBLE with these actuator limits: wrenches went unrealised on {total} of {n} \
-             ticks ({late} after the first {TRANSIENT} s): {}; worst shortfall {:.3} N at \
+             ticks ({} after the first {TRANSIENT} s): {}; worst shortfall {:.3} N at \
              t = {:.2} s and {:.3} N m at t = {:.2} s",
+            late.len(),
             who.join(", "),
             worst_force[0],
             worst_force[1],
@@ -272,10 +365,12 @@ fn saturation(outcome: &Outcome) -> SaturationSummary {
         )
     };
     SaturationSummary {
-        feasible: late == 0,
+        feasible: beyond == 0,
         verdict,
         unrealised_ticks: [total, n],
-        unrealised_ticks_after_transient: late,
+        unrealised_ticks_after_transient: late.len(),
+        event_transient_ticks: event_ticks,
+        worst_shortfall_after_transient: worst_late,
         worst_force,
         worst_torque,
         tolerance: REALISED_RTOL,
@@ -319,6 +414,8 @@ pub fn summarise(scenario: &Scenario, plant: &str, outcome: &Outcome) -> Summary
         scenario: scenario.name.clone(),
         plant: plant.to_owned(),
         allocator: scenario.allocation.method.name().to_owned(),
+        sharing: scenario.controller.sharing.name().to_owned(),
+        feedback: scenario.controller.feedback.name().to_owned(),
         duration: scenario.duration,
         ticks: outcome.ticks.len(),
         events: outcome.events.clone(),

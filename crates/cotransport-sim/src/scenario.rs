@@ -7,7 +7,7 @@
 
 use cotransport_alloc::{Method, Vehicle, Weights, presets};
 use cotransport_control::reference::Detumble;
-use cotransport_control::{Hold, Lissajous, SwingingLissajous, Trajectory};
+use cotransport_control::{Feedback, Hold, Lissajous, Sharing, SwingingLissajous, Trajectory};
 use cotransport_model::so3::exp;
 use cotransport_model::{BodyState, Gravity, InertialParams};
 use nalgebra::{Rotation3, Unit, Vector3, Vector6};
@@ -28,8 +28,8 @@ pub const BUILTIN: [(&str, &str); 4] = [
         include_str!("../scenarios/tug-detumble.toml"),
     ),
     (
-        "paper-hexarotor-realistic",
-        include_str!("../scenarios/paper-hexarotor-realistic.toml"),
+        "paper-hexarotor-equal-share",
+        include_str!("../scenarios/paper-hexarotor-equal-share.toml"),
     ),
 ];
 
@@ -123,20 +123,32 @@ pub struct AgentSpec {
     pub initial_d: [f64; 3],
 }
 
-/// Gains (diagonals) and the initial parameter estimate, shared by the team.
+/// Gains (diagonals) and the initial parameter estimate, shared by the team, and the two
+/// choices of MODEL.md §7: how the parameters are shared and where the damping acts.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct ControllerSpec {
+    /// How the team's parameters are split: `"equal"` (the paper's; default) or `"own-point"`
+    /// (each agent's `gamma_a` and `initial_a` are read about its own `initial_d` and moved to
+    /// `P_s` once, MODEL.md §7b).
+    #[serde(default)]
+    pub sharing: Sharing,
+    /// Where `K` acts: `"p_s"` (the paper's `−K s`; default) or `"own-point"`
+    /// (`−G_i K G_iᵀ s`, MODEL.md §7a).
+    #[serde(default)]
+    pub feedback: Feedback,
     /// `β`, 1/s.
     pub beta: f64,
     /// Diagonal of `K`: N s/m (first three), N m s/rad (last three).
     pub k: [f64; 6],
-    /// Diagonal of `Γ_a`, in the units of `a` squared per (wrench·speed·s).
+    /// Diagonal of `Γ_a` (`Γ_θ` under own-point sharing), in the units of `a` squared per
+    /// joule (kg²/J, kg²m²/J, kg²m⁴/J).
     pub gamma_a: [f64; 10],
-    /// Diagonal of `Γ_d`, m²/(N m s).
+    /// Diagonal of `Γ_d`, m²/J.
     pub gamma_d: [f64; 3],
-    /// `â_i(0)`, the same for every agent: `[m, m c_x, m c_y, m c_z, J_xx, J_xy, J_xz, J_yy,
-    /// J_yz, J_zz]` (kg, kg m, kg m²).
+    /// `â_i(0)` (`θ_i(0)`, about the agent's `initial_d`, under own-point sharing), the same for
+    /// every agent: `[m, m c_x, m c_y, m c_z, J_xx, J_xy, J_xz, J_yy, J_yz, J_zz]` (kg, kg m,
+    /// kg m²).
     pub initial_a: [f64; 10],
     /// Adaptation deadband on `|s|` (0: off; a departure from the proof).
     #[serde(default)]
@@ -833,7 +845,7 @@ mod tests {
         assert!(e.to_string().starts_with("events[0].agent:"), "{e}");
         let e = with("gravity = \"earth\"", "gravity = \"jupiter\"").unwrap_err();
         assert!(e.to_string().contains("jupiter"), "{e}");
-        let e = with("vehicle = \"hexarotor-wide\"", "vehicle = \"blimp\"").unwrap_err();
+        let e = with("vehicle = \"hexarotor\"", "vehicle = \"blimp\"").unwrap_err();
         assert!(e.to_string().starts_with("agents[0].vehicle:"), "{e}");
     }
 
