@@ -37,6 +37,11 @@ fn mm(x: f64) -> String {
     format!("{:.1}", 1e3 * x)
 }
 
+/// Millimetres with two decimals (final errors are well under a millimetre).
+fn mm2(x: f64) -> String {
+    format!("{:.2}", 1e3 * x)
+}
+
 fn phase_cells(p: Option<&Phase>) -> [String; 4] {
     match p {
         None => ["–".into(), "–".into(), "–".into(), "–".into()],
@@ -67,7 +72,7 @@ fn modes_table(names: &[String]) -> Result<(), String> {
                 s.controller.sharing = sharing;
                 s.controller.feedback = feedback;
                 let row = match summary(&s) {
-                    Err(e) => format!("failed: {e} | | | | | |"),
+                    Err(e) => format!("diverged: {e} | | | | | |"),
                     Ok((sum, short)) => {
                         let [b, a] = [sum.phases.first(), sum.phases.get(1)].map(phase_cells);
                         format!(
@@ -102,9 +107,10 @@ fn losses_table(name: &str) -> Result<(), String> {
     let at = base.events.first().map_or(10.0, |e| e.at);
     println!(
         "| {name}: lost at {at} s | short ticks after 1 s | worst shortfall | \
-         max \\|p−p_d\\| after 2 s [mm] | final \\|p−p_d\\| per phase [mm] | final \\|e_R\\| per phase [mrad] | verdict |"
+         max \\|p−p_d\\| after 2 s [mm] | peak after the loss [mm] | settle [s] | \
+         final \\|p−p_d\\| per phase [mm] | final \\|e_R\\| per phase [mrad] | verdict |"
     );
-    println!("|---|---|---|---|---|---|---|");
+    println!("|---|---|---|---|---|---|---|---|---|");
     let lost: Vec<Option<usize>> = std::iter::once(None)
         .chain((0..base.agents.len()).map(Some))
         .collect();
@@ -127,14 +133,27 @@ fn losses_table(name: &str) -> Result<(), String> {
             .filter(|t| t.t >= 2.0)
             .map(|t| t.tracking.position_error.norm())
             .fold(0.0, f64::max);
-        let finals: Vec<String> = sum.phases.iter().map(|p| mm(p.position_final)).collect();
-        let att: Vec<String> = sum.phases.iter().map(|p| mm(p.attitude_final)).collect();
+        let after_loss = outcome
+            .ticks
+            .iter()
+            .filter(|t| t.t >= at)
+            .map(|t| t.tracking.position_error.norm())
+            .fold(0.0, f64::max);
+        let last = sum.phases.last().and_then(|p| p.settle_time);
+        let finals: Vec<String> = sum.phases.iter().map(|p| mm2(p.position_final)).collect();
+        let att: Vec<String> = sum.phases.iter().map(|p| mm2(p.attitude_final)).collect();
         println!(
-            "| {} | {} | {:.2} % | {} | {} | {} | {} |",
+            "| {} | {} | {:.2} % | {} | {} | {} | {} | {} | {} |",
             agent.map_or("none".into(), |a| format!("agent {a}")),
             sum.saturation.unrealised_ticks_after_transient,
             100.0 * sum.saturation.worst_shortfall_after_transient[0],
             mm(late_max),
+            if agent.is_some() {
+                mm(after_loss)
+            } else {
+                "–".into()
+            },
+            last.map_or("never".into(), |t| format!("{t:.2}")),
             finals.join(" / "),
             att.join(" / "),
             if sum.saturation.feasible {

@@ -1,7 +1,10 @@
-//! Both paper missions end to end on the rigid plant (issue 5): tracking before and after the
-//! loss of agent 0, bounded estimates, `V` non-increasing wherever every wrench was realised,
-//! and the detumble mission bringing its client to rest.
+//! Both paper missions end to end on the rigid plant: tracking before and after the loss of
+//! agent 0, bounded estimates, `V` non-increasing wherever every wrench was realised, and the
+//! detumble mission bringing its client to rest. The default mission — the realistic 0.9 m
+//! hexarotor under agent-frame sharing (MODEL.md §7) — meets its targets with any agent lost;
+//! the same mission under the paper's equal-share law is reported infeasible.
 
+use cotransport::control::{Feedback, Sharing};
 use cotransport::sim::mission::{Mission, Outcome, Tick};
 use cotransport::sim::output::{Summary, summarise};
 use cotransport::sim::{EventKind, Scenario};
@@ -13,22 +16,31 @@ fn run(s: &Scenario) -> (Outcome, Summary) {
 }
 
 /// `V` may not rise between consecutive ticks with no event between them and every living
-/// agent's wrench realised on the first. Continuous time gives `V̇ = −n sᵀKs ≤ 0`; the
+/// agent's wrench realised on the first. Continuous time gives `V̇ = −Σ sᵀ D_i s ≤ 0`; the
 /// zero-order hold of the control over `T_c` and the forward-Euler estimate update add
 /// `O(T_c²)` terms, so a rise up to `V_TOL · V` is allowed. Measured worst rise: 9e-9 J with
-/// `V` = 93 J (`tug-detumble`, first tick, where `s` starts at 0); in both paper missions `V`
-/// fell on every such interval.
+/// `V` = 93 J (`tug-detumble`, first tick, where `s` starts at 0).
 const V_TOL: f64 = 1e-9;
+
+/// Control periods after an event left out of the `V` check. An agent lost at a tick is a step
+/// in the wrench on the body; the survivors' wrenches are held over the period from before they
+/// see its effect, and right after the step that hold cancels the leading `−sᵀDs` term, so `V`
+/// can rise for a few periods: 0.037 J in all at `T_c` = 10 ms on the default mission, shrinking
+/// with the period (`v_rise_after_a_loss_vanishes_with_the_control_period`).
+const AFTER_EVENT: f64 = 5.0;
 
 /// The intervals where `V` rose beyond the tolerance: `(t, ΔV, V)`.
 fn v_rises(outcome: &Outcome) -> Vec<(f64, f64, f64)> {
     let events: Vec<f64> = outcome.events.iter().map(|e| e.0).collect();
+    let period = outcome.ticks.get(1).map_or(1.0, |t| t.t) - outcome.ticks[0].t;
     outcome
         .ticks
         .windows(2)
         .filter(|w| {
             let (a, b): (&Tick, &Tick) = (&w[0], &w[1]);
-            !events.iter().any(|e| *e > a.t + 1e-9 && *e <= b.t + 1e-9)
+            !events
+                .iter()
+                .any(|e| *e <= b.t + 1e-9 && a.t < *e + AFTER_EVENT * period - 1e-9)
                 && a.agents.iter().all(|x| !x.alive || x.exact)
         })
         .map(|w| {
@@ -37,6 +49,29 @@ fn v_rises(outcome: &Outcome) -> Vec<(f64, f64, f64)> {
         })
         .filter(|(_, dv, v)| *dv > V_TOL * v)
         .collect()
+}
+
+/// Total rise of `V` over the first 0.1 s after the loss on the default mission, J.
+fn rise_after_loss(control_period: f64) -> f64 {
+    let mut s = Scenario::builtin("paper-hexarotor").unwrap();
+    s.duration = 10.2;
+    s.control_period = control_period;
+    let (outcome, _) = run(&s);
+    outcome
+        .ticks
+        .windows(2)
+        .filter(|w| w[0].t >= 10.0 - 1e-9 && w[0].t < 10.1)
+        .map(|w| (w[1].lyapunov.value() - w[0].lyapunov.value()).max(0.0))
+        .sum()
+}
+
+/// The rise of `V` right after a loss is the sampled-data effect, not a flaw of the law: it
+/// vanishes as the control period shrinks (measured 3.7e-2 J at 10 ms, 3.0e-3 J at 2 ms).
+#[test]
+fn v_rise_after_a_loss_vanishes_with_the_control_period() {
+    let (coarse, fine) = (rise_after_loss(0.01), rise_after_loss(0.002));
+    assert!(coarse > 0.0, "no rise to study");
+    assert!(fine < coarse / 5.0, "{coarse} J at 10 ms, {fine} J at 2 ms");
 }
 
 fn bounded_estimates(outcome: &Outcome) {
@@ -100,17 +135,112 @@ fn paper_tug_tracks_and_recovers() {
     tracks_and_recovers("paper-tug", 0.02, 0.005);
 }
 
-/// The hexarotor mission is not feasible as the paper states it: the report says so.
+/// The default mission's targets: after the first second every wrench is realised, except
+/// within 2 s after the loss, where each shortfall stays within 1 % of its demand; the final
+/// position and attitude errors of each phase are within 5 mm and 5 mrad; `Σ m̂_i` is within
+/// 1 % of the composite's mass; and it flies the realistic `hexarotor`.
 #[test]
-fn paper_hexarotor_reports_its_shortfall() {
+fn paper_hexarotor_meets_its_targets() {
     let s = Scenario::builtin("paper-hexarotor").unwrap();
+    assert!(s.agents.iter().all(|a| a.vehicle == "hexarotor"));
+    let (outcome, summary) = run(&s);
+    let loss = 10.0;
+    for tick in outcome.ticks.iter().filter(|t| t.t >= 1.0) {
+        for (i, a) in tick.agents.iter().enumerate().filter(|(_, a)| a.alive) {
+            if tick.t >= loss && tick.t < loss + 2.0 {
+                assert!(
+                    a.shortfall <= 0.01,
+                    "agent {i} at t = {}: {}",
+                    tick.t,
+                    a.shortfall
+                );
+            } else {
+                assert!(
+                    a.exact,
+                    "agent {i} at t = {}: shortfall {}",
+                    tick.t, a.shortfall
+                );
+            }
+        }
+    }
+    assert!(
+        summary.saturation.feasible,
+        "{}",
+        summary.saturation.verdict
+    );
+    assert_eq!(summary.phases.len(), 2);
+    for p in &summary.phases {
+        assert!(
+            p.position_final <= 5e-3 && p.attitude_final <= 5e-3,
+            "{p:?}"
+        );
+    }
+    let (_, mass, truth) = &summary.team_estimate[0];
+    assert!(
+        (mass - truth).abs() <= 0.01 * truth,
+        "Σm̂ {mass} of {truth} kg"
+    );
+    assert_eq!(
+        (summary.sharing.as_str(), summary.feedback.as_str()),
+        ("own-point", "own-point")
+    );
+}
+
+/// The same mission with no loss, or with agent 1, 2 or 3 lost instead of agent 0, is held:
+/// `|p − p_d| ≤ 0.1 m` after the first 2 s. Where the composite's centre of mass lies outside
+/// the survivors' support (agent 3 lost: 1.5 cm, `paper_sizing.rs`) some torque is unavoidable
+/// and wrenches may go short; the ticks are reported (`--nocapture`).
+#[test]
+fn paper_hexarotor_holds_whichever_agent_is_lost() {
+    let base = Scenario::builtin("paper-hexarotor").unwrap();
+    for lost in [None, Some(1), Some(2), Some(3)] {
+        let mut s = base.clone();
+        s.events = lost
+            .map(|agent| cotransport::sim::Event {
+                at: 10.0,
+                kind: EventKind::AgentLoss { agent },
+            })
+            .into_iter()
+            .collect();
+        let (outcome, summary) = run(&s);
+        let worst = outcome
+            .ticks
+            .iter()
+            .filter(|t| t.t >= 2.0)
+            .map(|t| t.tracking.position_error.norm())
+            .fold(0.0, f64::max);
+        eprintln!(
+            "lost {lost:?}: max |p − p_d| after 2 s {worst:.4} m; {} ticks short after 1 s, worst {:.2} %",
+            summary.saturation.unrealised_ticks_after_transient,
+            100.0 * summary.saturation.worst_shortfall_after_transient[0]
+        );
+        assert!(worst <= 0.1, "lost {lost:?}: {worst} m");
+        if lost.is_none() {
+            assert_eq!(summary.saturation.unrealised_ticks_after_transient, 0);
+        }
+    }
+}
+
+/// The paper's law on the same airframe: every agent holds `1/n` of the payload through a lever
+/// from its own point and the report says the mission is not feasible.
+#[test]
+fn equal_share_hexarotor_reports_its_shortfall() {
+    let s = Scenario::builtin("paper-hexarotor-equal-share").unwrap();
+    assert_eq!(
+        (s.controller.sharing, s.controller.feedback),
+        (Sharing::Equal, Feedback::MeasurementPoint)
+    );
     let (_, summary) = run(&s);
     assert!(!summary.saturation.feasible);
     assert!(summary.saturation.verdict.starts_with("NOT FEASIBLE"));
-    assert!(summary.saturation.unrealised_ticks_after_transient > 0);
+    assert!(summary.saturation.unrealised_ticks_after_transient > 1000);
+}
+
+/// The tug is short only during its start's transient.
+#[test]
+fn paper_tug_is_feasible_after_the_start() {
     let s = Scenario::builtin("paper-tug").unwrap();
     let (_, summary) = run(&s);
-    // The tug is short only during the start's transient.
     assert!(
         summary.saturation.feasible,
         "{}",

@@ -10,7 +10,7 @@ use indicatif::{ProgressBar, ProgressStyle};
 /// Options of `cotransport run`.
 #[derive(clap::Args)]
 pub struct RunArgs {
-    /// A built-in scenario (paper-hexarotor, paper-tug, tug-detumble, paper-hexarotor-realistic)
+    /// A built-in scenario (paper-hexarotor, paper-tug, tug-detumble, paper-hexarotor-equal-share)
     /// or a scenario TOML file.
     #[arg(default_value = scenario::DEFAULT)]
     pub scenario: String,
@@ -121,10 +121,12 @@ fn table(s: &Summary, timing: &sim::Timing) -> String {
         .map(|(_, e, truth)| format!("Σ m̂_i = {e:.3} kg (truth {truth:.3} kg)"))
         .collect();
     format!(
-        "{} on the {} plant, {} allocator: {} s in {:.3} s wall ({:.0}× real time)\n{t}\n{}\nsaturation: {}",
+        "{} on the {} plant, {} allocator, sharing {}, feedback {}: {} s in {:.3} s wall ({:.0}× real time)\n{t}\n{}\nsaturation: {}",
         s.scenario,
         s.plant,
         s.allocator,
+        s.sharing,
+        s.feedback,
         s.duration,
         timing.wall,
         timing.real_time_factor,

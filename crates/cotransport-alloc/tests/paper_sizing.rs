@@ -8,9 +8,9 @@
 //! (3.5 m arms) holds it at rest with every agent and after agent 1 is lost but falls short on
 //! the path's acceleration peaks, and what the space tugs can do at those peaks.
 
-use cotransport_alloc::presets::{self, share_wrenches};
+use cotransport_alloc::presets::{self, paper_team, share_wrenches};
 use cotransport_alloc::{ActiveSet, AllocationProblem, Allocator, Vehicle, Weights};
-use nalgebra::Vector3;
+use nalgebra::{Matrix6, Vector2, Vector3, Vector6};
 
 const LOST_ONE: [bool; 4] = [false, true, true, true];
 const ALL: [bool; 4] = [true; 4];
@@ -97,4 +97,125 @@ fn space_tugs_at_the_paths_peak_acceleration() {
         .map(|d| worst_shortfall(&tug12, &(d * 0.25), &LOST_ONE))
         .fold(0.0, f64::max);
     assert!(worst > 0.01, "{worst}");
+}
+
+/// The largest torque about `axis` (vehicle frame) a six-actuator vehicle realises while it
+/// produces the force `[0, 0, f_z]` and no other torque. With six actuators `B` is square and
+/// invertible, so the commands are `u(τ) = B⁻¹ [0, 0, f_z, τ axis]`, affine in `τ`, and the
+/// authority is where the first command meets a bound: a closed form, no solver involved.
+fn realised_authority(v: &Vehicle, f_z: f64, axis: &Vector3<f64>) -> f64 {
+    let e = v.effectiveness().unwrap();
+    let b = Matrix6::from_fn(|i, j| e.matrix[(i, j)]);
+    let inv = b.try_inverse().expect("six independent columns");
+    let base = inv * Vector6::new(0.0, 0.0, f_z, 0.0, 0.0, 0.0);
+    let rate = inv * Vector6::new(0.0, 0.0, 0.0, axis.x, axis.y, axis.z);
+    (0..6)
+        .map(|j| {
+            let (lo, hi) = (e.lower[j], e.upper[j]);
+            assert!(base[j] >= lo && base[j] <= hi, "f_z = {f_z} N out of reach");
+            if rate[j] > 0.0 {
+                (hi - base[j]) / rate[j]
+            } else if rate[j] < 0.0 {
+                (lo - base[j]) / rate[j]
+            } else {
+                f64::INFINITY
+            }
+        })
+        .fold(f64::INFINITY, f64::min)
+}
+
+/// The planar bound `L f_z` is about twice what the 0.9 m hexarotor realises: its ±20° tilts
+/// and one-way rotors leave about 38 / 33 N m of roll / pitch at 91 N (a quarter of the
+/// composite's weight), 54 / 47 N m at 121 N (a third). The active-set allocator agrees at the
+/// boundary: just inside is realised, just outside is not.
+#[test]
+fn hexarotor_realised_roll_and_pitch_authority() {
+    let v = presets::hexarotor();
+    let roll = |f| realised_authority(&v, f, &Vector3::x());
+    let pitch = |f| realised_authority(&v, f, &Vector3::y());
+    let (r91, p91, r121, p121) = (roll(91.0), pitch(91.0), roll(121.0), pitch(121.0));
+    assert!(
+        (r91 - 38.0).abs() < 1.5 && (p91 - 33.0).abs() < 1.5,
+        "{r91} {p91}"
+    );
+    assert!(
+        (r121 - 54.0).abs() < 1.5 && (p121 - 47.0).abs() < 1.5,
+        "{r121} {p121}"
+    );
+    assert!(
+        r91 < 0.5 * presets::HEXAROTOR.arm * 91.0,
+        "L f_z = {}",
+        0.9 * 91.0
+    );
+    eprintln!(
+        "roll / pitch authority: {r91:.1} / {p91:.1} N m at 91 N, {r121:.1} / {p121:.1} N m at 121 N"
+    );
+    let p = AllocationProblem::new(v.effectiveness().unwrap(), &Weights::default()).unwrap();
+    let mut alloc = ActiveSet::new(p).unwrap();
+    for (scale, realised) in [(0.999, true), (1.01, false)] {
+        let w = Vector6::new(0.0, 0.0, 91.0, r91 * scale, 0.0, 0.0);
+        let r = alloc.allocate(&w).unwrap().residual.norm() / w.norm();
+        assert_eq!(r < 1e-9, realised, "scale {scale}: residual {r}");
+    }
+}
+
+/// Distance (m) of the point `c` outside the convex polygon `pts` (counter-clockwise or not;
+/// 0 inside), in the horizontal plane.
+fn outside(c: &Vector2<f64>, pts: &[Vector2<f64>]) -> f64 {
+    let n = pts.len();
+    let area: f64 = (0..n).map(|i| pts[i].perp(&pts[(i + 1) % n])).sum::<f64>();
+    let inside = (0..n).all(|i| {
+        let (a, b) = (pts[i], pts[(i + 1) % n]);
+        (b - a).perp(&(c - a)) * area.signum() >= 0.0
+    });
+    if inside {
+        return 0.0;
+    }
+    (0..n)
+        .map(|i| {
+            let (a, b) = (pts[i], pts[(i + 1) % n]);
+            let t = ((c - a).dot(&(b - a)) / (b - a).norm_squared()).clamp(0.0, 1.0);
+            (a + (b - a) * t - c).norm()
+        })
+        .fold(f64::INFINITY, f64::min)
+}
+
+/// Where physics forbids a torque-free hover after a loss: vertical forces at the survivors'
+/// centres of mass can balance the composite's weight only if its centre of mass lies inside
+/// their triangle. With the realistic hexarotors it lies 3.9 cm outside when agent 0 is lost
+/// (a floor of about 14 N m of local torque in hover, for any law), 1.5 cm outside (5.4 N m)
+/// when agent 3 is lost, and inside when agent 1 or 2 is.
+#[test]
+fn composite_centre_of_mass_against_the_survivors_support() {
+    let v = presets::hexarotor();
+    let (composite, centres) = paper_team(&v).unwrap();
+    let body = composite.params().unwrap();
+    let c = body.com().xy();
+    let weight = body.mass() * 9.81;
+    let floors: Vec<f64> = (0..4)
+        .map(|lost| {
+            let pts: Vec<Vector2<f64>> = (0..4)
+                .filter(|i| *i != lost)
+                .map(|i| centres[i].xy())
+                .collect();
+            outside(&c, &pts)
+        })
+        .collect();
+    assert!((floors[0] - 0.039).abs() < 0.002, "{floors:?}");
+    assert!(
+        (floors[0] * weight - 14.0).abs() < 1.0,
+        "{}",
+        floors[0] * weight
+    );
+    assert!((floors[3] - 0.015).abs() < 0.002, "{floors:?}");
+    assert!(floors[1] == 0.0 && floors[2] == 0.0, "{floors:?}");
+    assert!(outside(&c, &centres.iter().map(|r| r.xy()).collect::<Vec<_>>()) == 0.0);
+    // the figures for the README's table
+    for (lost, d) in floors.iter().enumerate() {
+        eprintln!(
+            "agent {lost} lost: centre of mass {:.1} cm outside, torque floor {:.1} N m",
+            d * 100.0,
+            d * weight
+        );
+    }
 }
