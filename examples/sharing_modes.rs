@@ -42,14 +42,22 @@ fn mm2(x: f64) -> String {
     format!("{:.2}", 1e3 * x)
 }
 
+/// Cells of one phase: RMS / final position error, final attitude error, largest local torque,
+/// settle time. A phase that ends more than 1 m off the path lost the payload: said so.
 fn phase_cells(p: Option<&Phase>) -> [String; 4] {
     match p {
         None => ["–".into(), "–".into(), "–".into(), "–".into()],
+        Some(p) if p.position_final > 1.0 => [
+            format!("lost ({:.0} m off at the end)", p.position_final),
+            "–".into(),
+            "–".into(),
+            "never".into(),
+        ],
         Some(p) => [
-            format!("{} / {}", mm(p.position_rms), mm(p.position_final)),
-            mm(p.attitude_final),
+            format!("{} / {}", mm(p.position_rms), mm2(p.position_final)),
+            mm2(p.attitude_final),
             format!(
-                "{:.0}",
+                "{:.1}",
                 p.local_torque_max.iter().fold(0.0f64, |a, b| a.max(*b))
             ),
             p.settle_time.map_or("never".into(), |t| format!("{t:.1}")),
@@ -72,7 +80,7 @@ fn modes_table(names: &[String]) -> Result<(), String> {
                 s.controller.sharing = sharing;
                 s.controller.feedback = feedback;
                 let row = match summary(&s) {
-                    Err(e) => format!("diverged: {e} | | | | | |"),
+                    Err(e) => format!("diverged ({e}) | | | | | |"),
                     Ok((sum, short)) => {
                         let [b, a] = [sum.phases.first(), sum.phases.get(1)].map(phase_cells);
                         format!(

@@ -2,8 +2,8 @@
 //!
 //! | preset | actuators | fully actuated | source |
 //! |---|---|---|---|
-//! | `hexarotor` | 6 tilted rotors | yes | a heavy-lift airframe, see [`HEXAROTOR`]; cannot hold the paper's payload (torque) |
-//! | `hexarotor-wide` | 6 tilted rotors | yes | arms long enough to hold the paper's payload at rest, see [`HEXAROTOR_WIDE`] |
+//! | `hexarotor` | 6 tilted rotors | yes | a heavy-lift airframe, see [`HEXAROTOR`]; holds the paper's payload under agent-frame sharing, not under equal shares (torque) |
+//! | `hexarotor-wide` | 6 tilted rotors | yes | arms long enough to hold the paper's payload at rest under equal shares, see [`HEXAROTOR_WIDE`]; not a realistic airframe |
 //! | `space-tug` | 6 nozzles + 3 reaction wheels | yes (wheels give the torques) | gaolongsen/spacetug_mujoco ALGORITHM.md, scaled, see [`space_tug`] |
 //! | `space-tug-12` | 12 one-way thrusters | yes | see [`space_tug_12`] |
 //! | `quadrotor` | 4 parallel rotors | no (rank 4): refused | a generic 1.5 kg quadrotor |
@@ -99,11 +99,11 @@ pub fn tilted_hexarotor(name: &str, g: &HexarotorGeometry) -> Vehicle {
 /// horizontal direction combined with yaw).
 ///
 /// Thrust is ample for the paper's scenario (composite 37 kg, 121 N per agent after a loss
-/// against 451 N), but torque is not: an agent sharing the load equally must apply
-/// `τ = (c − r) × f` about its centre of mass, and a vehicle whose rotors lie in one plane
-/// at radius `L` with one-way thrust can only produce `|τ_roll,pitch| ≤ L f_z`. The paper's
-/// geometry needs `|(c − r)_horizontal|` = 1.1–1.5 m > 0.9 m: the allocator reports the shortfall
-/// (see the crate README and `tests/paper_sizing.rs`).
+/// against 451 N). Its realised roll / pitch authority is 38.2 / 33.0 N m at 91 N of thrust and
+/// 53.8 / 46.6 N m at 121 N, about half the planar bound `L f_z` (`tests/paper_sizing.rs`). An
+/// agent sharing the load equally must apply `τ = (c − r) × f` about its centre of mass, 137 N m
+/// and more on the paper's geometry: the allocator reports the shortfall. Under agent-frame
+/// sharing (the `paper-hexarotor` scenario) the same airframe carries the payload.
 pub const HEXAROTOR: HexarotorGeometry = HexarotorGeometry {
     arm: 0.9,
     tilt: 0.349,
