@@ -253,6 +253,18 @@ const EDITS: &[(&str, &str, &str, &[&str])] = &[
         &["controller.beta", "> 0"],
     ),
     (
+        "unknown-sharing",
+        "sharing = \"equal\"",
+        "sharing = \"ownpoint\"",
+        &["controller.sharing", "ownpoint", "own-point"],
+    ),
+    (
+        "wrong-type-feedback",
+        "feedback = \"p_s\"",
+        "feedback = 3",
+        &["controller.feedback"],
+    ),
+    (
         "negative-lag",
         "[allocation]",
         "[actuators]\nlag = -0.1\n\n[allocation]",
