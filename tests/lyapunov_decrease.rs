@@ -226,10 +226,13 @@ fn flipped_t_rates(
     }
 }
 
-/// Runs `property` over a few hundred cases of `mode` and expects a failure naming `V̇`.
-fn must_fail_in(mode: Mode, property: &dyn Fn(&TeamCase) -> Result<(), TestCaseError>) {
+/// Runs `property` over a few hundred cases of `teams` and expects a failure naming `V̇`.
+fn expect_failure(
+    teams: impl Strategy<Value = TeamCase>,
+    property: &dyn Fn(&TeamCase) -> Result<(), TestCaseError>,
+) {
     let mut runner = common::must_fail_runner(500);
-    match runner.run(&team_in(mode, false, false), |case| property(&case)) {
+    match runner.run(&teams, |case| property(&case)) {
         Err(proptest::test_runner::TestError::Fail(reason, _)) => {
             assert!(
                 reason.message().contains("V̇"),
@@ -238,6 +241,11 @@ fn must_fail_in(mode: Mode, property: &dyn Fn(&TeamCase) -> Result<(), TestCaseE
         }
         other => panic!("the broken input was not caught: {other:?}"),
     }
+}
+
+/// [`expect_failure`] over teams of `mode` with per-agent gains.
+fn must_fail_in(mode: Mode, property: &dyn Fn(&TeamCase) -> Result<(), TestCaseError>) {
+    expect_failure(team_in(mode, false, false), property);
 }
 
 #[test]
@@ -323,19 +331,9 @@ fn v_parameter_term_is_the_least_over_splits() {
         .unwrap();
 }
 
-/// Runs a property over a few hundred cases with a broken law and expects a failure.
+/// Runs the paper-law property over a few hundred cases with a broken law and expects a failure.
 fn must_fail(same_gains: bool, rates: &Rates) {
-    let mut runner = common::must_fail_runner(500);
-    let result = runner.run(&team(same_gains, false), |case| check(&case, false, rates));
-    match result {
-        Err(proptest::test_runner::TestError::Fail(reason, _)) => {
-            assert!(
-                reason.message().contains("V̇"),
-                "failed for another reason: {reason}"
-            );
-        }
-        other => panic!("the broken law was not caught: {other:?}"),
-    }
+    expect_failure(team(same_gains, false), &|case| check(case, false, rates));
 }
 
 #[test]

@@ -74,6 +74,16 @@ fn v_rise_after_a_loss_vanishes_with_the_control_period() {
     assert!(fine < coarse / 5.0, "{coarse} J at 10 ms, {fine} J at 2 ms");
 }
 
+/// The largest `|p − p_d|` from `t0` (s) on, m.
+fn largest_position_error_from(outcome: &Outcome, t0: f64) -> f64 {
+    outcome
+        .ticks
+        .iter()
+        .filter(|t| t.t >= t0)
+        .map(|t| t.tracking.position_error.norm())
+        .fold(0.0, f64::max)
+}
+
 fn bounded_estimates(outcome: &Outcome) {
     for tick in &outcome.ticks {
         for (i, a) in tick.agents.iter().enumerate() {
@@ -106,12 +116,7 @@ fn tracks_and_recovers(name: &str, before: f64, after: f64) {
     );
     // The loss disturbs the survivors, who then recover: the error at the end of the run is
     // below its peak after the loss.
-    let peak = outcome
-        .ticks
-        .iter()
-        .filter(|t| t.t >= 10.0)
-        .map(|t| t.tracking.position_error.norm())
-        .fold(0.0, f64::max);
+    let peak = largest_position_error_from(&outcome, 10.0);
     assert!(
         p1.position_final < 0.1 * peak,
         "{name}: peak {peak} m, final {p1:?}"
@@ -203,12 +208,7 @@ fn paper_hexarotor_holds_whichever_agent_is_lost() {
             .into_iter()
             .collect();
         let (outcome, summary) = run(&s);
-        let worst = outcome
-            .ticks
-            .iter()
-            .filter(|t| t.t >= 2.0)
-            .map(|t| t.tracking.position_error.norm())
-            .fold(0.0, f64::max);
+        let worst = largest_position_error_from(&outcome, 2.0);
         eprintln!(
             "lost {lost:?}: max |p − p_d| after 2 s {worst:.4} m; {} ticks short after 1 s, worst {:.2} %",
             summary.saturation.unrealised_ticks_after_transient,
