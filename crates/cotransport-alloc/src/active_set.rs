@@ -1,13 +1,26 @@
-//! A fast exact solver for the allocation QP: the closed form when no bound is active, a primal
-//! active-set method otherwise, warm-started from the previous tick's active set.
+//! The exact solver of the allocation QP: a primal active-set method on the stacked
+//! least-squares form `min ‖A u − b‖²`, `A = [W_w B; √ε W_u]`, `u_min ≤ u ≤ u_max`
+//! ([`crate::problem`]), as ActiveSetCtlAlloc and wls-alloc do. `H = AᵀA` is never formed.
 //!
-//! The closed form is `u = −H⁻¹ c` with `H⁻¹` precomputed (one k×k product per tick). When it
-//! leaves the box, the active-set loop fixes the working set's commands at their bounds, solves
-//! `H_FF u_F = −(c_F + H_FA u_A)` for the free ones by a Cholesky factorization on the stack,
-//! steps toward that point until the first bound blocks (adding it), and, at a subspace optimum,
-//! releases the bound whose multiplier has the wrong sign. It stops when every multiplier has
-//! the right sign: then the KKT conditions of the QP hold and the solution is the QP's unique
-//! minimizer (`H` is positive definite). No allocation happens per tick.
+//! - **Closed form first**: the unconstrained minimizer solves `R₀ u = Q₀ᵀ b` for the QR
+//!   `A = Q₀ R₀` of setup, with `Q₀ᵀ b = G w + h` (`G = Q₀ᵀ[:, :6] W_w` and `h` precomputed): one
+//!   k×6 product and one triangular solve, backward stable. If it is inside the box, that is the
+//!   answer.
+//! - **Otherwise the active set**, warm-started from the last solve's working set: the commands
+//!   in the working set sit on their bounds, the free ones solve `min ‖A_F u_F − (b − A_W u_W)‖²`
+//!   through a QR `A_F = Q R` kept from solve to solve. A step toward that subspace minimizer
+//!   that meets a bound adds the bound (its column leaves `R`: Givens rotations restore the
+//!   triangle); at a subspace minimizer, a bound whose multiplier `g_j = a_jᵀ (A u − b)` has the
+//!   wrong sign beyond round-off is released (its column joins `R`: `Qᵀ a_j`, then Givens
+//!   rotations). The factorization is updated, never recomputed, when the working set changes.
+//! - **Optimality** is tested with each multiplier against its own round-off scale,
+//!   `tol_j = τ · 2⁻⁵² (6 + k) ‖a_j‖ (‖A‖_F ‖u‖ + ‖b‖)` (τ =
+//!   [`ActiveSet::optimality_tolerance`]): the round-off of `a_jᵀ (A u − b)` itself, so the test
+//!   does not depend on the units of the commands or the size of the wrench.
+//!
+//! When it stops, the KKT conditions hold to that tolerance, so the commands are the QP's unique
+//! minimizer up to round-off (`A` has full column rank). Everything lives on the stack; no
+//! allocation happens per solve.
 
 // The dense kernels below index several stack arrays with one loop variable; iterator chains
 // would obscure them.
@@ -17,35 +30,72 @@ use nalgebra::{DVector, Vector6};
 
 use crate::{AllocError, AllocationProblem, Allocator, BoundState, Status};
 
-/// The most actuators the solver handles (it keeps k×k matrices on the stack).
+/// The most actuators the solver handles (it keeps its matrices on the stack).
 pub const MAX_ACTUATORS: usize = 16;
 
 const M: usize = MAX_ACTUATORS;
+/// Most rows of `A`: six wrench axes and one regularization row per actuator.
+const ROWS: usize = 6 + M;
+
+/// The default [`ActiveSet::optimality_tolerance`], in units of a multiplier's round-off
+/// `2⁻⁵² (6 + k) ‖a_j‖ (‖A‖_F ‖u‖ + ‖b‖)`: a multiplier counts as wrong-signed beyond four times
+/// the round-off of its own computation.
+pub const OPTIMALITY_TOLERANCE: f64 = 4.0;
 
 /// The active-set allocator.
 #[derive(Debug, Clone)]
 pub struct ActiveSet {
     problem: AllocationProblem,
     k: usize,
-    /// `H`, row-major with stride `M`.
-    h: [f64; M * M],
-    /// The Cholesky factor `L` of `H` (`H = L Lᵀ`), row-major with stride `M`.
-    h_chol: [f64; M * M],
-    /// `−Bᵀ W_w²`, row-major k×6.
-    neg_bt_w: [[f64; 6]; M],
-    /// `−ε W_u² u_pref`.
-    neg_c_pref: [f64; M],
+    rows: usize,
+    /// `A`, column-major: `a[j]` is column `j` (`rows` entries).
+    a: [[f64; ROWS]; M],
+    /// `‖a_j‖`.
+    col_norm: [f64; M],
+    /// `‖A‖_F`.
+    a_norm: f64,
+    /// `W_w` diagonal: `b[0..6] = W_w w`.
+    axis_weight: [f64; 6],
+    /// `b[6..6+k] = √ε W_u u_pref`, fixed.
+    b_reg: [f64; M],
+    /// The closed form `R₀ u = G w + h`: `g0[i]` is row `i` of `G`, `r0` is `R₀` (k×k upper).
+    g0: [[f64; 6]; M],
+    h0: [f64; M],
+    r0: [[f64; M]; M],
     lower: [f64; M],
     upper: [f64; M],
-    /// The working set of the last solve (the warm start of the next).
+    /// `Q` of the free columns' QR, `q[i][j] = Q_ij`, `rows × rows`, orthogonal.
+    q: [[f64; ROWS]; ROWS],
+    /// `R`, `r[i][c]` for row `i` and free column position `c`; zero below the diagonal.
+    r: [[f64; M]; ROWS],
+    /// The free commands, in the column order of `R`.
+    free: [usize; M],
+    nf: usize,
+    /// The working set the factorization is of: the last active-set solve's, the warm start of
+    /// the next.
     state: [BoundState; M],
-    /// Iteration cap of the active-set loop.
+    /// Whether the last solve was the closed form (every command free, `state` kept as the warm
+    /// start).
+    closed_form: bool,
+    /// Iteration cap of the active-set loop (bounds added plus bounds released).
     pub max_iterations: u32,
+    /// `τ` of the multiplier test, in round-off units (see the module documentation). Default
+    /// [`OPTIMALITY_TOLERANCE`]; larger values stop earlier with wrong-signed multipliers.
+    pub optimality_tolerance: f64,
+}
+
+/// A Givens rotation `[c s; −s c]` that zeroes `y` in `(x, y)`: returns `(c, s, ρ)`.
+fn givens(x: f64, y: f64) -> (f64, f64, f64) {
+    if y == 0.0 {
+        return (1.0, 0.0, x);
+    }
+    let rho = x.hypot(y);
+    (x / rho, y / rho, rho)
 }
 
 impl ActiveSet {
-    /// Precomputes `H`, `H⁻¹` and the linear-term factors. Refuses more than
-    /// [`MAX_ACTUATORS`] actuators.
+    /// Copies `A`, the closed form and the bounds; factors `A` with every command free.
+    /// Refuses more than [`MAX_ACTUATORS`] actuators.
     pub fn new(problem: AllocationProblem) -> Result<Self, AllocError> {
         let k = problem.len();
         if k > M {
@@ -54,67 +104,220 @@ impl ActiveSet {
                 reason: format!("has {k} entries; the active-set solver takes at most {M}"),
             });
         }
+        let rows = 6 + k;
         let mut s = Self {
             k,
-            h: [0.0; M * M],
-            h_chol: [0.0; M * M],
-            neg_bt_w: [[0.0; 6]; M],
-            neg_c_pref: [0.0; M],
+            rows,
+            a: [[0.0; ROWS]; M],
+            col_norm: [0.0; M],
+            a_norm: 0.0,
+            axis_weight: [0.0; 6],
+            b_reg: [0.0; M],
+            g0: [[0.0; 6]; M],
+            h0: [0.0; M],
+            r0: [[0.0; M]; M],
             lower: [0.0; M],
             upper: [0.0; M],
+            q: [[0.0; ROWS]; ROWS],
+            r: [[0.0; M]; ROWS],
+            free: [0; M],
+            nf: 0,
             state: [BoundState::Free; M],
+            closed_form: true,
             max_iterations: 8 * M as u32,
+            optimality_tolerance: OPTIMALITY_TOLERANCE,
             problem,
         };
         let p = &s.problem;
-        for i in 0..k {
-            for j in 0..k {
-                s.h[i * M + j] = p.hessian[(i, j)];
+        for j in 0..k {
+            for i in 0..rows {
+                s.a[j][i] = p.stacked[(i, j)];
             }
-            for r in 0..6 {
-                s.neg_bt_w[i][r] = -p.effectiveness.matrix[(r, i)] * p.axis_weight_sq[r];
-            }
-            s.neg_c_pref[i] = -p.reg_weight_sq[i] * p.preferred[i];
-            s.lower[i] = p.effectiveness.lower[i];
-            s.upper[i] = p.effectiveness.upper[i];
+            s.col_norm[j] = s.a[j][..rows].iter().map(|x| x * x).sum::<f64>().sqrt();
+            s.b_reg[j] = p.stacked[(6 + j, j)] * p.preferred[j];
+            s.lower[j] = p.effectiveness.lower[j];
+            s.upper[j] = p.effectiveness.upper[j];
         }
-        s.h_chol = s.h;
-        if !cholesky_factor(&mut s.h_chol, k) {
-            return Err(AllocError::Solver("H is not positive definite".into()));
+        for i in 0..6 {
+            s.axis_weight[i] = p.axis_weight_sq[i].sqrt();
+        }
+        s.a_norm = s.col_norm[..k].iter().map(|x| x * x).sum::<f64>().sqrt();
+        // Every command free: the QR of A itself, kept apart for the closed form.
+        s.reset();
+        for c in 0..k {
+            let j = s.free[c];
+            debug_assert_eq!(j, c);
+            for i in 0..6 {
+                s.g0[c][i] = (0..rows).map(|l| s.q[l][c] * s.a_row_weight(l, i)).sum();
+            }
+            s.h0[c] = (0..k).map(|l| s.q[6 + l][c] * s.b_reg[l]).sum();
+            for cc in 0..k {
+                s.r0[c][cc] = s.r[c][cc];
+            }
         }
         Ok(s)
     }
 
-    /// The working set left by the last solve.
+    /// The working set left by the last solve (every command free after a closed-form solve).
     pub fn working_set(&self) -> &[BoundState] {
-        &self.state[..self.k]
+        const ALL_FREE: [BoundState; M] = [BoundState::Free; M];
+        if self.closed_form {
+            &ALL_FREE[..self.k]
+        } else {
+            &self.state[..self.k]
+        }
     }
 
-    /// Forgets the warm start.
+    /// Forgets the warm start: every command free, `A` factored afresh.
     pub fn reset(&mut self) {
         self.state = [BoundState::Free; M];
+        for i in 0..ROWS {
+            self.q[i] = [0.0; ROWS];
+            self.q[i][i] = 1.0;
+            self.r[i] = [0.0; M];
+        }
+        self.nf = 0;
+        for j in 0..self.k {
+            self.add_column(j);
+        }
+    }
+
+    /// Appends column `j` of `A` to the QR of the free columns: `Qᵀ a_j` becomes the new last
+    /// column of `R`, and Givens rotations from the bottom zero it below the diagonal.
+    fn add_column(&mut self, j: usize) {
+        let (rows, c) = (self.rows, self.nf);
+        for i in 0..rows {
+            let mut v = 0.0;
+            for l in 0..rows {
+                v += self.q[l][i] * self.a[j][l];
+            }
+            self.r[i][c] = v;
+        }
+        for i in (c + 1..rows).rev() {
+            let (cs, sn, rho) = givens(self.r[i - 1][c], self.r[i][c]);
+            if sn == 0.0 {
+                continue;
+            }
+            self.r[i - 1][c] = rho;
+            self.r[i][c] = 0.0;
+            self.rotate_q(i - 1, i, cs, sn);
+        }
+        self.free[c] = j;
+        self.nf += 1;
+    }
+
+    /// Removes the column at position `c` from the QR: the later columns shift left and Givens
+    /// rotations restore the triangle (the Hessenberg part below the diagonal).
+    fn remove_column(&mut self, c: usize) {
+        let nf = self.nf;
+        for i in 0..self.rows {
+            for col in c..nf - 1 {
+                self.r[i][col] = self.r[i][col + 1];
+            }
+            self.r[i][nf - 1] = 0.0;
+        }
+        for col in c..nf - 1 {
+            self.free[col] = self.free[col + 1];
+        }
+        for col in c..nf - 1 {
+            let (cs, sn, rho) = givens(self.r[col][col], self.r[col + 1][col]);
+            if sn == 0.0 {
+                continue;
+            }
+            self.r[col][col] = rho;
+            self.r[col + 1][col] = 0.0;
+            for l in col + 1..nf - 1 {
+                let (x, y) = (self.r[col][l], self.r[col + 1][l]);
+                self.r[col][l] = cs * x + sn * y;
+                self.r[col + 1][l] = -sn * x + cs * y;
+            }
+            self.rotate_q(col, col + 1, cs, sn);
+        }
+        self.nf -= 1;
+    }
+
+    /// `Q ← Q Gᵀ` for the rotation of rows `i1, i2` of `R` by `[c s; −s c]`, so `A_F = Q R`.
+    fn rotate_q(&mut self, i1: usize, i2: usize, c: f64, s: f64) {
+        for l in 0..self.rows {
+            let (x, y) = (self.q[l][i1], self.q[l][i2]);
+            self.q[l][i1] = c * x + s * y;
+            self.q[l][i2] = -s * x + c * y;
+        }
+    }
+
+    /// The entry of `b` in row `l` per unit of wrench axis `i`: `W_w` on the wrench rows.
+    fn a_row_weight(&self, l: usize, i: usize) -> f64 {
+        if l == i { self.axis_weight[i] } else { 0.0 }
+    }
+
+    /// The closed form: the unconstrained minimizer into `x`.
+    fn unconstrained_into(&self, w: &Vector6<f64>, x: &mut [f64; M]) {
+        let k = self.k;
+        for c in (0..k).rev() {
+            let mut v = self.h0[c];
+            for i in 0..6 {
+                v += self.g0[c][i] * w[i];
+            }
+            for l in c + 1..k {
+                v -= self.r0[c][l] * x[l];
+            }
+            x[c] = v / self.r0[c][c];
+        }
+    }
+
+    /// `b` for the wrench `w`.
+    fn rhs(&self, w: &Vector6<f64>) -> [f64; ROWS] {
+        let mut b = [0.0; ROWS];
+        for i in 0..6 {
+            b[i] = self.axis_weight[i] * w[i];
+        }
+        b[6..6 + self.k].copy_from_slice(&self.b_reg[..self.k]);
+        b
+    }
+
+    /// The subspace minimizer of the free commands with the others at `x`: `R₁ z = (Qᵀ d)₁`,
+    /// `d = b − A_W x_W`, into `z` by free position. False if `R` has a zero pivot.
+    fn subspace_minimizer(&self, b: &[f64; ROWS], x: &[f64; M], z: &mut [f64; M]) -> bool {
+        let (rows, nf) = (self.rows, self.nf);
+        let mut d = *b;
+        for j in 0..self.k {
+            if self.state[j] != BoundState::Free {
+                for i in 0..rows {
+                    d[i] -= self.a[j][i] * x[j];
+                }
+            }
+        }
+        for c in 0..nf {
+            let mut v = 0.0;
+            for l in 0..rows {
+                v += self.q[l][c] * d[l];
+            }
+            z[c] = v;
+        }
+        for c in (0..nf).rev() {
+            let mut v = z[c];
+            for l in c + 1..nf {
+                v -= self.r[c][l] * z[l];
+            }
+            let pivot = self.r[c][c];
+            if pivot == 0.0 || !pivot.is_finite() {
+                return false;
+            }
+            z[c] = v / pivot;
+        }
+        true
     }
 
     fn solve_into(&mut self, w: &Vector6<f64>, x: &mut [f64; M]) -> (Status, u32) {
         let k = self.k;
-        let mut c = [0.0; M];
-        for i in 0..k {
-            let row = &self.neg_bt_w[i];
-            // c = −Bᵀ W_w² w − ε W_u² u_pref
-            c[i] = row.iter().zip(w.iter()).map(|(b, w)| b * w).sum::<f64>() + self.neg_c_pref[i];
-        }
-        // The closed form u = −H⁻¹ c, by the precomputed Cholesky factor (backward stable, so
-        // the gradient residual does not grow with cond(H) as an explicit inverse's would).
-        for i in 0..k {
-            x[i] = -c[i];
-        }
-        cholesky_substitute(&self.h_chol, k, x);
-        let inside = (0..k).all(|i| x[i] >= self.lower[i] && x[i] <= self.upper[i]);
-        if inside {
-            self.state = [BoundState::Free; M];
+        self.unconstrained_into(w, x);
+        self.closed_form = (0..k).all(|i| x[i] >= self.lower[i] && x[i] <= self.upper[i]);
+        if self.closed_form {
+            // The closed form is the answer; the factorization of the last working set stays as
+            // the next warm start.
             return (Status::Solved, 0);
         }
-        // Warm start: the previous working set at its bounds, the rest clipped (feasible).
+        // Warm start: the last working set at its bounds, the free commands clipped (feasible).
         for i in 0..k {
             x[i] = match self.state[i] {
                 BoundState::Lower => self.lower[i],
@@ -122,143 +325,146 @@ impl ActiveSet {
                 BoundState::Free => x[i].clamp(self.lower[i], self.upper[i]),
             };
         }
-        let scale = (0..k).fold(0.0f64, |a, i| a.max(c[i].abs())) + 1e-300;
-        let tol = 1e-11 * scale;
-        let mut free = [0usize; M];
-        let mut a = [0.0; M * M];
-        let mut rhs = [0.0; M];
+        self.iterate(w, x)
+    }
+
+    /// The active-set loop from the feasible `x`, whose commands in the working set sit on their
+    /// bounds and whose factorization is that working set's.
+    fn iterate(&mut self, w: &Vector6<f64>, x: &mut [f64; M]) -> (Status, u32) {
+        let b = self.rhs(w);
+        let b_norm = b[..self.rows].iter().map(|v| v * v).sum::<f64>().sqrt();
+        let mut z = [0.0; M];
         for it in 1..=self.max_iterations {
-            let mut nf = 0;
-            for i in 0..k {
-                if self.state[i] == BoundState::Free {
-                    free[nf] = i;
-                    nf += 1;
-                }
-            }
-            for (r, &i) in free[..nf].iter().enumerate() {
-                let mut b = -c[i];
-                for j in 0..k {
-                    if self.state[j] != BoundState::Free {
-                        b -= self.h[i * M + j] * x[j];
-                    }
-                }
-                rhs[r] = b;
-                for (s, &j) in free[..nf].iter().enumerate() {
-                    a[r * M + s] = self.h[i * M + j];
-                }
-            }
-            if !cholesky_solve(&mut a, nf, &mut rhs) {
-                return (Status::FellBack("singular reduced Hessian".into()), it);
+            if !self.subspace_minimizer(&b, x, &mut z) {
+                return (Status::FellBack("zero pivot in R".into()), it);
             }
             // Step toward the subspace minimizer until the first bound blocks.
             let mut alpha = 1.0;
             let mut block: Option<(usize, BoundState)> = None;
-            for (r, &i) in free[..nf].iter().enumerate() {
-                let d = rhs[r] - x[i];
-                if rhs[r] < self.lower[i] {
+            for c in 0..self.nf {
+                let i = self.free[c];
+                let d = z[c] - x[i];
+                if z[c] < self.lower[i] {
                     let t = (self.lower[i] - x[i]) / d;
                     if t < alpha {
                         alpha = t;
-                        block = Some((i, BoundState::Lower));
+                        block = Some((c, BoundState::Lower));
                     }
-                } else if rhs[r] > self.upper[i] {
+                } else if z[c] > self.upper[i] {
                     let t = (self.upper[i] - x[i]) / d;
                     if t < alpha {
                         alpha = t;
-                        block = Some((i, BoundState::Upper));
+                        block = Some((c, BoundState::Upper));
                     }
                 }
             }
-            for (r, &i) in free[..nf].iter().enumerate() {
-                x[i] = (x[i] + alpha * (rhs[r] - x[i])).clamp(self.lower[i], self.upper[i]);
-            }
-            if let Some((i, s)) = block {
+            if let Some((c, s)) = block {
+                let alpha = alpha.max(0.0);
+                for cc in 0..self.nf {
+                    let i = self.free[cc];
+                    x[i] = (x[i] + alpha * (z[cc] - x[i])).clamp(self.lower[i], self.upper[i]);
+                }
+                let i = self.free[c];
                 x[i] = if s == BoundState::Lower {
                     self.lower[i]
                 } else {
                     self.upper[i]
                 };
                 self.state[i] = s;
+                self.remove_column(c);
                 continue;
             }
-            // Subspace optimum: release the bound with the most wrong-signed multiplier.
-            let mut worst = tol;
-            let mut release = None;
-            for i in 0..k {
-                let s = self.state[i];
-                if s == BoundState::Free {
-                    continue;
-                }
-                let mut g = c[i];
-                for j in 0..k {
-                    g += self.h[i * M + j] * x[j];
-                }
-                // On a lower bound the gradient must be ≥ 0, on an upper bound ≤ 0.
-                let violation = if s == BoundState::Lower { -g } else { g };
-                if violation > worst {
-                    worst = violation;
-                    release = Some(i);
-                }
+            for c in 0..self.nf {
+                x[self.free[c]] = z[c];
             }
-            match release {
-                Some(i) => self.state[i] = BoundState::Free,
+            // Subspace minimizer: release the bound whose multiplier is most wrong-signed,
+            // each measured against its own round-off scale.
+            match self.most_wrong_multiplier(&b, b_norm, x) {
+                Some(j) => {
+                    self.state[j] = BoundState::Free;
+                    self.add_column(j);
+                }
                 None => return (Status::Solved, it),
             }
         }
         (Status::IterationLimit, self.max_iterations)
     }
-}
 
-/// Factors the leading `n×n` block of `a` (row-major, stride `M`) in place as `L Lᵀ`, `L` in
-/// the lower triangle. Returns false if it is not positive definite.
-fn cholesky_factor(a: &mut [f64; M * M], n: usize) -> bool {
-    for j in 0..n {
-        let mut d = a[j * M + j];
-        for p in 0..j {
-            d -= a[j * M + p] * a[j * M + p];
+    /// Solves from an approximate answer (an interior point's, say): `guess` is taken as the
+    /// working set (its factorization built afresh) and `start` gives the free commands (clipped
+    /// into their bounds); the active-set loop then runs to the KKT conditions. When the guess is
+    /// the optimal active set, that takes one subspace solve and no change of the working set
+    /// (returned iterations: 1). Returns the commands, status and iterations.
+    pub fn solve_from(
+        &mut self,
+        w: &Vector6<f64>,
+        guess: &[BoundState],
+        start: &DVector<f64>,
+    ) -> (DVector<f64>, Status, u32) {
+        let k = self.k;
+        let mut x = [0.0; M];
+        if guess.len() != k || start.len() != k {
+            let (status, it) = self.solve_into(w, &mut x);
+            return (DVector::from_column_slice(&x[..k]), status, it);
         }
-        if d <= 0.0 || !d.is_finite() {
-            return false;
-        }
-        let d = d.sqrt();
-        a[j * M + j] = d;
-        for i in j + 1..n {
-            let mut v = a[i * M + j];
-            for p in 0..j {
-                v -= a[i * M + p] * a[j * M + p];
+        self.reset();
+        for j in 0..k {
+            if guess[j] != BoundState::Free {
+                if let Some(c) = (0..self.nf).find(|&c| self.free[c] == j) {
+                    self.remove_column(c);
+                }
+                self.state[j] = guess[j];
             }
-            a[i * M + j] = v / d;
         }
+        self.closed_form = false;
+        for j in 0..k {
+            x[j] = match guess[j] {
+                BoundState::Lower => self.lower[j],
+                BoundState::Upper => self.upper[j],
+                BoundState::Free => start[j].clamp(self.lower[j], self.upper[j]),
+            };
+        }
+        let (status, it) = self.iterate(w, &mut x);
+        (DVector::from_column_slice(&x[..k]), status, it)
     }
-    true
-}
 
-/// Solves `L Lᵀ y = b` in place, `L` from [`cholesky_factor`].
-fn cholesky_substitute(l: &[f64; M * M], n: usize, b: &mut [f64; M]) {
-    for i in 0..n {
-        let mut v = b[i];
-        for p in 0..i {
-            v -= l[i * M + p] * b[p];
+    /// The bound in the working set whose multiplier `g_j = a_jᵀ (A x − b)` has the wrong sign
+    /// by the most, relative to `tol_j`, if any exceeds it. On a lower bound `g_j ≥ 0` is right,
+    /// on an upper bound `g_j ≤ 0`.
+    fn most_wrong_multiplier(&self, b: &[f64; ROWS], b_norm: f64, x: &[f64; M]) -> Option<usize> {
+        let (k, rows) = (self.k, self.rows);
+        let mut res = [0.0; ROWS];
+        for i in 0..rows {
+            res[i] = -b[i];
         }
-        b[i] = v / l[i * M + i];
-    }
-    for i in (0..n).rev() {
-        let mut v = b[i];
-        for p in i + 1..n {
-            v -= l[p * M + i] * b[p];
+        let mut x_norm = 0.0;
+        for j in 0..k {
+            x_norm += x[j] * x[j];
+            for i in 0..rows {
+                res[i] += self.a[j][i] * x[j];
+            }
         }
-        b[i] = v / l[i * M + i];
+        let scale = self.optimality_tolerance
+            * f64::EPSILON
+            * rows as f64
+            * (self.a_norm * x_norm.sqrt() + b_norm);
+        let mut worst = 1.0;
+        let mut release = None;
+        for j in 0..k {
+            let s = self.state[j];
+            if s == BoundState::Free {
+                continue;
+            }
+            let g: f64 = (0..rows).map(|i| self.a[j][i] * res[i]).sum();
+            let violation = if s == BoundState::Lower { -g } else { g };
+            let ratio = violation / (scale * self.col_norm[j]).max(f64::MIN_POSITIVE);
+            if ratio > worst {
+                worst = ratio;
+                release = Some(j);
+            }
+        }
+        release
     }
-}
-
-/// Solves `A y = b` in place for the leading `n×n` block of `a`. Returns false if `A` is not
-/// positive definite.
-fn cholesky_solve(a: &mut [f64; M * M], n: usize, b: &mut [f64; M]) -> bool {
-    if !cholesky_factor(a, n) {
-        return false;
-    }
-    cholesky_substitute(a, n, b);
-    true
 }
 
 impl Allocator for ActiveSet {

@@ -3,6 +3,14 @@
 //! updated). Every Clarabel status maps to a [`Status`]; on a failure the commands come from the
 //! clipped pseudo-inverse and the status says so.
 //!
+//! Clarabel's answer is then **polished**: each bound whose dual exceeds its slack in Clarabel's
+//! answer (the usual identification of the active set from an interior point) is taken as
+//! active, the free commands are solved exactly by the
+//! active-set solver's factorization ([`ActiveSet::polish`]), and the result replaces Clarabel's
+//! if it satisfies the KKT conditions; otherwise Clarabel's stays and the status says
+//! [`Status::SolvedInexactly`]. An interior point stops `√μ` inside the bounds it should sit on;
+//! the polish puts them there.
+//!
 //! Clarabel solves the QP in normalised commands `t = (u − u_min) / (u_max − u_min) ∈ [0, 1]`:
 //! `min tᵀ (D H D) t + 2 (D (H u_min + c))ᵀ t` with `D = diag(u_max − u_min)`. Rotor commands
 //! are squared speeds (1e4–1e6 rad²/s²) against effectiveness entries near 1e-5; unscaled, the
@@ -14,7 +22,9 @@ use clarabel::solver::{
 };
 use nalgebra::{DVector, Vector6};
 
-use crate::{AllocError, AllocationProblem, Allocator, ClippedPseudoInverse, Status};
+use crate::{
+    ActiveSet, AllocError, AllocationProblem, Allocator, BoundState, ClippedPseudoInverse, Status,
+};
 
 /// The Clarabel allocator.
 pub struct ClarabelQp {
@@ -25,6 +35,13 @@ pub struct ClarabelQp {
     range: DVector<f64>,
     /// `H u_min`.
     h_lower: DVector<f64>,
+    /// The exact solver that polishes Clarabel's answers.
+    polisher: ActiveSet,
+    /// Whether to polish (default true; off to see Clarabel's own answer).
+    pub polish: bool,
+    /// Active-set steps the polish took beyond its first subspace solve, summed over the solves
+    /// (0 when every identification was right).
+    pub polish_steps: u64,
 }
 
 impl std::fmt::Debug for ClarabelQp {
@@ -95,12 +112,16 @@ impl ClarabelQp {
         let solver = DefaultSolver::new(&p, &q, &a, &b, &cones, settings())
             .map_err(|e| AllocError::Solver(e.to_string()))?;
         let fallback = ClippedPseudoInverse::new(problem.clone())?;
+        let polisher = ActiveSet::new(problem.clone())?;
         Ok(Self {
             problem,
             solver,
             fallback,
             range,
             h_lower,
+            polisher,
+            polish: true,
+            polish_steps: 0,
         })
     }
 
@@ -143,7 +164,7 @@ impl Allocator for ClarabelQp {
         self.solver.solve();
         let iterations = self.solver.info.iterations;
         match Self::map_status(self.solver.solution.status) {
-            Ok(status) => {
+            Ok(clarabel_status) => {
                 let e = &self.problem.effectiveness;
                 // u = u_min + D t; interior-point iterates sit strictly inside, clip round-off.
                 let t = DVector::from_column_slice(&self.solver.solution.x);
@@ -152,11 +173,60 @@ impl Allocator for ClarabelQp {
                     &e.upper,
                     |u, lo, hi| u.clamp(lo, hi),
                 );
-                (u, status, iterations)
+                if !self.polish {
+                    return (u, clarabel_status, iterations);
+                }
+                // Rows j (t_j ≤ 1) and k + j (−t_j ≤ 0): active where the dual beats the slack.
+                let (z, s) = (&self.solver.solution.z, &self.solver.solution.s);
+                let k = self.problem.len();
+                let guess: Vec<BoundState> = (0..k)
+                    .map(|j| {
+                        if z[k + j] > s[k + j] {
+                            BoundState::Lower
+                        } else if z[j] > s[j] {
+                            BoundState::Upper
+                        } else {
+                            BoundState::Free
+                        }
+                    })
+                    .collect();
+                match self.polisher.solve_from(desired, &guess, &u) {
+                    // Exact after the polish, whether Clarabel said Solved or AlmostSolved.
+                    (exact, Status::Solved, steps) => {
+                        self.polish_steps += u64::from(steps.saturating_sub(1));
+                        (exact, Status::Solved, iterations + steps)
+                    }
+                    _ => (u, Status::SolvedInexactly, iterations),
+                }
             }
             Err(reason) => {
                 let (u, _, _) = self.fallback.solve(desired);
-                (u, Status::FellBack(reason), iterations)
+                if !self.polish {
+                    return (u, Status::FellBack(reason), iterations);
+                }
+                // Polish from the clipped pseudo-inverse: its clipped commands as the guess.
+                let e = &self.problem.effectiveness;
+                let guess: Vec<BoundState> = (0..u.len())
+                    .map(|j| {
+                        if u[j] <= e.lower[j] {
+                            BoundState::Lower
+                        } else if u[j] >= e.upper[j] {
+                            BoundState::Upper
+                        } else {
+                            BoundState::Free
+                        }
+                    })
+                    .collect();
+                match self.polisher.solve_from(desired, &guess, &u) {
+                    (exact, Status::Solved, steps) => (
+                        exact,
+                        Status::FellBack(format!(
+                            "{reason}; polished from the clipped pseudo-inverse"
+                        )),
+                        iterations + steps,
+                    ),
+                    _ => (u, Status::FellBack(reason), iterations),
+                }
             }
         }
     }

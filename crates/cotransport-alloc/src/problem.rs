@@ -6,9 +6,17 @@
 //! ```
 //!
 //! `H` depends only on the vehicle and the weights, so it is formed once; only `c` changes with
-//! the desired wrench `w`.
+//! the desired wrench `w`. The same objective is the least-squares problem
+//!
+//! ```text
+//! J(u) = ‖A u − b‖²,   A = [W_w B; √ε W_u]  ((6 + k) × k),   b = [W_w w; √ε W_u u_pref]
+//! ```
+//!
+//! which the exact solvers factor instead of `H`: forming `H = AᵀA` squares the condition number
+//! (small `ε`, large axis weights), a QR of `A` does not. `A` is checked at setup: a condition
+//! number above [`MAX_CONDITION`] is refused with the figure, naming the regularization.
 
-use nalgebra::{Cholesky, DMatrix, DVector, Dyn, Vector6};
+use nalgebra::{DMatrix, DVector, Vector6};
 use serde::{Deserialize, Serialize};
 
 use crate::{AllocError, Effectiveness};
@@ -41,6 +49,13 @@ impl Default for Weights {
     }
 }
 
+/// Largest condition number of the stacked matrix `A = [W_w B; √ε W_u]` accepted at setup. A
+/// QR of `A` solves the least-squares problem to about `cond(A) · 2⁻⁵²` in the worst direction,
+/// so 1e14 leaves the commands accurate to about 1 % in directions the objective barely sees and
+/// the objective and its gradient to round-off; beyond it the regularization no longer makes the
+/// problem well posed in floating point.
+pub const MAX_CONDITION: f64 = 1e14;
+
 /// The QP data of one vehicle, formed once.
 #[derive(Debug, Clone)]
 pub struct AllocationProblem {
@@ -52,10 +67,17 @@ pub struct AllocationProblem {
     pub reg_weight_sq: DVector<f64>,
     /// `u_pref`.
     pub preferred: DVector<f64>,
-    /// `H = Bᵀ W_w² B + ε W_u²` (k×k, symmetric positive definite).
+    /// `H = Bᵀ W_w² B + ε W_u²` (k×k, symmetric positive definite), for solvers that take it
+    /// (Clarabel).
     pub hessian: DMatrix<f64>,
-    /// Its Cholesky factorization.
-    factor: Cholesky<f64, Dyn>,
+    /// `A = [W_w B; √ε W_u]`, `(6 + k) × k`: `J(u) = ‖A u − b‖²`.
+    pub stacked: DMatrix<f64>,
+    /// `cond(A)`, the ratio of its extreme singular values.
+    pub condition: f64,
+    /// The unconstrained minimizer is `pinv_wrench · w + pinv_offset` (k×6 and k): `A⁺ b` from a
+    /// QR of `A`, split into its parts in `w` and in `u_pref`.
+    pinv_wrench: DMatrix<f64>,
+    pinv_offset: DVector<f64>,
 }
 
 impl AllocationProblem {
@@ -129,18 +151,71 @@ impl AllocationProblem {
             * DMatrix::from_diagonal(&DVector::from_column_slice(axis_weight_sq.as_slice()))
             * b
             + DMatrix::from_diagonal(&reg_weight_sq);
-        let factor = hessian
-            .clone()
-            .cholesky()
-            .ok_or_else(|| AllocError::Solver("H is not positive definite".into()))?;
+        let sqrt_eps = eps.sqrt();
+        let stacked = DMatrix::from_fn(6 + k, k, |i, j| {
+            if i < 6 {
+                weights.axis[i] * b[(i, j)]
+            } else if i - 6 == j {
+                sqrt_eps * wu[j]
+            } else {
+                0.0
+            }
+        });
+        let sv = stacked.singular_values();
+        let (smax, smin) = (sv.max(), sv.min());
+        let condition = smax / smin;
+        if !(condition.is_finite() && condition <= MAX_CONDITION) {
+            // σ_min grows as √ε where the regularization sets it: the ε that brings the
+            // condition number down to the bound.
+            let needed = eps * (condition / MAX_CONDITION).powi(2);
+            return Err(bad(
+                "regularization",
+                format!(
+                    "{eps:e} is too small for these weights and this vehicle: the stacked matrix \
+                     [W_w B; √ε W_u] has condition number {condition:.1e} (at most \
+                     {MAX_CONDITION:e} is solved accurately); use at least about {needed:.0e} \
+                     or smaller axis weights"
+                ),
+            ));
+        }
+        // A⁺ = R⁻¹ Qᵀ from a thin QR of A (full column rank: the regularization block is).
+        let qr = stacked.clone().qr();
+        let (q, r) = (qr.q(), qr.r());
+        let r_inv = r
+            .try_inverse()
+            .ok_or_else(|| AllocError::Solver("the stacked matrix is singular".into()))?;
+        let pinv = r_inv * q.transpose();
+        let pinv_wrench = DMatrix::from_fn(k, 6, |i, j| pinv[(i, j)] * weights.axis[j]);
+        let reg_rhs = DVector::from_fn(k, |i, _| sqrt_eps * wu[i] * preferred[i]);
+        let pinv_offset = pinv.columns(6, k) * reg_rhs;
         Ok(Self {
             effectiveness,
             axis_weight_sq,
             reg_weight_sq,
             preferred,
             hessian,
-            factor,
+            stacked,
+            condition,
+            pinv_wrench,
+            pinv_offset,
         })
+    }
+
+    /// `b = [W_w w; √ε W_u u_pref]` for the desired wrench `w`: `J(u) = ‖A u − b‖²`.
+    pub fn stacked_rhs(&self, w: &Vector6<f64>) -> DVector<f64> {
+        let k = self.len();
+        DVector::from_fn(6 + k, |i, _| {
+            if i < 6 {
+                self.stacked_row_weight(i) * w[i]
+            } else {
+                self.stacked[(i, i - 6)] * self.preferred[i - 6]
+            }
+        })
+    }
+
+    /// `W_w`'s diagonal entry for wrench axis `i`.
+    fn stacked_row_weight(&self, i: usize) -> f64 {
+        self.axis_weight_sq[i].sqrt()
     }
 
     /// Number of actuators.
@@ -160,10 +235,10 @@ impl AllocationProblem {
             + self.reg_weight_sq.component_mul(&self.preferred))
     }
 
-    /// The unconstrained minimizer `−H⁻¹ c`: what each actuator would be asked for without
-    /// limits (the "demand" of the saturation report).
+    /// The unconstrained minimizer `−H⁻¹ c = A⁺ b`: what each actuator would be asked for
+    /// without limits (the "demand" of the saturation report). From a QR of `A`, not from `H`.
     pub fn unconstrained(&self, w: &Vector6<f64>) -> DVector<f64> {
-        -self.factor.solve(&self.linear_term(w))
+        &self.pinv_wrench * w + &self.pinv_offset
     }
 
     /// `J(u)`.
@@ -176,5 +251,58 @@ impl AllocationProblem {
     /// `∇J(u) = 2 (H u + c)`.
     pub fn gradient(&self, u: &DVector<f64>, c: &DVector<f64>) -> DVector<f64> {
         (&self.hessian * u + c) * 2.0
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::presets;
+
+    fn tug(eps: f64) -> Result<AllocationProblem, AllocError> {
+        let weights = Weights {
+            regularization: eps,
+            ..Weights::default()
+        };
+        AllocationProblem::new(presets::space_tug().effectiveness().unwrap(), &weights)
+    }
+
+    /// A regularization too small for the vehicle is refused at setup, naming the field and the
+    /// condition number, instead of failing at solve time; 1e-16 on the redundant tug is not
+    /// too small for a QR of `A` (it was for a Cholesky of `H`, whose condition is the square).
+    #[test]
+    fn a_too_small_regularization_is_refused_at_setup() {
+        let e = tug(1e-30).unwrap_err().to_string();
+        assert!(
+            e.starts_with("weights.regularization 1e-30 is too small"),
+            "{e}"
+        );
+        assert!(e.contains("condition number"), "{e}");
+        let p = tug(1e-16).unwrap();
+        assert!(p.condition <= MAX_CONDITION, "{}", p.condition);
+        // cond(A) ≈ 2.3e8, so cond(H) ≈ 5e16: H does not even factor.
+        assert!(p.condition > 1e8 && p.condition < 1e9, "{}", p.condition);
+        assert!(p.hessian.clone().cholesky().is_none());
+        use crate::Allocator;
+        let mut s = crate::ActiveSet::new(p).unwrap();
+        let w = Vector6::new(0.5, -0.3, 0.2, 0.4, 0.1, -0.2);
+        assert_eq!(s.allocate(&w).unwrap().status, crate::Status::Solved);
+    }
+
+    /// `J(u) = ‖A u − b‖²` is the QP's objective, and the closed form is its unconstrained
+    /// minimizer: `Aᵀ(A u − b) = 0`.
+    #[test]
+    fn the_stacked_form_is_the_objective() {
+        let p = tug(1e-6).unwrap();
+        let w = Vector6::new(0.3, -0.2, 0.1, 0.05, -0.02, 0.01);
+        let u = DVector::from_fn(p.len(), |i, _| 0.1 * i as f64 - 0.2);
+        let r = &p.stacked * &u - p.stacked_rhs(&w);
+        assert!((r.norm_squared() - p.objective(&u, &w)).abs() <= 1e-12 * p.objective(&u, &w));
+        let star = p.unconstrained(&w);
+        let g = p.stacked.transpose() * (&p.stacked * &star - p.stacked_rhs(&w));
+        assert!(
+            g.amax() <= 1e-12 * p.stacked.norm() * p.stacked_rhs(&w).norm(),
+            "{g}"
+        );
     }
 }

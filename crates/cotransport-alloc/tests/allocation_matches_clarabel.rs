@@ -153,10 +153,9 @@ proptest! {
 }
 
 /// At a degenerate vertex (no demand, one-way actuators preferring zero: every bound active with
-/// a zero multiplier) Clarabel's commands stay `√μ` inside the bounds: about 4e-5 of the range
-/// at the 1e-10 gap tolerance used, while its objective is within 1e-9 of the exact one. Agreement to
-/// 1e-6 in the commands is therefore not reachable by an interior point there; the exact solver
-/// returns the vertex itself.
+/// a zero multiplier) Clarabel's own commands stay `√μ` inside the bounds: about 4e-5 of the
+/// range at the 1e-10 gap tolerance used, while its objective is within 1e-9 of the exact one.
+/// The polish (on by default) puts them on the vertex, as the exact solver does.
 #[test]
 fn clarabel_at_a_degenerate_vertex() {
     let k = 7;
@@ -170,17 +169,20 @@ fn clarabel_at_a_degenerate_vertex() {
         .unwrap()
         .allocate(&Vector6::zeros())
         .unwrap();
-    let ip = ClarabelQp::new(problem)
-        .unwrap()
-        .allocate(&Vector6::zeros())
-        .unwrap();
+    let mut clarabel = ClarabelQp::new(problem).unwrap();
+    clarabel.polish = false;
+    let ip = clarabel.allocate(&Vector6::zeros()).unwrap();
     assert_eq!(exact.commands, DVector::zeros(k));
     assert!(ip.objective <= 1e-9, "{}", ip.objective);
     assert!(
         ip.commands.amax() > 1e-6 * 0.5,
-        "Clarabel reached the vertex: {}",
+        "Clarabel alone reached the vertex: {}",
         ip.commands
     );
+    clarabel.polish = true;
+    let polished = clarabel.allocate(&Vector6::zeros()).unwrap();
+    assert_eq!(polished.commands, exact.commands);
+    assert_eq!(polished.status, Status::Solved);
 }
 
 /// Over 2000 seeded random cases (about 4000 solves), Clarabel reaches full accuracy on nearly

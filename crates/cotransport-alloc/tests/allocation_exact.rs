@@ -1,0 +1,491 @@
+//! The active-set allocator is exact on every input, checked against references independent of
+//! it: the KKT conditions of the QP evaluated here from `A = [W_w B; √ε W_u]` and `b`, with each
+//! multiplier against its own round-off scale, and, for up to eight actuators, the optimum found
+//! by enumerating every active set (each a least-squares solve by nalgebra's QR; the optimum is
+//! the feasible subspace minimizer of least objective).
+//!
+//! Inputs are drawn where active-set methods break: redundant vehicles (7–12 actuators, one- and
+//! two-way, random geometry), wrenches on, just inside and just outside vertices and edges of the
+//! attainable set as well as inside and far out, regularization `ε` from 1e-14 to 1e-2 and axis
+//! weights from 1e-2 to 1e3. A solver that accepts wrong-signed multipliers (a loose optimality
+//! tolerance, as the old multiplier test was) must fail.
+
+use cotransport_alloc::{
+    ActiveSet, AllocationProblem, Allocator, ClarabelQp, Effectiveness, Status, Weights,
+};
+use nalgebra::{DMatrix, DVector, Matrix6xX, Vector6};
+use proptest::prelude::*;
+use proptest::test_runner::{Config, TestCaseError, TestRunner};
+
+/// Cases per property (`PROPTEST_CASES` overrides).
+fn cases(default: u32) -> Config {
+    let cases = std::env::var("PROPTEST_CASES")
+        .ok()
+        .and_then(|c| c.parse().ok())
+        .unwrap_or(default);
+    Config {
+        cases,
+        ..Config::default()
+    }
+}
+
+/// A random redundant vehicle: `k` columns in any direction with lever arms up to 0.6 m and
+/// magnitudes across a decade, each one-way `[0, max]` or two-way `[−max, max]`.
+#[derive(Debug, Clone)]
+struct Case {
+    effectiveness: Effectiveness,
+    weights: Weights,
+    wrench: Vector6<f64>,
+}
+
+fn unit6() -> impl Strategy<Value = Vector6<f64>> {
+    proptest::collection::vec(-1.0..1.0f64, 6).prop_filter_map("non-zero", |v| {
+        let v = Vector6::from_column_slice(&v);
+        (v.norm() > 1e-3).then(|| v / v.norm())
+    })
+}
+
+fn column() -> impl Strategy<Value = (Vector6<f64>, f64, bool)> {
+    (
+        proptest::collection::vec(-1.0..1.0f64, 6),
+        0.2..5.0f64,
+        0.3..3.0f64,
+        any::<bool>(),
+    )
+        .prop_filter_map("a direction", |(v, lever, max, two_way)| {
+            let d = nalgebra::Vector3::new(v[0], v[1], v[2]);
+            let p = nalgebra::Vector3::new(v[3], v[4], v[5]) * 0.6;
+            (d.norm() > 0.1).then(|| {
+                let d = d / d.norm() * lever;
+                let t = p.cross(&d);
+                (Vector6::new(d.x, d.y, d.z, t.x, t.y, t.z), max, two_way)
+            })
+        })
+}
+
+/// Where on the attainable set the wrench sits.
+#[derive(Debug, Clone, Copy)]
+enum Spot {
+    /// `c + (1 + δ)(v − c)` with `v` the vertex maximizing `n · B u`, `c` the centre.
+    Vertex(f64),
+    /// The same on the edge from that vertex to a neighbour (one actuator's bound flipped).
+    Edge(f64, f64),
+    /// A random point inside (`δ < 0`) or far outside.
+    Anywhere(f64),
+}
+
+fn spot() -> impl Strategy<Value = Spot> {
+    let delta = prop_oneof![
+        Just(0.0),
+        Just(1e-9),
+        Just(-1e-9),
+        Just(1e-6),
+        Just(-1e-6),
+        Just(1e-3),
+        Just(-1e-3),
+        Just(0.1),
+        Just(-0.3),
+    ];
+    prop_oneof![
+        delta.clone().prop_map(Spot::Vertex),
+        (delta, 0.0..1.0f64).prop_map(|(d, t)| Spot::Edge(d, t)),
+        prop_oneof![Just(-0.9), Just(-0.5), Just(0.5), Just(3.0)].prop_map(Spot::Anywhere),
+    ]
+}
+
+fn case(actuators: std::ops::RangeInclusive<usize>) -> impl Strategy<Value = Case> {
+    (
+        proptest::collection::vec(column(), actuators),
+        -14.0..-2.0f64,
+        proptest::collection::vec(-2.0..3.0f64, 6),
+        unit6(),
+        spot(),
+    )
+        .prop_filter_map(
+            "fully actuated, well posed",
+            |(cols, log_eps, log_w, n, spot)| {
+                let k = cols.len();
+                let b = Matrix6xX::from_fn(k, |i, j| cols[j].0[i]);
+                let lower = DVector::from_fn(k, |j, _| if cols[j].2 { -cols[j].1 } else { 0.0 });
+                let upper = DVector::from_fn(k, |j, _| cols[j].1);
+                let effectiveness =
+                    Effectiveness::new("random", b.clone(), lower.clone(), upper.clone()).ok()?;
+                let weights = Weights {
+                    axis: std::array::from_fn(|i| 10f64.powf(log_w[i])),
+                    regularization: 10f64.powf(log_eps),
+                    ..Weights::default()
+                };
+                let mid = (&lower + &upper) * 0.5;
+                let centre = &b * &mid;
+                let vertex_u = DVector::from_fn(k, |j, _| {
+                    if n.dot(&b.column(j)) > 0.0 {
+                        upper[j]
+                    } else {
+                        lower[j]
+                    }
+                });
+                let vertex = &b * &vertex_u;
+                let wrench = match spot {
+                    Spot::Vertex(d) => centre + (vertex - centre) * (1.0 + d),
+                    Spot::Edge(d, t) => {
+                        let j = (0..k)
+                            .min_by(|&x, &y| {
+                                n.dot(&b.column(x))
+                                    .abs()
+                                    .total_cmp(&n.dot(&b.column(y)).abs())
+                            })
+                            .unwrap_or(0);
+                        let mut other = vertex_u.clone();
+                        other[j] = lower[j] + upper[j] - other[j];
+                        let p = vertex * (1.0 - t) + (&b * &other) * t;
+                        centre + (p - centre) * (1.0 + d)
+                    }
+                    Spot::Anywhere(s) => centre + n * (s + 1.0) * (vertex - centre).norm(),
+                };
+                AllocationProblem::new(effectiveness.clone(), &weights).ok()?;
+                Some(Case {
+                    effectiveness,
+                    weights,
+                    wrench,
+                })
+            },
+        )
+}
+
+/// `A` and `b` formed here from the case (not from the problem's own fields).
+fn least_squares(c: &Case) -> (DMatrix<f64>, DVector<f64>) {
+    let e = &c.effectiveness;
+    let k = e.len();
+    let wu: Vec<f64> = (0..k).map(|j| 1.0 / (e.upper[j] - e.lower[j])).collect();
+    let pref: Vec<f64> = (0..k)
+        .map(|j| 0.0f64.clamp(e.lower[j], e.upper[j]))
+        .collect();
+    let se = c.weights.regularization.sqrt();
+    let a = DMatrix::from_fn(6 + k, k, |i, j| {
+        if i < 6 {
+            c.weights.axis[i] * e.matrix[(i, j)]
+        } else if i - 6 == j {
+            se * wu[j]
+        } else {
+            0.0
+        }
+    });
+    let b = DVector::from_fn(6 + k, |i, _| {
+        if i < 6 {
+            c.weights.axis[i] * c.wrench[i]
+        } else {
+            se * wu[i - 6] * pref[i - 6]
+        }
+    });
+    (a, b)
+}
+
+/// How far `u` is from satisfying the KKT conditions, in units of each multiplier's round-off
+/// scale `2⁻⁵² (6 + k) ‖a_j‖ (‖A‖ ‖u‖ + ‖b‖)`: the largest gradient of a command strictly inside
+/// its range, or wrong-signed gradient of one on a bound. Infinite if `u` leaves the box.
+fn kkt_ratio(c: &Case, u: &DVector<f64>) -> f64 {
+    let (a, b) = least_squares(c);
+    let e = &c.effectiveness;
+    let k = e.len();
+    if (0..k).any(|j| u[j] < e.lower[j] || u[j] > e.upper[j]) {
+        return f64::INFINITY;
+    }
+    let r = &a * u - &b;
+    let floor = f64::EPSILON * (6 + k) as f64 * (a.norm() * u.norm() + b.norm());
+    (0..k)
+        .map(|j| {
+            let g = a.column(j).dot(&r);
+            let scale = floor * a.column(j).norm();
+            let violation = if u[j] <= e.lower[j] {
+                -g
+            } else if u[j] >= e.upper[j] {
+                g
+            } else {
+                g.abs()
+            };
+            violation.max(0.0) / scale
+        })
+        .fold(0.0, f64::max)
+}
+
+fn kkt_detail(c: &Case, u: &DVector<f64>) -> String {
+    let (a, b) = least_squares(c);
+    let e = &c.effectiveness;
+    let r = &a * u - &b;
+    let floor = f64::EPSILON * (6 + e.len()) as f64 * (a.norm() * u.norm() + b.norm());
+    (0..e.len())
+        .map(|j| {
+            let g = a.column(j).dot(&r) / (floor * a.column(j).norm());
+            let s = if u[j] <= e.lower[j] {
+                "L"
+            } else if u[j] >= e.upper[j] {
+                "U"
+            } else {
+                "F"
+            };
+            format!("{s}{g:.1}")
+        })
+        .collect::<Vec<_>>()
+        .join(" ")
+}
+
+/// The optimum by enumerating all `3^k` active sets: each fixes some commands at a bound and
+/// solves the rest by least squares (nalgebra QR); the answer is the subspace minimizer inside
+/// the box with the least objective. Returns `(J*, u*)`.
+fn enumerate(c: &Case) -> (f64, DVector<f64>) {
+    let (a, b) = least_squares(c);
+    let e = &c.effectiveness;
+    let k = e.len();
+    let mut best = (f64::INFINITY, DVector::zeros(k));
+    let total = 3usize.pow(k as u32);
+    for code in 0..total {
+        let mut u = DVector::zeros(k);
+        let mut free = Vec::with_capacity(k);
+        let mut rest = code;
+        for j in 0..k {
+            match rest % 3 {
+                0 => free.push(j),
+                1 => u[j] = e.lower[j],
+                _ => u[j] = e.upper[j],
+            }
+            rest /= 3;
+        }
+        let d = &b - &a * &u;
+        if !free.is_empty() {
+            // least squares by a thin QR of A_F: R z = Qᵀ d
+            let qr = a.select_columns(&free).qr();
+            let qtd = qr.q().transpose() * &d;
+            let Some(z) = qr.r().solve_upper_triangular(&qtd) else {
+                continue;
+            };
+            if free
+                .iter()
+                .enumerate()
+                .any(|(i, &j)| z[i] < e.lower[j] || z[i] > e.upper[j])
+            {
+                continue;
+            }
+            for (i, &j) in free.iter().enumerate() {
+                u[j] = z[i];
+            }
+        }
+        let r = &a * &u - &b;
+        let j_value = r.norm_squared();
+        if j_value < best.0 {
+            best = (j_value, u);
+        }
+    }
+    best
+}
+
+fn objective(c: &Case, u: &DVector<f64>) -> f64 {
+    let (a, b) = least_squares(c);
+    (&a * u - &b).norm_squared()
+}
+
+fn solve(c: &Case, tolerance: Option<f64>) -> Result<(DVector<f64>, Status), TestCaseError> {
+    let p = AllocationProblem::new(c.effectiveness.clone(), &c.weights)
+        .map_err(|e| TestCaseError::fail(e.to_string()))?;
+    let mut s = ActiveSet::new(p).map_err(|e| TestCaseError::fail(e.to_string()))?;
+    if let Some(t) = tolerance {
+        s.optimality_tolerance = t;
+    }
+    let a = s
+        .allocate(&c.wrench)
+        .map_err(|e| TestCaseError::fail(e.to_string()))?;
+    Ok((a.commands, a.status))
+}
+
+/// Largest KKT ratio accepted, in round-off units: the solver's own test stops at 4 of them.
+const KKT_RATIO: f64 = 8.0;
+
+/// The KKT check; returns the case's ratio.
+fn kkt(c: &Case, tolerance: Option<f64>) -> Result<f64, TestCaseError> {
+    let (u, status) = solve(c, tolerance)?;
+    prop_assert_eq!(status, Status::Solved);
+    let ratio = kkt_ratio(c, &u);
+    prop_assert!(
+        ratio <= KKT_RATIO,
+        "KKT violated: {ratio:.3e} round-off units ({}), u = {u}",
+        kkt_detail(c, &u)
+    );
+    Ok(ratio)
+}
+
+fn check_kkt(c: &Case, tolerance: Option<f64>) -> Result<(), TestCaseError> {
+    kkt(c, tolerance).map(|_| ())
+}
+
+fn check_enumerated(c: &Case, tolerance: Option<f64>) -> Result<(), TestCaseError> {
+    let (u, _) = solve(c, tolerance)?;
+    let (best, u_best) = enumerate(c);
+    let j = objective(c, &u);
+    let (a, b) = least_squares(c);
+    // What round-off leaves undecided: each gradient is known to about
+    // δg_j = 2⁻⁵² (6 + k) ‖a_j‖ (‖A‖‖u‖ + ‖b‖), so J to first order to Σ_j 2 δg_j (range_j).
+    let e = &c.effectiveness;
+    let unit = f64::EPSILON * (6 + u.len()) as f64 * (a.norm() * u.norm() + b.norm());
+    let floor: f64 = (0..u.len())
+        .map(|j| 2.0 * KKT_RATIO * unit * a.column(j).norm() * (e.upper[j] - e.lower[j]))
+        .sum();
+    prop_assert!(
+        j - best <= 1e-9 * best + floor,
+        "objective {j:e} above the enumerated optimum {best:e} (u {u}, u* {u_best}; KKT ratio {:e} and {:e}; eps {:e} cond {:e})",
+        kkt_ratio(c, &u),
+        kkt_ratio(c, &u_best),
+        c.weights.regularization,
+        AllocationProblem::new(c.effectiveness.clone(), &c.weights)
+            .unwrap()
+            .condition
+    );
+    Ok(())
+}
+
+/// KKT holds to round-off on redundant vehicles, boundary wrenches, small ε, large weights
+/// (the worst ratio is printed with `--nocapture`).
+#[test]
+fn active_set_satisfies_kkt_everywhere() {
+    let worst = std::cell::Cell::new(0.0f64);
+    let tiny = std::cell::Cell::new(0usize);
+    let mut runner = TestRunner::new(Config {
+        source_file: Some(file!()),
+        ..cases(10_000)
+    });
+    runner
+        .run(&case(7..=12), |c| {
+            worst.set(worst.get().max(kkt(&c, None)?));
+            tiny.set(tiny.get() + usize::from(c.weights.regularization < 1e-12));
+            Ok(())
+        })
+        .unwrap();
+    eprintln!(
+        "worst KKT ratio over the cases: {:.3} round-off units; {} cases with ε < 1e-12",
+        worst.get(),
+        tiny.get()
+    );
+    assert!(tiny.get() > 500, "too few small-ε cases reached the solver");
+}
+
+proptest! {
+    #![proptest_config(cases(300))]
+
+    /// The objective equals the optimum of every active set enumerated (up to eight actuators).
+    #[test]
+    fn active_set_matches_enumeration(c in case(6..=8)) {
+        check_enumerated(&c, None)?;
+    }
+}
+
+/// Runs `check` on `cases` inputs with a solver whose multiplier test is loosened to `loose`
+/// round-off units and expects a failure.
+fn must_fail(
+    cases: u32,
+    actuators: std::ops::RangeInclusive<usize>,
+    loose: f64,
+    check: fn(&Case, Option<f64>) -> Result<(), TestCaseError>,
+) {
+    let mut runner = TestRunner::new(Config {
+        cases,
+        failure_persistence: None,
+        ..Config::default()
+    });
+    match runner.run(&case(actuators), |c| check(&c, Some(loose))) {
+        Err(proptest::test_runner::TestError::Fail(reason, _)) => {
+            let m = reason.message();
+            assert!(
+                m.contains("KKT") || m.contains("above the enumerated"),
+                "{m}"
+            );
+        }
+        other => panic!("the loose solver was not caught: {other:?}"),
+    }
+}
+
+/// Wrong-signed multipliers up to 10,000 round-off units accepted (the old test's `1e-11 max|c|`
+/// was of that order): the KKT check catches it.
+#[test]
+fn a_loose_multiplier_test_fails_the_kkt_check() {
+    must_fail(2_000, 7..=12, 1e4, check_kkt);
+}
+
+/// A solver that never releases a bound (its multiplier test never fires): the enumerated
+/// optimum catches it.
+#[test]
+fn a_solver_that_never_releases_a_bound_fails_the_enumeration() {
+    must_fail(300, 6..=8, 1e300, check_enumerated);
+}
+
+/// The issue's example (a 9-thruster tug, default weights): the optimum is 9.44176e-7; the old
+/// solver stopped at 9.44213e-7 with an actuator held on a bound by a wrong-signed multiplier.
+#[test]
+fn the_reported_tug_is_solved_to_its_optimum() {
+    let request: serde_json::Value =
+        serde_json::from_str(include_str!("data/tug9_boundary.json")).unwrap();
+    let vehicle: cotransport_alloc::Vehicle =
+        serde_json::from_value(request["vehicle"].clone()).unwrap();
+    let w: Vec<f64> = serde_json::from_value(request["wrench"].clone()).unwrap();
+    let p = AllocationProblem::new(vehicle.effectiveness().unwrap(), &Weights::default()).unwrap();
+    let mut s = ActiveSet::new(p).unwrap();
+    let a = s.allocate(&Vector6::from_column_slice(&w)).unwrap();
+    assert!(
+        (a.objective - 9.441762e-7).abs() < 1e-12,
+        "{:e}",
+        a.objective
+    );
+}
+
+/// Clarabel with its polish is exact too (KKT to round-off on the same inputs); without it, its
+/// answers are as accurate as an interior point gets. Both are measured (`--nocapture`).
+#[test]
+fn clarabel_polished_satisfies_kkt() {
+    let mut runner = TestRunner::new(Config {
+        source_file: Some(file!()),
+        ..cases(2_000)
+    });
+    let raw_worst = std::cell::Cell::new((0.0f64, 0.0f64));
+    let steps = std::cell::Cell::new((0u64, 0u64));
+    let failures = std::cell::Cell::new(0u64);
+    runner
+        .run(&case(7..=12), |c| {
+            let p = AllocationProblem::new(c.effectiveness.clone(), &c.weights)
+                .map_err(|e| TestCaseError::fail(e.to_string()))?;
+            let mut qp = ClarabelQp::new(p).map_err(|e| TestCaseError::fail(e.to_string()))?;
+            qp.polish = false;
+            let raw = qp
+                .allocate(&c.wrench)
+                .map_err(|e| TestCaseError::fail(e.to_string()))?;
+            qp.polish = true;
+            let a = qp
+                .allocate(&c.wrench)
+                .map_err(|e| TestCaseError::fail(e.to_string()))?;
+            let rescued = matches!(&a.status, Status::FellBack(r) if r.contains("polished"));
+            prop_assert!(
+                a.status == Status::Solved || rescued,
+                "polish failed: {:?}",
+                a.status
+            );
+            failures.set(failures.get() + u64::from(rescued));
+            let ratio = kkt_ratio(&c, &a.commands);
+            prop_assert!(
+                ratio <= KKT_RATIO,
+                "KKT violated after the polish: {ratio:.3e}"
+            );
+            let j = objective(&c, &a.commands);
+            // relative to ‖b‖², the objective at u = 0 without regularization
+            let (_, b) = least_squares(&c);
+            let excess = (objective(&c, &raw.commands) - j) / b.norm_squared();
+            let (w0, w1) = raw_worst.get();
+            raw_worst.set((w0.max(excess), w1.max(kkt_ratio(&c, &raw.commands))));
+            let (n, s) = steps.get();
+            steps.set((n + 1, s + qp.polish_steps));
+            Ok(())
+        })
+        .unwrap();
+    let ((excess, ratio), (n, s)) = (raw_worst.get(), steps.get());
+    eprintln!(
+        "Clarabel alone: objective up to {excess:.2e} ‖b‖² above the polished, KKT up to \
+         {ratio:.2e} round-off units; polished: {n} solves, {s} extra active-set steps in all, \
+         {} Clarabel failures polished from the fallback",
+        failures.get()
+    );
+}
