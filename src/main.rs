@@ -22,6 +22,10 @@ enum Command {
     Verify(cli::verify::VerifyArgs),
     /// Allocate a desired wrench to a vehicle's actuators and show what was realised.
     Allocate(cli::allocate::AllocateArgs),
+    /// Analyse a vehicle's actuation: rank and conditioning of B, hover margin, largest force
+    /// and torque per axis, roll / pitch / yaw authority against thrust, the attainable sets'
+    /// facets; optionally the attainable roll–pitch torque as SVG.
+    Vehicle(cli::vehicle::VehicleArgs),
     /// Run a mission (default: paper-hexarotor) and write its trajectory, summary, saturation
     /// report and plots.
     Run(cli::run::RunArgs),
@@ -37,6 +41,7 @@ fn main() -> ExitCode {
     let result = match &cli.command {
         Command::Verify(args) => cli::verify::run(args),
         Command::Allocate(args) => cli::allocate::run(args),
+        Command::Vehicle(args) => cli::vehicle::run(args),
         Command::Run(args) => cli::run::run(args),
         Command::Scenario(command) => cli::scenario::run(command),
         Command::ExportMjcf(args) => cli::export_mjcf::run(args),

@@ -4,6 +4,7 @@ pub mod allocate;
 pub mod export_mjcf;
 pub mod run;
 pub mod scenario;
+pub mod vehicle;
 pub mod verify;
 
 use std::io::Write;

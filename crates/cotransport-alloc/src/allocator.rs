@@ -23,14 +23,15 @@ pub enum BoundState {
 pub enum Status {
     /// Solved to the solver's tolerance.
     Solved,
-    /// Solved to a reduced accuracy (Clarabel's `AlmostSolved`).
+    /// Solved to a reduced accuracy (Clarabel's `AlmostSolved`, or its answer when the polish
+    /// did not end at the KKT conditions).
     SolvedInexactly,
     /// Stopped at the iteration cap; the commands are feasible but may not be optimal.
     IterationLimit,
     /// The solver failed; the commands are a feasible fallback (Clarabel: the clipped
-    /// pseudo-inverse; the active set: its last feasible iterate, reachable only if a principal
-    /// block of the positive definite `H` fails to factor numerically). The reason is the
-    /// solver's own status.
+    /// pseudo-inverse, polished to the exact optimum by the active-set solver when that
+    /// succeeds, which the reason then says; the active set: its last feasible iterate, reachable
+    /// only if its triangular factor meets a zero pivot). The reason is the solver's own status.
     FellBack(String),
 }
 
@@ -163,5 +164,29 @@ pub trait Allocator {
             iterations,
             objective,
         })
+    }
+
+    /// Allocates a batch of desired wrenches (N and N m, vehicle frame), one [`Self::allocate`]
+    /// after the other in order (a warm-started solver carries its state from row to row, as
+    /// it would tick after tick), and returns the allocations in the same order. Stops at the
+    /// first row refused, with an [`AllocError::Invalid`] whose field names the row:
+    /// `rows[7]: desired wrench[2]`.
+    fn allocate_many(&mut self, desired: &[Vector6<f64>]) -> Result<Vec<Allocation>, AllocError> {
+        desired
+            .iter()
+            .enumerate()
+            .map(|(row, w)| {
+                self.allocate(w).map_err(|e| match e {
+                    AllocError::Invalid { field, reason } => AllocError::Invalid {
+                        field: format!("rows[{row}]: {field}"),
+                        reason,
+                    },
+                    other => AllocError::Invalid {
+                        field: format!("rows[{row}]"),
+                        reason: other.to_string(),
+                    },
+                })
+            })
+            .collect()
     }
 }

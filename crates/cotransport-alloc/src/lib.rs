@@ -8,7 +8,10 @@
 //! - [`problem`]: the allocation QP `min ‖W_w(Bu − w)‖² + ε‖W_u(u − u_pref)‖²`, `u_min ≤ u ≤ u_max`;
 //! - [`allocator`]: the [`Allocator`] trait and its result;
 //! - [`active_set`], [`clarabel_qp`], [`pseudo_inverse`]: three allocators;
-//! - [`saturation`]: per-actuator and per-axis saturation accounting, written as JSON and CSV.
+//! - [`saturation`]: per-actuator and per-axis saturation accounting, written as JSON and CSV;
+//! - [`analysis`]: what allocation researchers compute about a vehicle: rank and conditioning,
+//!   hover margin, the attainable wrench and torque sets (facets, sections, SVG), per-axis limits
+//!   and the torque authority against thrust.
 //!
 //! ```
 //! use cotransport_alloc::{ActiveSet, AllocationProblem, Allocator, BoundState, Weights, presets};
@@ -30,6 +33,7 @@
 pub mod active_set;
 pub mod actuator;
 pub mod allocator;
+pub mod analysis;
 pub mod clarabel_qp;
 pub mod presets;
 pub mod problem;

@@ -9,8 +9,8 @@
 //! the path's acceleration peaks, and what the space tugs can do at those peaks.
 
 use cotransport_alloc::presets::{self, paper_team, share_wrenches};
-use cotransport_alloc::{ActiveSet, AllocationProblem, Allocator, Vehicle, Weights};
-use nalgebra::{Matrix6, Vector2, Vector3, Vector6};
+use cotransport_alloc::{ActiveSet, AllocationProblem, Allocator, Vehicle, Weights, analysis};
+use nalgebra::{Vector2, Vector3, Vector6};
 
 const LOST_ONE: [bool; 4] = [false, true, true, true];
 const ALL: [bool; 4] = [true; 4];
@@ -102,26 +102,14 @@ fn space_tugs_at_the_paths_peak_acceleration() {
 /// The largest torque about `axis` (vehicle frame) a six-actuator vehicle realises while it
 /// produces the force `[0, 0, f_z]` and no other torque. With six actuators `B` is square and
 /// invertible, so the commands are `u(τ) = B⁻¹ [0, 0, f_z, τ axis]`, affine in `τ`, and the
-/// authority is where the first command meets a bound: a closed form, no solver involved.
+/// authority is where the first command meets a bound: the library's closed form
+/// (`analysis::ray_closed_form`), no solver involved.
 fn realised_authority(v: &Vehicle, f_z: f64, axis: &Vector3<f64>) -> f64 {
     let e = v.effectiveness().unwrap();
-    let b = Matrix6::from_fn(|i, j| e.matrix[(i, j)]);
-    let inv = b.try_inverse().expect("six independent columns");
-    let base = inv * Vector6::new(0.0, 0.0, f_z, 0.0, 0.0, 0.0);
-    let rate = inv * Vector6::new(0.0, 0.0, 0.0, axis.x, axis.y, axis.z);
-    (0..6)
-        .map(|j| {
-            let (lo, hi) = (e.lower[j], e.upper[j]);
-            assert!(base[j] >= lo && base[j] <= hi, "f_z = {f_z} N out of reach");
-            if rate[j] > 0.0 {
-                (hi - base[j]) / rate[j]
-            } else if rate[j] < 0.0 {
-                (lo - base[j]) / rate[j]
-            } else {
-                f64::INFINITY
-            }
-        })
-        .fold(f64::INFINITY, f64::min)
+    let (origin, direction) = analysis::authority::authority_ray(f_z, axis).unwrap();
+    analysis::ray_closed_form(&e, &origin, &direction)
+        .unwrap()
+        .unwrap_or_else(|| panic!("f_z = {f_z} N out of reach"))
 }
 
 /// The planar bound `L f_z` is about twice what the 0.9 m hexarotor realises: its ±20° tilts
