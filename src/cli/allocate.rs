@@ -18,7 +18,6 @@ pub struct AllocateArgs {
     /// The desired wrench in the vehicle frame about its centre of mass: fx,fy,fz,tx,ty,tz (N, N m).
     #[arg(long, value_delimiter = ',', allow_negative_numbers = true)]
     wrench: Option<Vec<f64>>,
-    /// The allocation method.
     /// The allocation method: active-set, clarabel or pseudo-inverse.
     #[arg(long, default_value_t = Method::ActiveSet)]
     solver: Method,
@@ -37,19 +36,14 @@ pub struct AllocateArgs {
     json: bool,
 }
 
-/// A vehicle given by preset name or in full.
-#[derive(Deserialize)]
-#[serde(untagged)]
-enum VehicleSpec {
-    Preset(String),
-    Full(Box<Vehicle>),
-}
-
 /// The JSON request read with `--stdin`.
 #[derive(Deserialize)]
 #[serde(deny_unknown_fields)]
 struct Request {
-    vehicle: VehicleSpec,
+    /// A preset name or a full vehicle, told apart by [`vehicle_from_json`] (an untagged enum
+    /// would report only that neither matched, not the bad key inside the vehicle). Kept as
+    /// text, not a `serde_json::Value`, so that a duplicated key is still refused.
+    vehicle: Box<serde_json::value::RawValue>,
     wrench: [f64; 6],
     #[serde(default)]
     solver: Method,
@@ -67,7 +61,79 @@ struct Output<'a> {
     speeds: Vec<Option<f64>>,
 }
 
-fn load_vehicle(spec: &str) -> Result<Vehicle, String> {
+/// A deserialization error as one line: the path (`vehicle.actuators[3].thrustt`, under
+/// `prefix`) and serde's message. Inside an actuator (an internally tagged enum, buffered before
+/// its variant is read) the tracked path stops at the actuator, so an unknown key's name is
+/// appended from the message.
+fn at_path(prefix: &str, path: &serde_path_to_error::Path, message: &str) -> String {
+    let path = path.to_string();
+    let mut at = match (prefix, path.as_str()) {
+        (p, ".") => p.to_owned(),
+        ("", q) => q.to_owned(),
+        (p, q) if q.starts_with('[') => format!("{p}{q}"),
+        (p, q) => format!("{p}.{q}"),
+    };
+    if let Some(key) = message
+        .strip_prefix("unknown field `")
+        .and_then(|rest| rest.split('`').next())
+    {
+        let last = at.rsplit(['.', '[']).next().unwrap_or_default();
+        if last != key {
+            at = if at.is_empty() {
+                key.to_owned()
+            } else {
+                format!("{at}.{key}")
+            };
+        }
+    }
+    let message = message.replace('\n', " ");
+    if at.is_empty() {
+        message
+    } else {
+        format!("{at}: {message}")
+    }
+}
+
+/// Parses JSON `text` into `T`, reporting the failing field's path under `prefix`, and the line
+/// and column when `position` (false for a piece cut out of a larger text, where they would
+/// mislead).
+fn parse_json<T: serde::de::DeserializeOwned>(
+    text: &str,
+    prefix: &str,
+    position: bool,
+) -> Result<T, String> {
+    let mut de = serde_json::Deserializer::from_str(text);
+    let value = serde_path_to_error::deserialize(&mut de).map_err(|e| {
+        let inner = e.inner();
+        let mut message = inner.to_string();
+        let suffix = format!(" at line {} column {}", inner.line(), inner.column());
+        if !position && message.ends_with(&suffix) {
+            message.truncate(message.len() - suffix.len());
+        }
+        at_path(prefix, e.path(), &message)
+    })?;
+    de.end().map_err(|e| e.to_string())?;
+    Ok(value)
+}
+
+/// The request's `vehicle`: a string is a preset name; an object (or the sequence form serde
+/// also accepts for a struct) is a vehicle; anything else is refused.
+fn vehicle_from_json(raw: &serde_json::value::RawValue) -> Result<Vehicle, String> {
+    let text = raw.get();
+    match text.as_bytes().first() {
+        Some(b'"') => {
+            let name: String = parse_json(text, "vehicle", false)?;
+            presets::by_name(&name).map_err(|e| format!("vehicle: {e}"))
+        }
+        Some(b'{' | b'[') => parse_json(text, "vehicle", false),
+        _ => Err(format!(
+            "vehicle: expected a preset name or a vehicle object, got {text}"
+        )),
+    }
+    .map_err(|e| format!("request: {e}"))
+}
+
+pub(crate) fn load_vehicle(spec: &str) -> Result<Vehicle, String> {
     if presets::NAMES.contains(&spec) {
         return presets::by_name(spec).map_err(|e| e.to_string());
     }
@@ -80,7 +146,7 @@ fn load_vehicle(spec: &str) -> Result<Vehicle, String> {
             + " and no file of that name exists");
     }
     let text = std::fs::read_to_string(path).map_err(|e| format!("vehicle file {spec}: {e}"))?;
-    serde_json::from_str(&text).map_err(|e| format!("vehicle file {spec}: {e}"))
+    parse_json(&text, "", true).map_err(|e| format!("vehicle file {spec}: {e}"))
 }
 
 /// Runs one allocation and prints it. `Ok(true)` on success.
@@ -90,13 +156,9 @@ pub fn run(args: &AllocateArgs) -> Result<bool, String> {
         std::io::stdin()
             .read_to_string(&mut text)
             .map_err(|e| format!("stdin: {e}"))?;
-        let r: Request = serde_json::from_str(&text).map_err(|e| format!("request: {e}"))?;
-        let vehicle = match r.vehicle {
-            VehicleSpec::Preset(name) => presets::by_name(&name).map_err(|e| e.to_string())?,
-            VehicleSpec::Full(v) => *v,
-        };
+        let r: Request = parse_json(&text, "", true).map_err(|e| format!("request: {e}"))?;
         (
-            vehicle,
+            vehicle_from_json(&r.vehicle)?,
             Vector6::from_column_slice(&r.wrench),
             r.solver,
             r.weights,
@@ -136,6 +198,15 @@ pub fn run(args: &AllocateArgs) -> Result<bool, String> {
     let problem = AllocationProblem::new(effectiveness, &weights).map_err(|e| e.to_string())?;
     let mut allocator = solver.build(problem).map_err(|e| e.to_string())?;
     let a = allocator.allocate(&wrench).map_err(|e| e.to_string())?;
+    if !a.objective.is_finite() {
+        // `J` squares the weighted wrench: components beyond about 1e154 overflow it.
+        return Err(format!(
+            "desired wrench is too large: the objective ‖W_w(Bu − w)‖² + ε‖W_u(u − u_pref)‖² is \
+             not finite ({}) with its largest component {:e} (keep each weighted component below about 1e150)",
+            a.objective,
+            wrench.amax()
+        ));
+    }
     let speeds: Vec<Option<f64>> = vehicle
         .actuators
         .iter()
