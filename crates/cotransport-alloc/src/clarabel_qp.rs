@@ -5,11 +5,13 @@
 //!
 //! Clarabel's answer is then **polished**: each bound whose dual exceeds its slack in Clarabel's
 //! answer (the usual identification of the active set from an interior point) is taken as
-//! active, the free commands are solved exactly by the
-//! active-set solver's factorization ([`ActiveSet::polish`]), and the result replaces Clarabel's
-//! if it satisfies the KKT conditions; otherwise Clarabel's stays and the status says
-//! [`Status::SolvedInexactly`]. An interior point stops `√μ` inside the bounds it should sit on;
-//! the polish puts them there.
+//! active, and the exact active-set solver starts from there ([`ActiveSet::solve_from`]): one
+//! subspace solve when the identification is right, a few active-set steps when it is not. The
+//! result replaces Clarabel's when that solver ends `Solved` (the KKT conditions hold to
+//! round-off); otherwise Clarabel's stays and the status says [`Status::SolvedInexactly`]. An
+//! interior point stops `√μ` inside the bounds it should sit on; the polish puts them there.
+//! [`ClarabelQp::polish_steps`] counts the active-set steps the polish needed. When Clarabel
+//! itself fails, the clipped pseudo-inverse is polished the same way.
 //!
 //! Clarabel solves the QP in normalised commands `t = (u − u_min) / (u_max − u_min) ∈ [0, 1]`:
 //! `min tᵀ (D H D) t + 2 (D (H u_min + c))ᵀ t` with `D = diag(u_max − u_min)`. Rotor commands
