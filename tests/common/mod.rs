@@ -13,17 +13,7 @@ pub fn config() -> Config {
     cases(1000)
 }
 
-/// A proptest configuration with `default` cases unless `PROPTEST_CASES` says otherwise.
-pub fn cases(default: u32) -> Config {
-    let cases = std::env::var("PROPTEST_CASES")
-        .ok()
-        .and_then(|c| c.parse().ok())
-        .unwrap_or(default);
-    Config {
-        cases,
-        ..Config::default()
-    }
-}
+pub use cotransport::model::strategies::cases;
 
 /// A runner for showing that a property fails on a deliberately broken input: `cases` cases,
 /// no failure persistence (the broken input is not a regression to replay).

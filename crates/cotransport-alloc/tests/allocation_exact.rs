@@ -17,17 +17,7 @@ use nalgebra::{DMatrix, DVector, Matrix6xX, Vector6};
 use proptest::prelude::*;
 use proptest::test_runner::{Config, TestCaseError, TestRunner};
 
-/// Cases per property (`PROPTEST_CASES` overrides).
-fn cases(default: u32) -> Config {
-    let cases = std::env::var("PROPTEST_CASES")
-        .ok()
-        .and_then(|c| c.parse().ok())
-        .unwrap_or(default);
-    Config {
-        cases,
-        ..Config::default()
-    }
-}
+use cotransport_model::strategies::cases;
 
 /// A random redundant vehicle: `k` columns in any direction with lever arms up to 0.6 m and
 /// magnitudes across a decade, each one-way `[0, max]` or two-way `[−max, max]`.

@@ -16,16 +16,7 @@ use nalgebra::{DMatrix, DVector, Matrix6xX, Vector3, Vector6};
 use proptest::prelude::*;
 use proptest::test_runner::{Config, TestCaseError, TestRunner};
 
-fn cases(default: u32) -> Config {
-    let cases = std::env::var("PROPTEST_CASES")
-        .ok()
-        .and_then(|c| c.parse().ok())
-        .unwrap_or(default);
-    Config {
-        cases,
-        ..Config::default()
-    }
-}
+use cotransport_model::strategies::cases;
 
 /// Random fully actuated effectiveness: `k` in `ks` actuators, entries in [−1, 1], one-way
 /// (lower bound 0) and two-way ranges.

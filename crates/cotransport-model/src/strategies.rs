@@ -11,6 +11,19 @@ use crate::composite::{Composite, Part, Placement};
 use crate::inertia::{InertialParams, ParamVector};
 use crate::tracking::{BodyState, Reference};
 
+/// A proptest configuration with `default` cases unless the environment's `PROPTEST_CASES`
+/// says otherwise (a soak, or a quick local run).
+pub fn cases(default: u32) -> proptest::test_runner::Config {
+    let cases = std::env::var("PROPTEST_CASES")
+        .ok()
+        .and_then(|c| c.parse().ok())
+        .unwrap_or(default);
+    proptest::test_runner::Config {
+        cases,
+        ..proptest::test_runner::Config::default()
+    }
+}
+
 /// A vector with entries in `[−max, max]`.
 pub fn vector3(max: f64) -> impl Strategy<Value = Vector3<f64>> + Clone {
     [-max..=max, -max..=max, -max..=max].prop_map(Vector3::from)
