@@ -380,7 +380,9 @@ impl ActiveSet {
             if !self.subspace_minimizer(&b, x, &mut z) {
                 return (Status::FellBack("zero pivot in R".into()), it);
             }
-            // Step toward the subspace minimizer until the first bound blocks.
+            // Step toward the subspace minimizer until the first bound blocks. A minimizer beyond
+            // a bound blocks even when rounding puts the step at exactly 1 (`t ≤ α`): a command
+            // 0.3 from its bound and 5e-32 beyond it gives (0 − 0.3)/(−5e-32 − 0.3) = 1.
             let mut alpha = 1.0;
             let mut block: Option<(usize, BoundState)> = None;
             for c in 0..self.nf {
@@ -388,13 +390,13 @@ impl ActiveSet {
                 let d = z[c] - x[i];
                 if z[c] < self.lower[i] {
                     let t = (self.lower[i] - x[i]) / d;
-                    if t < alpha {
+                    if t <= alpha {
                         alpha = t;
                         block = Some((c, BoundState::Lower));
                     }
                 } else if z[c] > self.upper[i] {
                     let t = (self.upper[i] - x[i]) / d;
-                    if t < alpha {
+                    if t <= alpha {
                         alpha = t;
                         block = Some((c, BoundState::Upper));
                     }
