@@ -6,7 +6,7 @@ use nalgebra::{DVector, Vector6};
 
 use crate::{AllocError, AllocationProblem, Allocator, Status};
 
-/// `u = clip(−H⁻¹ c)`: the unconstrained QP minimizer (the weighted pseudo-inverse solution,
+/// `u = clip(A⁺ b)` (`= clip(−H⁻¹ c)`): the unconstrained QP minimizer (the weighted pseudo-inverse solution,
 /// regularized toward `u_pref`), clipped to the box.
 #[derive(Debug, Clone)]
 pub struct ClippedPseudoInverse {
@@ -14,7 +14,7 @@ pub struct ClippedPseudoInverse {
 }
 
 impl ClippedPseudoInverse {
-    /// Wraps the problem (its factorization of `H` is reused).
+    /// Wraps the problem (its QR-based closed form, [`AllocationProblem::unconstrained`], is reused).
     pub fn new(problem: AllocationProblem) -> Result<Self, AllocError> {
         Ok(Self { problem })
     }
