@@ -197,12 +197,15 @@ impl ActiveSet {
     /// column of `R`, and Givens rotations from the bottom zero it below the diagonal.
     fn add_column(&mut self, j: usize) {
         let (rows, c) = (self.rows, self.nf);
-        for i in 0..rows {
-            let mut v = 0.0;
-            for l in 0..rows {
-                v += self.q[l][i] * self.a[j][l];
+        let mut v = [0.0; ROWS];
+        for l in 0..rows {
+            let (a, q) = (self.a[j][l], &self.q[l]);
+            for i in 0..rows {
+                v[i] += q[i] * a;
             }
-            self.r[i][c] = v;
+        }
+        for i in 0..rows {
+            self.r[i][c] = v[i];
         }
         for i in (c + 1..rows).rev() {
             let (cs, sn, rho) = givens(self.r[i - 1][c], self.r[i][c]);
@@ -221,7 +224,8 @@ impl ActiveSet {
     /// rotations restore the triangle (the Hessenberg part below the diagonal).
     fn remove_column(&mut self, c: usize) {
         let nf = self.nf;
-        for i in 0..self.rows {
+        // R is upper triangular: rows past the last column hold zeros.
+        for i in 0..nf {
             for col in c..nf - 1 {
                 self.r[i][col] = self.r[i][col + 1];
             }
