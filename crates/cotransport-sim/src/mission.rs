@@ -169,6 +169,12 @@ fn composite(
         .map_err(|e| SimError::invalid("composite", e.to_string()))
 }
 
+/// A tick's time for messages: `k T_c` rounded to the nanosecond, so that tick 2274 of a 10 ms
+/// period reads 22.74 s, not 22.740000000000002 s.
+fn seconds(t: f64) -> f64 {
+    (t * 1e9).round() / 1e9
+}
+
 fn diag<const N: usize>(d: &[f64; N]) -> SMatrix<f64, N, N> {
     SMatrix::<f64, N, N>::from_diagonal(&SMatrix::<f64, N, 1>::from_column_slice(d))
 }
@@ -408,12 +414,18 @@ impl Mission {
                 continue;
             }
             let out = a.agent.step(&measured, &reference, period).map_err(|e| {
-                SimError::invalid(format!("agents[{i}] at t = {t} s"), e.to_string())
+                SimError::invalid(
+                    format!("agents[{i}] at t = {} s", seconds(t)),
+                    e.to_string(),
+                )
             })?;
             let to_world = twist_rotation(&(measured.rotation * a.mount.rotation));
             let w_u = to_world.transpose() * out.applied;
             let allocation = a.allocator.allocate(&w_u).map_err(|e| {
-                SimError::invalid(format!("agents[{i}] at t = {t} s"), e.to_string())
+                SimError::invalid(
+                    format!("agents[{i}] at t = {} s", seconds(t)),
+                    e.to_string(),
+                )
             })?;
             for (j, h) in a.health.iter().enumerate() {
                 a.target[j] = match *h {
@@ -496,9 +508,10 @@ impl Mission {
             return Err(SimError::invalid(
                 "state",
                 format!(
-                    "the {what} of P_s became non-finite between t = {t} s and t = {} s \
+                    "the {what} of P_s became non-finite between t = {} s and t = {} s \
                      (the plant diverged: check the gains, the physics step and the masses)",
-                    t + period
+                    seconds(t),
+                    seconds(t + period)
                 ),
             ));
         }
