@@ -26,7 +26,7 @@ fn summary(s: &Scenario) -> Result<(Summary, Vec<usize>), String> {
     let first_event = outcome.events.first().map_or(f64::INFINITY, |e| e.0);
     let mut short = vec![0, 0];
     for t in outcome.ticks.iter().filter(|t| t.t >= TRANSIENT) {
-        if t.agents.iter().any(|a| a.alive && !a.exact) {
+        if t.agents.iter().any(|a| a.alive && !a.exact()) {
             short[usize::from(t.t >= first_event - 1e-9)] += 1;
         }
     }

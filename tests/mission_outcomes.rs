@@ -41,7 +41,7 @@ fn v_rises(outcome: &Outcome) -> Vec<(f64, f64, f64)> {
             !events
                 .iter()
                 .any(|e| *e <= b.t + 1e-9 && a.t < *e + AFTER_EVENT * period - 1e-9)
-                && a.agents.iter().all(|x| !x.alive || x.exact)
+                && a.agents.iter().all(|x| !x.alive || x.exact())
         })
         .map(|w| {
             let (a, b) = (w[0].lyapunov.value(), w[1].lyapunov.value());
@@ -161,9 +161,10 @@ fn paper_hexarotor_meets_its_targets() {
                 );
             } else {
                 assert!(
-                    a.exact,
+                    a.exact(),
                     "agent {i} at t = {}: shortfall {}",
-                    tick.t, a.shortfall
+                    tick.t,
+                    a.shortfall
                 );
             }
         }

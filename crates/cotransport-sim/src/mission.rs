@@ -47,15 +47,21 @@ pub struct AgentTick {
     pub realised: Vector6<f64>,
     /// The allocator's commands (rotor: ω², rad²/s²; thruster: N; wheel: N m).
     pub commands: DVector<f64>,
-    /// Whether the desired wrench was realised (residual within
-    /// [`cotransport_alloc::saturation::REALISED_RTOL`], counting faults).
-    pub exact: bool,
     /// The shortfall `|w − B u| / max(|w|, 1)` of the commands held over the tick (vehicle
     /// frame, N and N m together, as [`cotransport_alloc::saturation::realised`] measures it;
     /// 0 for a dead agent).
     pub shortfall: f64,
     /// The allocator's status.
     pub status: Status,
+}
+
+impl AgentTick {
+    /// Whether the desired wrench was realised, faults counted: the shortfall within
+    /// [`cotransport_alloc::saturation::REALISED_RTOL`], the test
+    /// [`cotransport_alloc::saturation::realised`] makes.
+    pub fn exact(&self) -> bool {
+        self.shortfall <= cotransport_alloc::saturation::REALISED_RTOL
+    }
 }
 
 /// One control tick.
@@ -407,7 +413,6 @@ impl Mission {
                     desired: Vector6::zeros(),
                     realised: Vector6::zeros(),
                     commands: DVector::zeros(a.target.len()),
-                    exact: true,
                     shortfall: 0.0,
                     status: Status::Solved,
                 });
@@ -439,7 +444,6 @@ impl Mission {
             }
             let delivered = a.wrench(&a.target);
             let residual = w_u - delivered;
-            let exact = cotransport_alloc::saturation::realised(&residual, &w_u);
             let demand = a.allocator.problem().unconstrained(&w_u);
             a.log.record(
                 t,
@@ -457,7 +461,6 @@ impl Mission {
                 desired: out.applied,
                 realised: Vector6::zeros(),
                 commands: allocation.commands,
-                exact,
                 shortfall: residual.norm() / w_u.norm().max(1.0),
                 status: allocation.status,
             });
@@ -593,7 +596,7 @@ mod tests {
         let out = Mission::new(&s).unwrap().run(&mut |_, _| {}).unwrap();
         for tick in &out.ticks {
             for a in &tick.agents {
-                assert!(a.exact, "t = {}", tick.t);
+                assert!(a.exact(), "t = {}", tick.t);
                 assert!((a.realised - a.desired).norm() <= 1e-5 * (1.0 + a.desired.norm()));
             }
         }

@@ -231,7 +231,7 @@ fn phases(outcome: &Outcome, duration: f64) -> Vec<Phase> {
             lyapunov: [first.lyapunov.value(), last.lyapunov.value()],
             unrealised_ticks: ticks
                 .iter()
-                .filter(|t| t.agents.iter().any(|a| a.alive && !a.exact))
+                .filter(|t| t.agents.iter().any(|a| a.alive && !a.exact()))
                 .count(),
             worst_shortfall,
             local_torque_max,
@@ -279,7 +279,7 @@ fn estimates(outcome: &Outcome) -> (Vec<AgentEstimate>, Vec<(String, f64, f64)>)
 }
 
 fn saturation(outcome: &Outcome) -> SaturationSummary {
-    let short = |t: &Tick| t.agents.iter().any(|a| a.alive && !a.exact);
+    let short = |t: &Tick| t.agents.iter().any(|a| a.alive && !a.exact());
     let worst = |t: &Tick| {
         t.agents
             .iter()

@@ -21,7 +21,14 @@ use crate::Effectiveness;
 /// origin's attainability test of the ray casts).
 pub const INSIDE_RTOL: f64 = 1e-9;
 
-fn check_direction(direction: &Vector6<f64>) -> Result<(), AnalysisError> {
+/// The inputs of a ray cast: a finite origin, a finite non-zero direction.
+fn check_ray(origin: &Vector6<f64>, direction: &Vector6<f64>) -> Result<(), AnalysisError> {
+    if let Some(i) = (0..6).find(|&i| !origin[i].is_finite()) {
+        return Err(AnalysisError::Invalid {
+            field: format!("origin[{i}]"),
+            reason: format!("is not finite ({})", origin[i]),
+        });
+    }
     if direction.iter().any(|v| !v.is_finite()) || direction.iter().all(|v| *v == 0.0) {
         return Err(AnalysisError::Invalid {
             field: "direction".into(),
@@ -29,16 +36,6 @@ fn check_direction(direction: &Vector6<f64>) -> Result<(), AnalysisError> {
                 "must be finite and non-zero, got {:?}",
                 direction.as_slice()
             ),
-        });
-    }
-    Ok(())
-}
-
-fn check_origin(origin: &Vector6<f64>) -> Result<(), AnalysisError> {
-    if let Some(i) = (0..6).find(|&i| !origin[i].is_finite()) {
-        return Err(AnalysisError::Invalid {
-            field: format!("origin[{i}]"),
-            reason: format!("is not finite ({})", origin[i]),
         });
     }
     Ok(())
@@ -52,8 +49,7 @@ pub fn ray_closed_form(
     origin: &Vector6<f64>,
     direction: &Vector6<f64>,
 ) -> Result<Option<f64>, AnalysisError> {
-    check_origin(origin)?;
-    check_direction(direction)?;
+    check_ray(origin, direction)?;
     if e.len() != 6 {
         return Err(AnalysisError::Invalid {
             field: "effectiveness".into(),
@@ -90,8 +86,7 @@ pub fn ray_lp(
     origin: &Vector6<f64>,
     direction: &Vector6<f64>,
 ) -> Result<Option<f64>, AnalysisError> {
-    check_origin(origin)?;
-    check_direction(direction)?;
+    check_ray(origin, direction)?;
     if lp::margin(e, origin)?.value < -INSIDE_RTOL {
         return Ok(None);
     }
