@@ -66,6 +66,8 @@ pub struct Run {
     pub timing: Timing,
     /// The files written, if an output folder was given.
     pub files: Vec<std::path::PathBuf>,
+    /// Every tick and the saturation reports, for callers that want the data without files.
+    pub outcome: Outcome,
 }
 
 /// Files a failed run leaves in its output folder instead of the complete set.
@@ -224,5 +226,6 @@ pub fn run_on(
         summary,
         timing: timing(start),
         files,
+        outcome,
     })
 }

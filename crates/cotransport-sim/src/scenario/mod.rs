@@ -16,20 +16,22 @@ use std::collections::BTreeMap;
 
 use crate::SimError;
 
+pub mod overrides;
+
 /// The built-in scenarios: name and TOML text.
 pub const BUILTIN: [(&str, &str); 4] = [
     (
         "paper-hexarotor",
-        include_str!("../scenarios/paper-hexarotor.toml"),
+        include_str!("../../scenarios/paper-hexarotor.toml"),
     ),
-    ("paper-tug", include_str!("../scenarios/paper-tug.toml")),
+    ("paper-tug", include_str!("../../scenarios/paper-tug.toml")),
     (
         "tug-detumble",
-        include_str!("../scenarios/tug-detumble.toml"),
+        include_str!("../../scenarios/tug-detumble.toml"),
     ),
     (
         "paper-hexarotor-equal-share",
-        include_str!("../scenarios/paper-hexarotor-equal-share.toml"),
+        include_str!("../../scenarios/paper-hexarotor-equal-share.toml"),
     ),
 ];
 
