@@ -12,6 +12,8 @@
 //!   the Lyapunov function of the proof (MODEL.md §4);
 //! - [`sim`] (`cotransport-sim`): the truth plant, scenarios and events, the mission loop and its
 //!   outputs (trajectory CSV, summary, saturation report, SVG plots);
+//! - [`sweep`] (`cotransport-sweep`): Monte-Carlo sweeps of missions, one row per run, Parquet
+//!   and CSV tables, shards and merge, success rates with Wilson intervals;
 //! - [`verify`] (`cotransport-verify`): numerical checks of the properties the stability proof
 //!   relies on, returning serializable evidence.
 
@@ -19,4 +21,5 @@ pub use cotransport_alloc as alloc;
 pub use cotransport_control as control;
 pub use cotransport_model as model;
 pub use cotransport_sim as sim;
+pub use cotransport_sweep as sweep;
 pub use cotransport_verify as verify;

@@ -31,6 +31,9 @@ enum Command {
     Run(cli::run::RunArgs),
     /// Write a scenario as a MuJoCo scene (MJCF) to open in MuJoCo's viewer.
     ExportMjcf(cli::export_mjcf::ExportMjcfArgs),
+    /// Run a Monte-Carlo sweep of missions on every core (or one shard of it), resumably, and
+    /// write its table (Parquet, CSV), success rates and figures; `merge` joins shard folders.
+    Sweep(cli::sweep::SweepArgs),
     /// List the built-in scenarios or print one as TOML.
     #[command(subcommand)]
     Scenario(cli::scenario::ScenarioCommand),
@@ -45,6 +48,7 @@ fn main() -> ExitCode {
         Command::Run(args) => cli::run::run(args),
         Command::Scenario(command) => cli::scenario::run(command),
         Command::ExportMjcf(args) => cli::export_mjcf::run(args),
+        Command::Sweep(args) => cli::sweep::run(args),
     };
     match result {
         Ok(true) => ExitCode::SUCCESS,

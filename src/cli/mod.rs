@@ -4,6 +4,7 @@ pub mod allocate;
 pub mod export_mjcf;
 pub mod run;
 pub mod scenario;
+pub mod sweep;
 pub mod vehicle;
 pub mod verify;
 

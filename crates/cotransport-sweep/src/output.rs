@@ -1,0 +1,232 @@
+//! What a sweep folder holds once its runs are done, each file written atomically (a temporary
+//! file renamed into place). Everything but `timing.csv` is a function of the sweep and its
+//! rows, so two executions give byte-identical files whatever `--jobs`, `--shard` or order.
+
+use std::path::{Path, PathBuf};
+
+use serde::Serialize;
+
+use crate::error::SweepError;
+use crate::figures;
+use crate::row::{Row, Status};
+use crate::shard::Shard;
+use crate::spec::{Sweep, SweepFile};
+use crate::stats::{self, Breakdown, Group};
+use crate::table::Table;
+
+/// The deterministic files of a sweep folder, with what each holds (figures aside: one
+/// `success-<column>.svg` per varied entry and `final-errors.svg`).
+pub const FILES: [(&str, &str); 7] = [
+    (
+        "runs.parquet",
+        "the table: one row per run (Parquet, uncompressed)",
+    ),
+    ("runs.csv", "the same table as CSV"),
+    ("columns.json", "each column's name, type, unit and meaning"),
+    (
+        "sweep.json",
+        "the sweep as given, its canonical text and hash, the shard, counts",
+    ),
+    (
+        "summary.json",
+        "held rate per parameter value or bin, 95 % Wilson intervals",
+    ),
+    ("summary.md", "the same as Markdown tables"),
+    (
+        "journal.jsonl",
+        "the rows as they finished (resume and merge read it; not deterministic: it holds wall times, in finishing order)",
+    ),
+];
+
+/// The one non-deterministic table: wall time per run.
+pub const TIMING: &str = "timing.csv";
+
+/// Counts of a folder's rows.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+pub struct Counts {
+    /// Rows.
+    pub runs: u64,
+    /// Held.
+    pub held: u64,
+    /// Lost.
+    pub lost: u64,
+    /// Diverged.
+    pub diverged: u64,
+    /// Refused.
+    pub refused: u64,
+}
+
+impl Counts {
+    /// The counts of `rows`.
+    pub fn of(rows: &[Row]) -> Self {
+        let c = |s: Status| rows.iter().filter(|r| r.status == s).count() as u64;
+        Self {
+            runs: rows.len() as u64,
+            held: c(Status::Held),
+            lost: c(Status::Lost),
+            diverged: c(Status::Diverged),
+            refused: c(Status::Refused),
+        }
+    }
+
+    /// Runs that did not hold for a reason of their own (diverged or refused).
+    pub fn errors(&self) -> u64 {
+        self.diverged + self.refused
+    }
+}
+
+/// `sweep.json`.
+#[derive(Serialize)]
+struct SweepJson<'a> {
+    name: &'a str,
+    description: &'a str,
+    hash: &'a str,
+    /// Runs in the whole sweep.
+    sweep_runs: usize,
+    shard: Option<String>,
+    counts: Counts,
+    errors: u64,
+    criterion: String,
+    run_numbering: &'static str,
+    random_draws: &'static str,
+    files: Vec<(&'static str, &'static str)>,
+    sweep: &'a SweepFile,
+    canonical: &'a str,
+}
+
+/// What `sweep.json` must give back to rebuild its sweep.
+#[derive(serde::Deserialize)]
+struct SweepJsonRead {
+    hash: String,
+    shard: Option<String>,
+    canonical: String,
+}
+
+/// Reads `dir/sweep.json`: the sweep (rebuilt from its canonical text, its hash checked) and
+/// the shard the folder holds.
+pub fn read_sweep(dir: &Path) -> Result<(Sweep, Option<Shard>), SweepError> {
+    let path = dir.join("sweep.json");
+    let text = std::fs::read_to_string(&path).map_err(|e| SweepError::io(&path, "read", e))?;
+    let j: SweepJsonRead = serde_json::from_str(&text)
+        .map_err(|e| SweepError::invalid(path.display().to_string(), e.to_string()))?;
+    let sweep = Sweep::from_canonical(&j.canonical)
+        .map_err(|e| SweepError::invalid(path.display().to_string(), e.to_string()))?;
+    if sweep.hash() != j.hash {
+        return Err(SweepError::invalid(
+            path.display().to_string(),
+            format!(
+                "its canonical text hashes to {}, not {}",
+                sweep.hash(),
+                j.hash
+            ),
+        ));
+    }
+    let shard = j.shard.as_deref().map(Shard::parse).transpose()?;
+    Ok((sweep, shard))
+}
+
+/// The criterion in words.
+pub fn criterion(sweep: &Sweep) -> String {
+    let h = &sweep.file().held;
+    format!(
+        "held: the run finished, and at the end of the mission |p - p_d| <= {} m and |e_R| <= \
+         {} rad{}; lost: finished otherwise; diverged: stopped on the way; refused: scenario \
+         refused before it ran. Held rate = held / (runs - refused).",
+        h.position,
+        h.attitude,
+        if h.feasible {
+            ", and the saturation verdict is feasible (every wrench realised after the first 1 s, \
+             apart from an event's transient within 1 % for 2 s)"
+        } else {
+            ""
+        }
+    )
+}
+
+fn write(dir: &Path, name: &str, bytes: &[u8]) -> Result<PathBuf, SweepError> {
+    let path = dir.join(name);
+    cotransport_alloc::saturation::write_atomic(&path, bytes)
+        .map_err(|e| SweepError::invalid(name, e.to_string()))?;
+    Ok(path)
+}
+
+/// `summary.json`.
+#[derive(Serialize)]
+struct SummaryJson<'a> {
+    hash: &'a str,
+    criterion: String,
+    confidence: &'static str,
+    all: &'a Group,
+    by_parameter: &'a [Breakdown],
+}
+
+/// Writes every output of a folder holding `rows` of `sweep` (shard `shard`, or all): the
+/// tables, the dictionary, `sweep.json`, the summary and figures, and `timing.csv`. Returns the
+/// files written.
+pub fn write_all(
+    dir: &Path,
+    sweep: &Sweep,
+    mut rows: Vec<Row>,
+    shard: Option<Shard>,
+) -> Result<Vec<PathBuf>, SweepError> {
+    rows.sort_by_key(|r| r.run);
+    let table = Table::from_rows(sweep, rows.clone())?;
+    let mut files = vec![
+        write(dir, "runs.parquet", &table.to_parquet()?)?,
+        write(dir, "runs.csv", &table.to_csv()?)?,
+        write(dir, "columns.json", table.dictionary_json().as_bytes())?,
+    ];
+    let counts = Counts::of(&rows);
+    let json = SweepJson {
+        name: sweep.name(),
+        description: &sweep.file().description,
+        hash: sweep.hash(),
+        sweep_runs: sweep.len(),
+        shard: shard.map(|s| s.to_string()),
+        counts,
+        errors: counts.errors(),
+        criterion: criterion(sweep),
+        run_numbering: "run = grid point x draws + draw, 0-based; grid entries in file order, \
+                        the last fastest; shard K/N (1-based) holds the runs with run mod N = K - 1",
+        random_draws: "ChaCha8 seeded with the sweep's seed, stream = draw (run mod draws): \
+                       every grid point sees the same draws; entries draw in file order",
+        files: FILES.to_vec(),
+        sweep: sweep.file(),
+        canonical: sweep.canonical(),
+    };
+    let text = serde_json::to_string_pretty(&json)
+        .map_err(|e| SweepError::invalid("sweep.json", e.to_string()))?;
+    files.push(write(dir, "sweep.json", (text + "\n").as_bytes())?);
+    let (all, by) = stats::breakdowns(sweep, &rows);
+    let summary = SummaryJson {
+        hash: sweep.hash(),
+        criterion: criterion(sweep),
+        confidence: "95 % Wilson score interval of held / (runs - refused)",
+        all: &all,
+        by_parameter: &by,
+    };
+    let text = serde_json::to_string_pretty(&summary)
+        .map_err(|e| SweepError::invalid("summary.json", e.to_string()))?;
+    files.push(write(dir, "summary.json", (text + "\n").as_bytes())?);
+    let md = stats::markdown(sweep, &all, &by) + &stats::grid_markdown(sweep, &rows);
+    files.push(write(dir, "summary.md", md.as_bytes())?);
+    for b in &by {
+        let name = format!("success-{}.svg", figures::slug(&b.parameter));
+        files.push(write(
+            dir,
+            &name,
+            figures::success_svg(sweep, b)?.as_bytes(),
+        )?);
+    }
+    files.push(write(
+        dir,
+        "final-errors.svg",
+        figures::final_errors_svg(sweep, &rows)?.as_bytes(),
+    )?);
+    let mut timing = String::from("run,wall_s\n");
+    for r in &rows {
+        timing += &format!("{},{}\n", r.run, ryu::Buffer::new().format(r.wall_s));
+    }
+    files.push(write(dir, TIMING, timing.as_bytes())?);
+    Ok(files)
+}

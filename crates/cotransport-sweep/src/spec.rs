@@ -1,0 +1,749 @@
+//! The sweep file (TOML) and the resolved [`Sweep`]: which scenario, what varies, how many runs,
+//! and what counts as holding the payload.
+//!
+//! Every run's scenario is a pure function of the sweep and the run's index
+//! ([`Sweep::overrides`]); nothing depends on the order runs execute in, on `--jobs` or on
+//! `--shard`.
+
+use std::path::Path;
+
+use cotransport_sim::Scenario;
+use rand_chacha::ChaCha8Rng;
+use rand_chacha::rand_core::SeedableRng;
+use rand_distr::{Distribution, Normal, Uniform};
+use serde::{Deserialize, Serialize};
+use sha2::{Digest, Sha256};
+
+use crate::error::SweepError;
+
+/// The sweep file as written (comments aside). `deny_unknown_fields` at every level.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct SweepFile {
+    /// Name (default output folder `runs/sweep-<name>`).
+    pub name: String,
+    /// What the sweep asks, in words.
+    #[serde(default)]
+    pub description: String,
+    /// The base scenario: a built-in name (`paper-hexarotor`) or a scenario file, relative to
+    /// the sweep file's folder.
+    pub base: String,
+    /// Seed of the random draws.
+    #[serde(default)]
+    pub seed: u64,
+    /// Random draws per grid point (default 1). Runs = (product of the grid sizes) × draws.
+    #[serde(default = "one")]
+    pub draws: usize,
+    /// The criterion for "held".
+    #[serde(default)]
+    pub held: Held,
+    /// What varies, applied to the base scenario in this order.
+    #[serde(default)]
+    pub vary: Vec<Vary>,
+}
+
+fn one() -> usize {
+    1
+}
+
+/// When a run counts as having held the payload: it finished (no refusal, no divergence), at
+/// the end of the mission `|p − p_d| ≤ position` and `|e_R| ≤ attitude`, and, if `feasible`,
+/// the summary's saturation verdict is feasible (every wrench realised after the start's first
+/// second, apart from an event's transient within 1 %).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct Held {
+    /// Largest final `|p − p_d|`, m (default 0.01).
+    pub position: f64,
+    /// Largest final `|e_R|`, rad (default 0.01).
+    pub attitude: f64,
+    /// Whether the saturation verdict must be feasible (default true).
+    pub feasible: bool,
+}
+
+impl Default for Held {
+    fn default() -> Self {
+        Self {
+            position: 0.01,
+            attitude: 0.01,
+            feasible: true,
+        }
+    }
+}
+
+/// How a [`Vary`] entry chooses its value.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum Kind {
+    /// Every value of `values` (a grid axis).
+    Grid,
+    /// Labelled sets of overrides, each a grid point (`cases`).
+    Cases,
+    /// A draw uniform in `[low, high)`.
+    Uniform,
+    /// A draw from a normal distribution (`mean`, `sd`).
+    Normal,
+    /// A draw uniform among `values`.
+    Choice,
+}
+
+impl Kind {
+    /// Whether this kind is a grid axis (multiplies the run count) rather than a draw.
+    pub fn is_grid(self) -> bool {
+        matches!(self, Self::Grid | Self::Cases)
+    }
+}
+
+/// One labelled set of overrides of a `cases` entry.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Case {
+    /// The value shown in the entry's column.
+    pub label: String,
+    /// Scenario field path → value (`"events[0].agent" = 1`, `events = []`).
+    pub set: toml::Table,
+}
+
+/// One thing that varies.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Vary {
+    /// Column name (default: the path).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub name: Option<String>,
+    /// The scenario field path (`events[0].at`, `controller.k[3]`); not for `cases`.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub path: Option<String>,
+    /// How the value is chosen.
+    pub kind: Kind,
+    /// `grid`, `choice`: the values.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub values: Option<Vec<toml::Value>>,
+    /// `uniform`: lower bound.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub low: Option<f64>,
+    /// `uniform`: upper bound.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub high: Option<f64>,
+    /// `normal`: mean.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub mean: Option<f64>,
+    /// `normal`: standard deviation, > 0.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub sd: Option<f64>,
+    /// `cases`: the labelled override sets.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub cases: Option<Vec<Case>>,
+    /// `uniform`, `normal`: bins of the success table (default 5).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub bins: Option<usize>,
+}
+
+impl Vary {
+    /// The column name: `name`, else the path.
+    pub fn column(&self) -> String {
+        self.name
+            .clone()
+            .or_else(|| self.path.clone())
+            .unwrap_or_default()
+    }
+}
+
+/// The type of a parameter column.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+#[serde(rename_all = "lowercase")]
+pub enum ParamType {
+    /// Whole numbers.
+    Int,
+    /// Real numbers.
+    Float,
+    /// Booleans.
+    Bool,
+    /// Text (labels, names, or TOML of other values).
+    Text,
+}
+
+/// One run's value of one varied entry, as its column holds it.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(untagged)]
+pub enum Param {
+    /// A boolean.
+    Bool(bool),
+    /// A whole number.
+    Int(i64),
+    /// A real number.
+    Float(f64),
+    /// Text.
+    Text(String),
+}
+
+impl Param {
+    /// As a number, if it is one (for bins and figures).
+    pub fn as_f64(&self) -> Option<f64> {
+        match self {
+            Self::Int(i) => Some(*i as f64),
+            Self::Float(x) => Some(*x),
+            _ => None,
+        }
+    }
+
+    /// As text, for tables.
+    pub fn text(&self) -> String {
+        match self {
+            Self::Bool(b) => b.to_string(),
+            Self::Int(i) => i.to_string(),
+            Self::Float(x) => ryu::Buffer::new().format(*x).to_owned(),
+            Self::Text(s) => s.clone(),
+        }
+    }
+}
+
+/// The column type of a list of values: all integers → int, all numbers → float, all booleans
+/// → bool, all strings or anything else → text.
+fn values_type(values: &[toml::Value]) -> ParamType {
+    use toml::Value as V;
+    if values.iter().all(|v| matches!(v, V::Integer(_))) {
+        ParamType::Int
+    } else if values
+        .iter()
+        .all(|v| matches!(v, V::Integer(_) | V::Float(_)))
+    {
+        ParamType::Float
+    } else if values.iter().all(|v| matches!(v, V::Boolean(_))) {
+        ParamType::Bool
+    } else {
+        ParamType::Text
+    }
+}
+
+/// `value` as a column of type `t` holds it.
+fn param(value: &toml::Value, t: ParamType) -> Param {
+    use toml::Value as V;
+    match (t, value) {
+        (ParamType::Int, V::Integer(i)) => Param::Int(*i),
+        (ParamType::Float, V::Integer(i)) => Param::Float(*i as f64),
+        (ParamType::Float, V::Float(x)) => Param::Float(*x),
+        (ParamType::Bool, V::Boolean(b)) => Param::Bool(*b),
+        (_, V::String(s)) => Param::Text(s.clone()),
+        (_, other) => Param::Text(other.to_string()),
+    }
+}
+
+/// What the canonical text holds: the sweep file and the base scenario it resolved to, so the
+/// hash changes when a base scenario file does.
+#[derive(Serialize, Deserialize)]
+struct Canonical {
+    sweep: SweepFile,
+    base_scenario: Scenario,
+}
+
+/// A validated sweep: the file, its base scenario, and the canonical text and hash.
+#[derive(Debug, Clone)]
+pub struct Sweep {
+    file: SweepFile,
+    base: Scenario,
+    canonical: String,
+    hash: String,
+    types: Vec<ParamType>,
+    grid: Vec<usize>,
+}
+
+/// Names a field of entry `i` of `vary`.
+fn at(i: usize, field: &str) -> String {
+    format!("vary[{i}].{field}")
+}
+
+impl Sweep {
+    /// Parses a sweep file; a relative `base` file is read from the current folder.
+    pub fn from_toml(text: &str) -> Result<Self, SweepError> {
+        Self::from_toml_in(text, Path::new("."))
+    }
+
+    /// Parses a sweep file whose relative `base` file lives in `dir`.
+    pub fn from_toml_in(text: &str, dir: &Path) -> Result<Self, SweepError> {
+        let file = parse_file(text)?;
+        let base = if cotransport_sim::scenario::builtin_text(&file.base).is_ok() {
+            Scenario::builtin(&file.base)?
+        } else {
+            let path = dir.join(&file.base);
+            if !path.exists() {
+                return Err(SweepError::invalid(
+                    "base",
+                    format!(
+                        "{:?} is neither a built-in scenario nor a file ({} does not exist)",
+                        file.base,
+                        path.display()
+                    ),
+                ));
+            }
+            Scenario::load(&path.to_string_lossy())
+                .map_err(|e| SweepError::invalid("base", e.to_string()))?
+        };
+        Self::new(file, base)
+    }
+
+    /// A built-in sweep by name ([`crate::builtin::NAMES`]) or a sweep file at that path.
+    pub fn load(spec: &str) -> Result<Self, SweepError> {
+        if let Some(text) = crate::builtin::text(spec) {
+            return Self::from_toml(text);
+        }
+        let path = Path::new(spec);
+        if !path.exists() {
+            return Err(SweepError::invalid(
+                "sweep",
+                format!(
+                    "{spec:?} is neither a built-in sweep ({}) nor a file",
+                    crate::builtin::NAMES.join(", ")
+                ),
+            ));
+        }
+        let text = std::fs::read_to_string(path).map_err(|e| SweepError::io(path, "read", e))?;
+        let dir = path.parent().unwrap_or(Path::new("."));
+        Self::from_toml_in(&text, dir).map_err(|e| SweepError::invalid(spec, e.to_string()))
+    }
+
+    /// Rebuilds a sweep from its [`Sweep::canonical`] text (as `sweep.json` keeps it), without
+    /// reading the base scenario from disk again.
+    pub fn from_canonical(text: &str) -> Result<Self, SweepError> {
+        let c: Canonical = toml::from_str(text)
+            .map_err(|e| SweepError::invalid("canonical", e.message().replace('\n', " ")))?;
+        c.base_scenario.validate()?;
+        Self::new(c.sweep, c.base_scenario)
+    }
+
+    /// Validates `file` against `base`: distributions, paths (run 0's overrides and every grid
+    /// value applied as a dry run), names.
+    pub fn new(file: SweepFile, base: Scenario) -> Result<Self, SweepError> {
+        if file.name.is_empty() {
+            return Err(SweepError::invalid("name", "must not be empty"));
+        }
+        if file.draws == 0 {
+            return Err(SweepError::invalid("draws", "must be at least 1"));
+        }
+        let h = &file.held;
+        if !(h.position.is_finite() && h.position > 0.0) {
+            return Err(SweepError::invalid(
+                "held.position",
+                format!("must be a positive distance in m, got {}", h.position),
+            ));
+        }
+        if !(h.attitude.is_finite() && h.attitude > 0.0) {
+            return Err(SweepError::invalid(
+                "held.attitude",
+                format!("must be a positive angle in rad, got {}", h.attitude),
+            ));
+        }
+        let mut types = Vec::new();
+        let mut grid = Vec::new();
+        let mut columns: Vec<String> = Vec::new();
+        for (i, v) in file.vary.iter().enumerate() {
+            types.push(check_entry(i, v)?);
+            if v.kind.is_grid() {
+                grid.push(match v.kind {
+                    Kind::Cases => v.cases.as_ref().map_or(0, Vec::len),
+                    _ => v.values.as_ref().map_or(0, Vec::len),
+                });
+            }
+            let column = v.column();
+            if crate::row::FIXED_COLUMNS.contains(&column.as_str()) || columns.contains(&column) {
+                return Err(SweepError::invalid(
+                    at(i, "name"),
+                    format!("column {column:?} is already taken; give the entry another name"),
+                ));
+            }
+            columns.push(column);
+        }
+        let runs = grid
+            .iter()
+            .try_fold(file.draws, |n, g| n.checked_mul(*g))
+            .filter(|n| *n <= MAX_RUNS)
+            .ok_or_else(|| {
+                SweepError::invalid("draws", format!("more than {MAX_RUNS} runs in all"))
+            })?;
+        debug_assert!(runs >= 1);
+        let canonical = toml::to_string(&Canonical {
+            sweep: file.clone(),
+            base_scenario: base.clone(),
+        })
+        .map_err(|e| SweepError::invalid("sweep", e.to_string()))?;
+        let digest = Sha256::digest(canonical.as_bytes());
+        let hash = format!(
+            "sha256:{}",
+            digest
+                .iter()
+                .map(|b| format!("{b:02x}"))
+                .collect::<String>()
+        );
+        let sweep = Self {
+            file,
+            base,
+            canonical,
+            hash,
+            types,
+            grid,
+        };
+        sweep.dry_check()?;
+        Ok(sweep)
+    }
+
+    /// The dry checks before anything runs: run 0's overrides together, then every grid and
+    /// choice value, every case, and each draw's `low` / `mean`, each in place of its entry's
+    /// value among run 0's. A failure names the entry (and value) that causes it.
+    fn dry_check(&self) -> Result<(), SweepError> {
+        let (_, run0) = self.entry_overrides(0)?;
+        let apply = |entries: &[Overrides]| {
+            self.base
+                .with_overrides(
+                    entries
+                        .iter()
+                        .flatten()
+                        .map(|(p, v)| (p.as_str(), v.clone())),
+                )
+                .map(|_| ())
+        };
+        if let Err(e) = apply(&run0) {
+            // The entry whose overrides break it: the one after the longest prefix that passes.
+            let good = (0..run0.len())
+                .rev()
+                .find(|j| apply(&run0[..*j]).is_ok())
+                .unwrap_or(0);
+            let v = &self.file.vary[good];
+            let field = match v.kind {
+                Kind::Grid => at(good, "values[0]"),
+                Kind::Cases => at(good, "cases[0].set"),
+                Kind::Choice => {
+                    let drawn = run0[good].first().map(|(_, x)| x);
+                    let k = v.values.iter().flatten().position(|x| Some(x) == drawn);
+                    at(good, &format!("values[{}]", k.unwrap_or(0)))
+                }
+                _ => format!("vary[{good}]"),
+            };
+            return Err(SweepError::invalid(
+                field,
+                format!("{e} (run 0's overrides, applied in order as a dry check)"),
+            ));
+        }
+        for (i, v) in self.file.vary.iter().enumerate() {
+            let path = v.path.clone().unwrap_or_default();
+            let mut trials: Vec<(String, Overrides)> = Vec::new();
+            match v.kind {
+                Kind::Grid | Kind::Choice => {
+                    for (k, value) in v.values.iter().flatten().enumerate() {
+                        trials.push((
+                            at(i, &format!("values[{k}]")),
+                            vec![(path.clone(), value.clone())],
+                        ));
+                    }
+                }
+                Kind::Cases => {
+                    for (k, case) in v.cases.iter().flatten().enumerate() {
+                        let set = case
+                            .set
+                            .iter()
+                            .map(|(p, x)| (p.clone(), x.clone()))
+                            .collect();
+                        trials.push((at(i, &format!("cases[{k}].set")), set));
+                    }
+                }
+                Kind::Uniform => trials.push((
+                    at(i, "low"),
+                    vec![(path.clone(), toml::Value::Float(v.low.unwrap_or(0.0)))],
+                )),
+                Kind::Normal => trials.push((
+                    at(i, "mean"),
+                    vec![(path.clone(), toml::Value::Float(v.mean.unwrap_or(0.0)))],
+                )),
+            }
+            for (field, overrides) in trials {
+                let mut entries = run0.clone();
+                entries[i] = overrides;
+                apply(&entries).map_err(|e| SweepError::invalid(field, e.to_string()))?;
+            }
+        }
+        Ok(())
+    }
+
+    /// The sweep file.
+    pub fn file(&self) -> &SweepFile {
+        &self.file
+    }
+
+    /// The base scenario.
+    pub fn base(&self) -> &Scenario {
+        &self.base
+    }
+
+    /// The sweep's name.
+    pub fn name(&self) -> &str {
+        &self.file.name
+    }
+
+    /// The canonical text: the sweep file and its base scenario re-serialised as TOML, so
+    /// comments, spacing and key order do not change it.
+    pub fn canonical(&self) -> &str {
+        &self.canonical
+    }
+
+    /// `sha256:<hex>` of [`Sweep::canonical`].
+    pub fn hash(&self) -> &str {
+        &self.hash
+    }
+
+    /// Number of runs: (product of the grid sizes) × draws.
+    pub fn len(&self) -> usize {
+        self.grid.iter().product::<usize>() * self.file.draws
+    }
+
+    /// Never true (a sweep has at least one run); for clippy's `len_without_is_empty`.
+    pub fn is_empty(&self) -> bool {
+        self.len() == 0
+    }
+
+    /// The type of each parameter column, in `vary` order.
+    pub fn param_types(&self) -> &[ParamType] {
+        &self.types
+    }
+
+    /// The parameter column names, in `vary` order.
+    pub fn param_columns(&self) -> Vec<String> {
+        self.file.vary.iter().map(Vary::column).collect()
+    }
+
+    /// Run `index`'s grid point and draw. Runs are numbered with the draw fastest, then the
+    /// grid entries, the last-listed fastest: `index = grid_point × draws + draw`.
+    fn split(&self, index: usize) -> (Vec<usize>, usize) {
+        let draw = index % self.file.draws;
+        let mut g = index / self.file.draws;
+        let mut point = vec![0; self.grid.len()];
+        for (slot, size) in point.iter_mut().zip(&self.grid).rev() {
+            *slot = g % size;
+            g /= size;
+        }
+        (point, draw)
+    }
+
+    /// Run `index`'s parameters (one per `vary` entry, as the table's columns hold them) and its
+    /// overrides in the order they apply. The random draws come from ChaCha8 seeded with the
+    /// sweep's seed on stream `draw = index mod draws`: every grid point sees the same draws
+    /// (common random numbers, so grid points are compared on the same loss times, say), and
+    /// nothing depends on other runs.
+    pub fn overrides(
+        &self,
+        index: usize,
+    ) -> Result<(Vec<Param>, Vec<(String, toml::Value)>), SweepError> {
+        let (params, entries) = self.entry_overrides(index)?;
+        Ok((params, entries.into_iter().flatten().collect()))
+    }
+
+    /// [`Sweep::overrides`] grouped by `vary` entry.
+    fn entry_overrides(&self, index: usize) -> Result<(Vec<Param>, Vec<Overrides>), SweepError> {
+        if index >= self.len() {
+            return Err(SweepError::invalid(
+                "run",
+                format!("no run {index} (the sweep has {})", self.len()),
+            ));
+        }
+        let (point, draw) = self.split(index);
+        let mut rng = ChaCha8Rng::seed_from_u64(self.file.seed);
+        rng.set_stream(draw as u64);
+        let mut params = Vec::with_capacity(self.file.vary.len());
+        let mut entries = Vec::with_capacity(self.file.vary.len());
+        let mut g = point.iter();
+        for (i, (v, t)) in self.file.vary.iter().zip(&self.types).enumerate() {
+            let path = || v.path.clone().unwrap_or_default();
+            let bad = |f: &str, e: String| SweepError::invalid(at(i, f), e);
+            let mut overrides = Vec::new();
+            match v.kind {
+                Kind::Grid => {
+                    let k = *g.next().unwrap_or(&0);
+                    let value = v.values.as_deref().unwrap_or_default()[k].clone();
+                    params.push(param(&value, *t));
+                    overrides.push((path(), value));
+                }
+                Kind::Cases => {
+                    let k = *g.next().unwrap_or(&0);
+                    let case = &v.cases.as_deref().unwrap_or_default()[k];
+                    params.push(Param::Text(case.label.clone()));
+                    overrides.extend(case.set.iter().map(|(p, x)| (p.clone(), x.clone())));
+                }
+                Kind::Uniform => {
+                    let (lo, hi) = (v.low.unwrap_or(0.0), v.high.unwrap_or(1.0));
+                    let d = Uniform::new(lo, hi).map_err(|e| bad("low", e.to_string()))?;
+                    let x: f64 = d.sample(&mut rng);
+                    params.push(Param::Float(x));
+                    overrides.push((path(), toml::Value::Float(x)));
+                }
+                Kind::Normal => {
+                    let d = Normal::new(v.mean.unwrap_or(0.0), v.sd.unwrap_or(1.0))
+                        .map_err(|e| bad("sd", e.to_string()))?;
+                    let x: f64 = d.sample(&mut rng);
+                    params.push(Param::Float(x));
+                    overrides.push((path(), toml::Value::Float(x)));
+                }
+                Kind::Choice => {
+                    let values = v.values.as_deref().unwrap_or_default();
+                    let d =
+                        Uniform::new(0, values.len()).map_err(|e| bad("values", e.to_string()))?;
+                    let value = values[d.sample(&mut rng)].clone();
+                    params.push(param(&value, *t));
+                    overrides.push((path(), value));
+                }
+            }
+            entries.push(overrides);
+        }
+        Ok((params, entries))
+    }
+
+    /// Run `index`'s scenario: the base with the run's overrides applied in `vary` order, then
+    /// validated as a scenario file would be. Its name is `<sweep name>#<index>`.
+    pub fn scenario(&self, index: usize) -> Result<Scenario, SweepError> {
+        let (_, overrides) = self.overrides(index)?;
+        let mut s = self
+            .base
+            .with_overrides(overrides.iter().map(|(p, v)| (p.as_str(), v.clone())))?;
+        s.name = format!("{}#{index}", self.file.name);
+        Ok(s)
+    }
+}
+
+/// Overrides of one `vary` entry: field path → value.
+type Overrides = Vec<(String, toml::Value)>;
+
+/// Most runs a sweep may have.
+pub const MAX_RUNS: usize = 100_000_000;
+
+/// Parses the sweep file's TOML, naming the field (and line) of a bad key or value.
+fn parse_file(text: &str) -> Result<SweepFile, SweepError> {
+    let line = |span: Option<std::ops::Range<usize>>| {
+        span.map(|s| text[..s.start.min(text.len())].lines().count().max(1))
+    };
+    let de = toml::Deserializer::parse(text).map_err(|e| {
+        let at = line(e.span()).map_or("sweep".to_owned(), |l| format!("line {l}"));
+        SweepError::invalid(at, e.message().replace('\n', " "))
+    })?;
+    serde_path_to_error::deserialize(de).map_err(|e| {
+        let path = e.path().to_string();
+        let e = e.into_inner();
+        let at = match (path.as_str(), line(e.span())) {
+            (".", Some(l)) => format!("line {l}"),
+            (".", None) => "sweep".to_owned(),
+            (p, Some(l)) => format!("{p} (line {l})"),
+            (p, None) => p.to_owned(),
+        };
+        SweepError::invalid(at, e.message().replace('\n', " "))
+    })
+}
+
+/// Checks entry `i` of `vary` (its fields for its kind, its distribution), and returns its
+/// column type. Its values are tried on the scenario by [`Sweep::dry_check`].
+fn check_entry(i: usize, v: &Vary) -> Result<ParamType, SweepError> {
+    let name = match v.kind {
+        Kind::Grid => "a grid",
+        Kind::Cases => "a cases entry",
+        Kind::Uniform => "a uniform draw",
+        Kind::Normal => "a normal draw",
+        Kind::Choice => "a choice",
+    };
+    let allowed: &[&str] = match v.kind {
+        Kind::Grid | Kind::Choice => &["path", "values"],
+        Kind::Cases => &["cases"],
+        Kind::Uniform => &["path", "low", "high", "bins"],
+        Kind::Normal => &["path", "mean", "sd", "bins"],
+    };
+    let present = [
+        ("path", v.path.is_some()),
+        ("values", v.values.is_some()),
+        ("low", v.low.is_some()),
+        ("high", v.high.is_some()),
+        ("mean", v.mean.is_some()),
+        ("sd", v.sd.is_some()),
+        ("cases", v.cases.is_some()),
+        ("bins", v.bins.is_some()),
+    ];
+    for (field, here) in present {
+        if here && !allowed.contains(&field) {
+            return Err(SweepError::invalid(
+                at(i, field),
+                format!("not a field of {name} (it takes {})", allowed.join(", ")),
+            ));
+        }
+        if !here && allowed.contains(&field) && field != "bins" {
+            return Err(SweepError::invalid(
+                at(i, field),
+                format!("missing: {name} needs {}", allowed.join(", ")),
+            ));
+        }
+    }
+    if let Some(name) = &v.name
+        && name.is_empty()
+    {
+        return Err(SweepError::invalid(at(i, "name"), "must not be empty"));
+    }
+    if v.kind == Kind::Cases && v.name.is_none() {
+        return Err(SweepError::invalid(
+            at(i, "name"),
+            "missing: a cases entry needs a name for its column",
+        ));
+    }
+    if let Some(b) = v.bins
+        && b == 0
+    {
+        return Err(SweepError::invalid(at(i, "bins"), "must be at least 1"));
+    }
+    match v.kind {
+        Kind::Grid | Kind::Choice => {
+            let values = v.values.as_deref().unwrap_or_default();
+            if values.is_empty() {
+                return Err(SweepError::invalid(at(i, "values"), "must not be empty"));
+            }
+            Ok(values_type(values))
+        }
+        Kind::Cases => {
+            let cases = v.cases.as_deref().unwrap_or_default();
+            if cases.is_empty() {
+                return Err(SweepError::invalid(at(i, "cases"), "must not be empty"));
+            }
+            for (k, case) in cases.iter().enumerate() {
+                if case.set.is_empty() {
+                    return Err(SweepError::invalid(
+                        at(i, &format!("cases[{k}].set")),
+                        "must set at least one field",
+                    ));
+                }
+                if cases[..k].iter().any(|c| c.label == case.label) {
+                    return Err(SweepError::invalid(
+                        at(i, &format!("cases[{k}].label")),
+                        format!("{:?} is used twice", case.label),
+                    ));
+                }
+            }
+            Ok(ParamType::Text)
+        }
+        Kind::Uniform => {
+            let (lo, hi) = (v.low.unwrap_or(0.0), v.high.unwrap_or(0.0));
+            if !lo.is_finite() {
+                return Err(SweepError::invalid(at(i, "low"), "must be finite"));
+            }
+            if !(hi.is_finite() && lo < hi) {
+                return Err(SweepError::invalid(
+                    at(i, "low"),
+                    format!("needs low < high (both finite), got [{lo}, {hi}]"),
+                ));
+            }
+            Ok(ParamType::Float)
+        }
+        Kind::Normal => {
+            let (mean, sd) = (v.mean.unwrap_or(0.0), v.sd.unwrap_or(0.0));
+            if !mean.is_finite() {
+                return Err(SweepError::invalid(at(i, "mean"), "must be finite"));
+            }
+            if !(sd.is_finite() && sd > 0.0) {
+                return Err(SweepError::invalid(
+                    at(i, "sd"),
+                    format!("must be a positive finite standard deviation, got {sd}"),
+                ));
+            }
+            Ok(ParamType::Float)
+        }
+    }
+}

@@ -1,0 +1,345 @@
+//! Success rates per parameter value or bin, with Wilson score intervals.
+//!
+//! The rate of a group is `held / (runs − refused)`: a refused run never flew, so it says
+//! nothing about holding the payload; a diverged run counts as lost.
+
+use serde::Serialize;
+
+use crate::row::{Row, Status};
+use crate::spec::{Kind, Param, Sweep};
+
+/// The normal quantile of a two-sided 95 % interval, `Φ⁻¹(0.975)`.
+pub const Z95: f64 = 1.959_963_984_540_054;
+
+/// The Wilson score interval `[low, high]` of `k` successes in `n` trials at normal quantile
+/// `z`: `(p̂ + z²/2n ± z √(p̂(1 − p̂)/n + z²/4n²)) / (1 + z²/n)`. `[0, 1]` when `n = 0`.
+pub fn wilson(k: u64, n: u64, z: f64) -> [f64; 2] {
+    if n == 0 {
+        return [0.0, 1.0];
+    }
+    let (k, n) = (k as f64, n as f64);
+    let p = k / n;
+    let z2 = z * z;
+    let denom = 1.0 + z2 / n;
+    let centre = (p + z2 / (2.0 * n)) / denom;
+    let half = z * (p * (1.0 - p) / n + z2 / (4.0 * n * n)).sqrt() / denom;
+    [(centre - half).max(0.0), (centre + half).min(1.0)]
+}
+
+/// One group of runs: a parameter value, or a bin of a drawn real.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct Group {
+    /// The value (or the bin as `[low, high)`), as text.
+    pub value: String,
+    /// For a bin, its bounds.
+    pub bin: Option<[f64; 2]>,
+    /// Runs in the group.
+    pub runs: u64,
+    /// Of which held.
+    pub held: u64,
+    /// Of which lost (finished, missed the criterion).
+    pub lost: u64,
+    /// Of which diverged.
+    pub diverged: u64,
+    /// Of which refused (not counted in the rate).
+    pub refused: u64,
+    /// Of the finished runs, those with a feasible saturation verdict.
+    pub feasible: u64,
+    /// `held / (runs − refused)`; `None` if every run was refused.
+    pub rate: Option<f64>,
+    /// 95 % Wilson interval of the rate.
+    pub wilson95: [f64; 2],
+}
+
+/// The groups of one varied entry.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct Breakdown {
+    /// The entry's column.
+    pub parameter: String,
+    /// Whether the groups are bins of a drawn real.
+    pub binned: bool,
+    /// The groups, in the order of the entry's values (or bins).
+    pub groups: Vec<Group>,
+}
+
+fn group(value: String, bin: Option<[f64; 2]>, rows: &[&Row]) -> Group {
+    let count = |s: Status| rows.iter().filter(|r| r.status == s).count() as u64;
+    let (held, lost, diverged, refused) = (
+        count(Status::Held),
+        count(Status::Lost),
+        count(Status::Diverged),
+        count(Status::Refused),
+    );
+    let tried = rows.len() as u64 - refused;
+    let feasible = rows
+        .iter()
+        .filter(|r| r.metrics.as_ref().is_some_and(|m| m.feasible))
+        .count() as u64;
+    Group {
+        value,
+        bin,
+        runs: rows.len() as u64,
+        held,
+        lost,
+        diverged,
+        refused,
+        feasible,
+        rate: (tried > 0).then(|| held as f64 / tried as f64),
+        wilson95: wilson(held, tried, Z95),
+    }
+}
+
+/// The whole sweep as one group, then per varied entry.
+pub fn breakdowns(sweep: &Sweep, rows: &[Row]) -> (Group, Vec<Breakdown>) {
+    let all: Vec<&Row> = rows.iter().collect();
+    let total = group("all".into(), None, &all);
+    let mut out = Vec::new();
+    for (k, (v, name)) in sweep
+        .file()
+        .vary
+        .iter()
+        .zip(sweep.param_columns())
+        .enumerate()
+    {
+        let param = |r: &Row| r.parameters.get(k).cloned();
+        let groups = match v.kind {
+            Kind::Uniform | Kind::Normal => {
+                let xs: Vec<f64> = rows.iter().filter_map(|r| param(r)?.as_f64()).collect();
+                let (lo, hi) = match v.kind {
+                    Kind::Uniform => (v.low.unwrap_or(0.0), v.high.unwrap_or(1.0)),
+                    _ => xs
+                        .iter()
+                        .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), x| {
+                            (a.min(*x), b.max(*x))
+                        }),
+                };
+                let bins = v.bins.unwrap_or(5);
+                if !(lo.is_finite() && hi.is_finite()) {
+                    Vec::new()
+                } else {
+                    let width = (hi - lo) / bins as f64;
+                    (0..bins)
+                        .map(|b| {
+                            let (a, z) = (lo + width * b as f64, lo + width * (b + 1) as f64);
+                            let last = b + 1 == bins;
+                            let members: Vec<&Row> = rows
+                                .iter()
+                                .filter(|r| {
+                                    param(r)
+                                        .and_then(|p| p.as_f64())
+                                        .is_some_and(|x| x >= a && (x < z || (last && x <= hi)))
+                                })
+                                .collect();
+                            group(format!("[{a}, {z})"), Some([a, z]), &members)
+                        })
+                        .collect()
+                }
+            }
+            _ => {
+                let values: Vec<Param> = match v.kind {
+                    Kind::Cases => v
+                        .cases
+                        .iter()
+                        .flatten()
+                        .map(|c| Param::Text(c.label.clone()))
+                        .collect(),
+                    _ => {
+                        // The values as the column holds them, in the file's order, once each.
+                        let mut seen: Vec<Param> = Vec::new();
+                        for r in rows {
+                            if let Some(p) = param(r)
+                                && !seen.contains(&p)
+                            {
+                                seen.push(p);
+                            }
+                        }
+                        let order: Vec<String> = v
+                            .values
+                            .iter()
+                            .flatten()
+                            .map(|x| match x {
+                                toml::Value::String(s) => s.clone(),
+                                other => other.to_string(),
+                            })
+                            .collect();
+                        seen.sort_by_key(|p| {
+                            order
+                                .iter()
+                                .position(|o| *o == p.text())
+                                .unwrap_or(usize::MAX)
+                        });
+                        seen
+                    }
+                };
+                values
+                    .into_iter()
+                    .map(|value| {
+                        let members: Vec<&Row> = rows
+                            .iter()
+                            .filter(|r| param(r).as_ref() == Some(&value))
+                            .collect();
+                        group(value.text(), None, &members)
+                    })
+                    .collect()
+            }
+        };
+        out.push(Breakdown {
+            parameter: name,
+            binned: matches!(v.kind, Kind::Uniform | Kind::Normal),
+            groups,
+        });
+    }
+    (total, out)
+}
+
+/// The success table as Markdown: one section per varied entry.
+pub fn markdown(sweep: &Sweep, total: &Group, breakdowns: &[Breakdown]) -> String {
+    let pct = |g: &Group| {
+        g.rate.map_or("–".to_owned(), |r| {
+            format!(
+                "{:.1} % [{:.1}, {:.1}]",
+                100.0 * r,
+                100.0 * g.wilson95[0],
+                100.0 * g.wilson95[1]
+            )
+        })
+    };
+    let h = &sweep.file().held;
+    let mut s = format!(
+        "# {}\n\n{}\n\nheld: finished with final |p − p_d| ≤ {} m and |e_R| ≤ {} rad{}. Rate: \
+         held / (runs − refused), 95 % Wilson interval in brackets.\n\n\
+         {} runs: {} held, {} lost, {} diverged, {} refused; rate {}\n",
+        sweep.name(),
+        sweep.file().description,
+        h.position,
+        h.attitude,
+        if h.feasible {
+            " and a feasible saturation verdict"
+        } else {
+            ""
+        },
+        total.runs,
+        total.held,
+        total.lost,
+        total.diverged,
+        total.refused,
+        pct(total)
+    );
+    for b in breakdowns {
+        s.push_str(&format!(
+            "\n| {} | runs | held | lost | diverged | refused | feasible | held rate [95 % CI] |\n|---|---|---|---|---|---|---|---|\n",
+            b.parameter
+        ));
+        for g in &b.groups {
+            s.push_str(&format!(
+                "| {} | {} | {} | {} | {} | {} | {} | {} |\n",
+                g.value,
+                g.runs,
+                g.held,
+                g.lost,
+                g.diverged,
+                g.refused,
+                g.feasible,
+                pct(g)
+            ));
+        }
+    }
+    s
+}
+
+/// Held rate of every combination of the grid entries' values (the grid points), as Markdown
+/// rows `| value | value | … | runs | held | rate [CI] |`; empty when nothing is a grid.
+pub fn grid_markdown(sweep: &Sweep, rows: &[Row]) -> String {
+    let grid: Vec<(usize, String)> = sweep
+        .file()
+        .vary
+        .iter()
+        .zip(sweep.param_columns())
+        .enumerate()
+        .filter(|(_, (v, _))| v.kind.is_grid())
+        .map(|(k, (_, n))| (k, n))
+        .collect();
+    if grid.len() < 2 {
+        return String::new();
+    }
+    let mut s = String::from("\n|");
+    for (_, n) in &grid {
+        s.push_str(&format!(" {n} |"));
+    }
+    s.push_str(" runs | held | diverged | feasible | held rate [95 % CI] |\n|");
+    s.push_str(&"---|".repeat(grid.len() + 5));
+    s.push('\n');
+    let mut points: Vec<Vec<Param>> = Vec::new();
+    for r in rows {
+        let key: Vec<Param> = grid.iter().map(|(k, _)| r.parameters[*k].clone()).collect();
+        if !points.contains(&key) {
+            points.push(key);
+        }
+    }
+    for key in points {
+        let members: Vec<&Row> = rows
+            .iter()
+            .filter(|r| {
+                grid.iter()
+                    .zip(&key)
+                    .all(|((k, _), p)| r.parameters[*k] == *p)
+            })
+            .collect();
+        let g = group(String::new(), None, &members);
+        s.push('|');
+        for p in &key {
+            s.push_str(&format!(" {} |", p.text()));
+        }
+        s.push_str(&format!(
+            " {} | {} | {} | {} | {} |\n",
+            g.runs,
+            g.held,
+            g.diverged,
+            g.feasible,
+            g.rate.map_or("–".to_owned(), |r| format!(
+                "{:.1} % [{:.1}, {:.1}]",
+                100.0 * r,
+                100.0 * g.wilson95[0],
+                100.0 * g.wilson95[1]
+            ))
+        ));
+    }
+    s
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn wilson_matches_the_closed_form() {
+        // k = 0: [0, z²/(n + z²)].
+        let [lo, hi] = wilson(0, 10, Z95);
+        assert_eq!(lo, 0.0);
+        let z2 = Z95 * Z95;
+        assert!((hi - z2 / (10.0 + z2)).abs() < 1e-15, "{hi}");
+        // k = n: [n/(n + z²), 1].
+        let [lo, hi] = wilson(20, 20, Z95);
+        assert!((lo - 20.0 / (20.0 + z2)).abs() < 1e-15, "{lo}");
+        assert_eq!(hi, 1.0);
+        // The other arrangement of the formula: (2k + z² ∓ z √(z² + 4k(n − k)/n)) / 2(n + z²).
+        for (k, n) in [(5u64, 10u64), (1, 3), (37, 50), (999, 1000)] {
+            let (kf, nf) = (k as f64, n as f64);
+            let root = Z95 * (z2 + 4.0 * kf * (nf - kf) / nf).sqrt();
+            let lo = (2.0 * kf + z2 - root) / (2.0 * (nf + z2));
+            let hi = (2.0 * kf + z2 + root) / (2.0 * (nf + z2));
+            let w = wilson(k, n, Z95);
+            assert!(
+                (w[0] - lo).abs() < 1e-14 && (w[1] - hi).abs() < 1e-14,
+                "{k}/{n}: {w:?}"
+            );
+        }
+        // A published value: 5 of 10 at 95 %: [0.2366, 0.7634].
+        let w = wilson(5, 10, Z95);
+        assert!(
+            (w[0] - 0.236_593).abs() < 1e-6 && (w[1] - 0.763_407).abs() < 1e-6,
+            "{w:?}"
+        );
+        assert_eq!(wilson(0, 0, Z95), [0.0, 1.0]);
+    }
+}
