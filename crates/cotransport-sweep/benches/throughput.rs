@@ -1,6 +1,6 @@
 //! Sweep throughput on the default 30 s mission (issue 15's targets: ≥ 30 runs/s per core,
 //! ≥ 1.8× on 2 jobs, per-run overhead ≤ 5 %). Prints, for `RUNS` runs each (median of
-//! `REPEATS` repeats):
+//! `REPEATS` interleaved repeats):
 //!
 //! - bare: `cotransport_sim::run(&scenario, None, …)` in a loop on one thread;
 //! - sweep, jobs 1 and 2: [`execute`] of a sweep of `RUNS` identical runs of the same mission
@@ -16,7 +16,7 @@ use std::time::Instant;
 use cotransport_sim::Scenario;
 use cotransport_sweep::{Options, Sweep, execute};
 
-const REPEATS: usize = 3;
+const REPEATS: usize = 5;
 
 fn median(mut v: Vec<f64>) -> f64 {
     v.sort_by(f64::total_cmp);
@@ -33,38 +33,34 @@ fn main() {
         "name = \"throughput\"\nbase = \"paper-hexarotor\"\ndraws = {runs}\n"
     ))
     .expect("a valid sweep");
-    let bare = median(
-        (0..REPEATS)
-            .map(|_| {
-                let t = Instant::now();
-                for _ in 0..runs {
-                    let run = cotransport_sim::run(&scenario, None, &mut |_, _| {})
-                        .expect("the default mission runs");
-                    std::hint::black_box(run.summary.ticks);
-                }
-                t.elapsed().as_secs_f64()
-            })
-            .collect(),
-    );
-    let swept = |jobs: usize| {
-        median(
-            (0..REPEATS)
-                .map(|_| {
-                    let dir = tempfile::tempdir().expect("a temporary folder");
-                    let options = Options {
-                        jobs: Some(jobs),
-                        shard: None,
-                    };
-                    let t = Instant::now();
-                    let report =
-                        execute(&sweep, dir.path(), &options, &|_, _| {}).expect("the sweep runs");
-                    assert_eq!(report.counts.runs as usize, runs);
-                    t.elapsed().as_secs_f64()
-                })
-                .collect(),
-        )
+    let bare_once = || {
+        let t = Instant::now();
+        for _ in 0..runs {
+            let run = cotransport_sim::run(&scenario, None, &mut |_, _| {})
+                .expect("the default mission runs");
+            std::hint::black_box(run.summary.ticks);
+        }
+        t.elapsed().as_secs_f64()
     };
-    let (one, two) = (swept(1), swept(2));
+    let swept_once = |jobs: usize| {
+        let dir = tempfile::tempdir().expect("a temporary folder");
+        let options = Options {
+            jobs: Some(jobs),
+            shard: None,
+        };
+        let t = Instant::now();
+        let report = execute(&sweep, dir.path(), &options, &|_, _| {}).expect("the sweep runs");
+        assert_eq!(report.counts.runs as usize, runs);
+        t.elapsed().as_secs_f64()
+    };
+    // Interleaved, so that a load that comes and goes (other builds) spreads over all three.
+    let (mut b, mut j1, mut j2) = (Vec::new(), Vec::new(), Vec::new());
+    for _ in 0..REPEATS {
+        b.push(bare_once());
+        j1.push(swept_once(1));
+        j2.push(swept_once(2));
+    }
+    let (bare, one, two) = (median(b), median(j1), median(j2));
     let rate = |wall: f64, cores: f64| runs as f64 / wall / cores;
     let mut out = std::io::stdout().lock();
     let _ = writeln!(

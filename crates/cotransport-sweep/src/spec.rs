@@ -527,10 +527,7 @@ impl Sweep {
     /// sweep's seed on stream `draw = index mod draws`: every grid point sees the same draws
     /// (common random numbers, so grid points are compared on the same loss times, say), and
     /// nothing depends on other runs.
-    pub fn overrides(
-        &self,
-        index: usize,
-    ) -> Result<(Vec<Param>, Vec<(String, toml::Value)>), SweepError> {
+    pub fn overrides(&self, index: usize) -> Result<(Vec<Param>, Overrides), SweepError> {
         let (params, entries) = self.entry_overrides(index)?;
         Ok((params, entries.into_iter().flatten().collect()))
     }
@@ -606,8 +603,8 @@ impl Sweep {
     }
 }
 
-/// Overrides of one `vary` entry: field path → value.
-type Overrides = Vec<(String, toml::Value)>;
+/// Overrides: field path → value, in the order they apply.
+pub type Overrides = Vec<(String, toml::Value)>;
 
 /// Most runs a sweep may have.
 pub const MAX_RUNS: usize = 100_000_000;

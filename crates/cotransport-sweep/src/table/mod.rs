@@ -90,6 +90,9 @@ pub struct Table {
     pub hash: String,
 }
 
+/// Reads one figure of a run's metrics.
+type Getter = fn(&Metrics) -> f64;
+
 fn metric<T>(rows: &[Row], f: impl Fn(&Metrics) -> T) -> Vec<Option<T>> {
     rows.iter().map(|r| r.metrics.as_ref().map(&f)).collect()
 }
@@ -289,7 +292,7 @@ impl Table {
             ("start", "the start phase (up to the first event)"),
             ("end", "the end phase (from the last event to the end)"),
         ];
-        let pf: [[fn(&Metrics) -> f64; 4]; 2] = [
+        let pf: [[Getter; 4]; 2] = [
             [
                 |m| m.start_position_rms_m,
                 |m| m.start_position_final_m,

@@ -111,3 +111,77 @@ impl Table {
         Ok(out)
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use parquet::file::reader::{FileReader, SerializedFileReader};
+    use parquet::record::Field;
+
+    use crate::{Sweep, Table, run_one};
+
+    /// The Parquet file read back by parquet's own row reader holds, field for field, what the
+    /// CSV holds: a finished run, a diverged one (its figures null), the metadata.
+    #[test]
+    fn parquet_reads_back_as_the_csv() {
+        let sweep = Sweep::from_toml(
+            r#"
+name = "t"
+base = "paper-hexarotor"
+[[vary]]
+path = "duration"
+kind = "grid"
+values = [1.0]
+[[vary]]
+path = "events[0].at"
+kind = "grid"
+values = [0.5]
+[[vary]]
+path = "controller.k"
+kind = "grid"
+values = [[250.0, 250.0, 250.0, 250.0, 250.0, 250.0], [1e6, 1e6, 1e6, 1e6, 1e6, 1e6]]
+"#,
+        )
+        .unwrap();
+        let rows: Vec<_> = (0..sweep.len()).map(|i| run_one(&sweep, i)).collect();
+        let table = Table::from_rows(&sweep, rows).unwrap();
+        let csv = String::from_utf8(table.to_csv().unwrap()).unwrap();
+        let mut file = tempfile::tempfile().unwrap();
+        std::io::Write::write_all(&mut file, &table.to_parquet().unwrap()).unwrap();
+        let reader = SerializedFileReader::new(file).unwrap();
+        let meta = reader.metadata().file_metadata();
+        assert_eq!(meta.num_rows(), 2);
+        let kv = meta.key_value_metadata().unwrap();
+        assert!(
+            kv.iter()
+                .any(|k| k.key == "cotransport.sweep_hash"
+                    && k.value.as_deref() == Some(sweep.hash()))
+        );
+        let mut lines = csv.lines();
+        let header: Vec<&str> = lines.next().unwrap().split(',').collect();
+        let mut n = 0;
+        for (row, line) in reader.get_row_iter(None).unwrap().zip(lines) {
+            let row = row.unwrap();
+            let mut csv_fields = csv::ReaderBuilder::new()
+                .has_headers(false)
+                .from_reader(line.as_bytes());
+            let record = csv_fields.records().next().unwrap().unwrap();
+            let fields: Vec<_> = row.get_column_iter().collect();
+            assert_eq!(fields.len(), header.len());
+            for (((name, field), expected), column) in fields.iter().zip(&record).zip(&header) {
+                assert_eq!(name.as_str(), *column);
+                let text = match field {
+                    Field::Null => String::new(),
+                    Field::Bool(b) => b.to_string(),
+                    Field::Long(i) => i.to_string(),
+                    Field::Double(x) => ryu::Buffer::new().format(*x).to_owned(),
+                    Field::Str(s) => s.clone(),
+                    other => panic!("{column}: unexpected {other:?}"),
+                };
+                assert_eq!(text, expected, "{column}");
+            }
+            n += 1;
+        }
+        assert_eq!(n, 2);
+        assert!(csv.contains(",diverged,false,"), "{csv}");
+    }
+}
