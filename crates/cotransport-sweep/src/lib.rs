@@ -94,7 +94,7 @@
 //!   serde (JSON), so rows can cross process boundaries;
 //! - [`Table::from_rows`], [`Table::to_parquet`], [`Table::to_csv`], [`Table::dictionary_json`];
 //!   [`output::write_all`] writes a folder;
-//! - [`execute`] runs a sweep or shard on a rayon pool with a journal, [`merge`] joins shard
+//! - [`execute()`] runs a sweep or shard on a rayon pool with a journal, [`merge`] joins shard
 //!   folders.
 //!
 //! # A sweep folder
@@ -108,9 +108,8 @@
 //! # Parquet's cost
 //!
 //! `parquet` is used with `default-features = false` and its low-level column writer (no
-//! `arrow`, no codecs, tables uncompressed): about 90 s of one core to compile at the test
-//! profile's `opt-level = 2`, plus its dependencies (README, "Sweeps", has the measurement
-//! against the `arrow` feature).
+//! `arrow`, no codecs, tables uncompressed). Built alone from cold at `opt-level = 2`: 121
+//! CPU-seconds over 42 crates; with the `arrow` feature 638 (README, "Sweeps").
 
 pub mod builtin;
 pub mod error;
