@@ -14,14 +14,14 @@
 #![allow(clippy::print_stdout)]
 
 use cotransport::control::{Feedback, Sharing};
-use cotransport::sim::output::{Phase, Summary, TRANSIENT};
+use cotransport::sim::report::summary::{Phase, Summary, TRANSIENT};
 use cotransport::sim::{Event, EventKind, Scenario};
 
 fn summary(s: &Scenario) -> Result<(Summary, Vec<usize>), String> {
     let outcome = cotransport::sim::Mission::new(s)
         .and_then(|m| m.run(&mut |_, _| {}))
         .map_err(|e| e.to_string())?;
-    let summary = cotransport::sim::output::summarise(s, "rigid", &outcome);
+    let summary = cotransport::sim::report::summarise(s, "rigid", &outcome);
     // Unrealised ticks after the first second, before the first event and from it on.
     let first_event = outcome.events.first().map_or(f64::INFINITY, |e| e.0);
     let mut short = vec![0, 0];
@@ -134,7 +134,7 @@ fn losses_table(name: &str) -> Result<(), String> {
         let outcome = cotransport::sim::Mission::new(&s)
             .and_then(|m| m.run(&mut |_, _| {}))
             .map_err(|e| e.to_string())?;
-        let sum = cotransport::sim::output::summarise(&s, "rigid", &outcome);
+        let sum = cotransport::sim::report::summarise(&s, "rigid", &outcome);
         let late_max = outcome
             .ticks
             .iter()

@@ -5,7 +5,7 @@ use std::path::Path;
 use std::process::Output;
 
 use cotransport::sim::Scenario;
-use cotransport::sim::output::FILES;
+use cotransport::sim::report::files::FILES;
 
 mod common;
 

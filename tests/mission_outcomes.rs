@@ -6,7 +6,7 @@
 
 use cotransport::control::{Feedback, Sharing};
 use cotransport::sim::mission::{Mission, Outcome, Tick};
-use cotransport::sim::output::{Summary, summarise};
+use cotransport::sim::report::{Summary, summarise};
 use cotransport::sim::{EventKind, Scenario};
 
 fn run(s: &Scenario) -> (Outcome, Summary) {

@@ -18,7 +18,7 @@ use cotransport::model::dynamics::twist_rotation;
 use cotransport::model::so3::log;
 use cotransport::sim::mission::{Mission, Outcome};
 use cotransport::sim::mujoco_plant::MujocoPlant;
-use cotransport::sim::output::summarise;
+use cotransport::sim::report::summarise;
 use cotransport::sim::{Plant, RigidPlant, Scenario};
 use nalgebra::Vector6;
 

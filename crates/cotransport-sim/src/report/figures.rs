@@ -6,9 +6,9 @@
 use plotters::coord::Shift;
 use plotters::prelude::*;
 
+use super::summary::PARAMETERS;
 use crate::SimError;
 use crate::mission::{Outcome, Tick};
-use crate::output::PARAMETERS;
 use crate::scenario::Scenario;
 
 /// Largest number of points drawn per series.

@@ -1,0 +1,207 @@
+//! The team's saturation verdict and report: which wrenches the actuators could not deliver,
+//! when and by how much, as data ([`SaturationSummary`]) and as JSON and CSV text.
+
+use cotransport_alloc::saturation::{REALISED_RTOL, SaturationReport};
+use serde::Serialize;
+
+use super::summary::{EVENT_SHORTFALL, EVENT_WINDOW, TRANSIENT};
+use super::trajectory::csv_error;
+use crate::SimError;
+use crate::mission::{Outcome, Tick};
+
+/// The saturation verdict of the whole team.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct SaturationSummary {
+    /// Whether every living agent's wrench was realised on every tick after the first
+    /// [`TRANSIENT`] seconds (a start off the path may ask for more than the actuators have).
+    pub feasible: bool,
+    /// The verdict in words.
+    pub verdict: String,
+    /// Ticks on which some agent's wrench was not realised, of all ticks.
+    pub unrealised_ticks: [usize; 2],
+    /// Ticks after the first [`TRANSIENT`] seconds on which some wrench was not realised.
+    pub unrealised_ticks_after_transient: usize,
+    /// Of those, the ticks within [`EVENT_WINDOW`] after an event whose every shortfall was
+    /// within [`EVENT_SHORTFALL`]: the event's transient.
+    pub event_transient_ticks: usize,
+    /// Largest relative shortfall after the first [`TRANSIENT`] seconds, and when (s).
+    pub worst_shortfall_after_transient: [f64; 2],
+    /// Largest unrealised force of any agent, N, and when.
+    pub worst_force: [f64; 2],
+    /// Largest unrealised torque of any agent, N m, and when.
+    pub worst_torque: [f64; 2],
+    /// Tolerance: a residual within this fraction of the demand counts as realised.
+    pub tolerance: f64,
+}
+
+pub(crate) fn saturation(outcome: &Outcome) -> SaturationSummary {
+    let short = |t: &Tick| t.agents.iter().any(|a| a.alive && !a.exact());
+    let worst = |t: &Tick| {
+        t.agents
+            .iter()
+            .filter(|a| a.alive)
+            .map(|a| a.shortfall)
+            .fold(0.0, f64::max)
+    };
+    let after_event = |t: &Tick| {
+        outcome
+            .events
+            .iter()
+            .any(|(at, _)| t.t >= *at - 1e-9 && t.t < *at + EVENT_WINDOW - 1e-9)
+    };
+    let total = outcome.ticks.iter().filter(|t| short(t)).count();
+    let late: Vec<&Tick> = outcome
+        .ticks
+        .iter()
+        .filter(|t| t.t >= TRANSIENT && short(t))
+        .collect();
+    let event_ticks = late
+        .iter()
+        .filter(|t| after_event(t) && worst(t) <= EVENT_SHORTFALL)
+        .count();
+    let beyond = late.len() - event_ticks;
+    let worst_late = late
+        .iter()
+        .map(|t| [worst(t), t.t])
+        .fold([0.0, 0.0], |a, b| if b[0] > a[0] { b } else { a });
+    let mut worst_force = [0.0, 0.0];
+    let mut worst_torque = [0.0, 0.0];
+    for r in &outcome.saturation {
+        for (axis, a) in r.axes.iter().enumerate() {
+            let w = if axis < 3 {
+                &mut worst_force
+            } else {
+                &mut worst_torque
+            };
+            if a.worst > w[0] {
+                *w = [a.worst, a.worst_time];
+            }
+        }
+    }
+    let n = outcome.ticks.len();
+    let start = total - late.len();
+    let verdict = if total == 0 {
+        "every agent's wrench was realised on every tick".to_owned()
+    } else if late.is_empty() {
+        format!(
+            "feasible after the start: every wrench was realised after the first {TRANSIENT} s; \
+             {total} ticks of the start's transient went short (worst {:.3} N at t = {:.2} s, \
+             {:.3} N m at t = {:.2} s)",
+            worst_force[0], worst_force[1], worst_torque[0], worst_torque[1]
+        )
+    } else if beyond == 0 {
+        format!(
+            "feasible: every wrench was realised after the first {TRANSIENT} s except on \
+             {event_ticks} ticks within {EVENT_WINDOW} s after an event, each short by at most \
+             {:.2} % of its demand (t = {:.2} s); {start} ticks of the start's transient went short",
+            100.0 * worst_late[0],
+            worst_late[1]
+        )
+    } else {
+        let mut who: Vec<String> = Vec::new();
+        for (i, r) in outcome.saturation.iter().enumerate() {
+            if r.unrealised_ticks > 0 {
+                who.push(format!(
+                    "agent {i} on {} ticks ({:.1} %)",
+                    r.unrealised_ticks,
+                    100.0 * r.unrealised_ticks as f64 / r.ticks.max(1) as f64
+                ));
+            }
+        }
+        format!(
+            "NOT FEASIBLE with these actuator limits: wrenches went unrealised on {total} of {n} \
+             ticks ({} after the first {TRANSIENT} s): {}; worst shortfall {:.3} N at \
+             t = {:.2} s and {:.3} N m at t = {:.2} s",
+            late.len(),
+            who.join(", "),
+            worst_force[0],
+            worst_force[1],
+            worst_torque[0],
+            worst_torque[1]
+        )
+    };
+    SaturationSummary {
+        feasible: beyond == 0,
+        verdict,
+        unrealised_ticks: [total, n],
+        unrealised_ticks_after_transient: late.len(),
+        event_transient_ticks: event_ticks,
+        worst_shortfall_after_transient: worst_late,
+        worst_force,
+        worst_torque,
+        tolerance: REALISED_RTOL,
+    }
+}
+
+/// The team's saturation report as JSON: the verdict, then each agent's report.
+pub fn json(summary: &SaturationSummary, reports: &[SaturationReport]) -> String {
+    #[derive(Serialize)]
+    struct Agent<'a> {
+        agent: usize,
+        #[serde(flatten)]
+        report: &'a SaturationReport,
+    }
+    #[derive(Serialize)]
+    struct Team<'a> {
+        #[serde(flatten)]
+        summary: &'a SaturationSummary,
+        agents: Vec<Agent<'a>>,
+    }
+    let team = Team {
+        summary,
+        agents: reports
+            .iter()
+            .enumerate()
+            .map(|(agent, report)| Agent { agent, report })
+            .collect(),
+    };
+    serde_json::to_string_pretty(&team).unwrap_or_default() + "\n"
+}
+
+/// The team's saturation report as CSV: one row per agent and actuator, then one per agent and
+/// wrench axis.
+pub fn csv(reports: &[SaturationReport]) -> Result<String, SimError> {
+    let mut w = csv::Writer::from_writer(Vec::new());
+    let mut buf = ryu::Buffer::new();
+    w.write_record([
+        "agent",
+        "actuator",
+        "time_at_lower_s",
+        "time_at_upper_s",
+        "min_demand_fraction",
+        "max_demand_fraction",
+    ])
+    .map_err(csv_error)?;
+    for (i, r) in reports.iter().enumerate() {
+        for a in &r.actuators {
+            w.write_field(i.to_string()).map_err(csv_error)?;
+            w.write_field(a.index.to_string()).map_err(csv_error)?;
+            for x in [
+                a.time_at_lower,
+                a.time_at_upper,
+                a.min_demand_fraction,
+                a.max_demand_fraction,
+            ] {
+                w.write_field(buf.format(x)).map_err(csv_error)?;
+            }
+            w.write_record(None::<&[u8]>).map_err(csv_error)?;
+        }
+    }
+    let mut text = String::from_utf8(w.into_inner().map_err(csv_error)?).map_err(csv_error)?;
+    let mut w = csv::Writer::from_writer(Vec::new());
+    w.write_record(["agent", "axis", "rms", "worst", "worst_time_s"])
+        .map_err(csv_error)?;
+    for (i, r) in reports.iter().enumerate() {
+        for a in &r.axes {
+            w.write_field(i.to_string()).map_err(csv_error)?;
+            w.write_field(a.axis).map_err(csv_error)?;
+            for x in [a.rms, a.worst, a.worst_time] {
+                w.write_field(buf.format(x)).map_err(csv_error)?;
+            }
+            w.write_record(None::<&[u8]>).map_err(csv_error)?;
+        }
+    }
+    text.push('\n');
+    text.push_str(&String::from_utf8(w.into_inner().map_err(csv_error)?).map_err(csv_error)?);
+    Ok(text)
+}
