@@ -61,11 +61,34 @@ fn run_writes_every_output_and_reruns_byte_identically() {
         "a0_desired_tau_z",
         "a0_realised_f_x",
         "a0_u8",
-        "total_world_f_x",
+        "a0_wrench_realised",
+        "a0_shortfall",
+        "ref_a_x",
+        "ref_alpha_z",
+        "true_m",
         "total_body_tau_z",
     ] {
         assert!(header.contains(&column), "no column {column}");
     }
+    // The data dictionary describes exactly the header's columns, in order.
+    let dictionary: serde_json::Value = serde_json::from_str(
+        &std::fs::read_to_string(a.join("trajectory.columns.json")).unwrap(),
+    )
+    .unwrap();
+    let described: Vec<&str> = dictionary["columns"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|c| c["name"].as_str().unwrap())
+        .collect();
+    assert_eq!(described, header);
+    let u8_unit = dictionary["columns"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .find(|c| c["name"] == "a0_u8")
+        .map(|c| c["unit"].as_str().unwrap().to_owned());
+    assert_eq!(u8_unit.as_deref(), Some("N m"), "the tug's wheels give torque");
     // The copy of the scenario runs as the original.
     let copy = std::fs::read_to_string(a.join("scenario.toml")).unwrap();
     assert_eq!(

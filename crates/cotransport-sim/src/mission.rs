@@ -81,11 +81,10 @@ pub struct Tick {
     pub truth: ParamVector,
     /// Per agent.
     pub agents: Vec<AgentTick>,
-    /// The total realised wrench on the body about `P_s`, world frame (at the tick's start
-    /// attitude), N and N m; mean over the tick.
-    pub total_world: Vector6<f64>,
-    /// The same in the payload frame (exact for replay: body-fixed actuators under a zero-order
-    /// hold give a constant payload-frame wrench over each physics step).
+    /// The total realised actuator wrench on the body about `P_s`, payload frame, N and N m;
+    /// mean over the tick. Without actuator lag it is constant over the tick (body-fixed
+    /// actuators under a zero-order hold), so holding it replays the tick exactly. (A world-frame
+    /// mean is not kept: the body turns during the tick, so no constant world wrench replays it.)
     pub total_body: Vector6<f64>,
 }
 
@@ -139,6 +138,7 @@ pub struct Mission {
     noise: Option<ChaCha8Rng>,
     tick: usize,
     lag_factor: f64,
+    command_units: Vec<Vec<&'static str>>,
 }
 
 /// What a finished mission gives back.
@@ -154,6 +154,10 @@ pub struct Outcome {
     pub points: Vec<Vector3<f64>>,
     /// Each agent's actuator bounds `(lower, upper)`.
     pub bounds: Vec<(DVector<f64>, DVector<f64>)>,
+    /// Each agent's actuators' command units (rotor `rad²/s²`, thruster `N`, wheel `N m`).
+    pub command_units: Vec<Vec<&'static str>>,
+    /// The true state at `t = duration`, after the last tick.
+    pub final_state: BodyState,
 }
 
 fn composite(
@@ -179,6 +183,13 @@ fn composite(
 /// period reads 22.74 s, not 22.740000000000002 s.
 fn seconds(t: f64) -> f64 {
     (t * 1e9).round() / 1e9
+}
+
+/// `|r| / max(|w|, 1)`, scaled first so that a huge demand (a diverging run's 1e200 N) gives a
+/// finite ratio rather than ∞/∞.
+fn shortfall(residual: &Vector6<f64>, w: &Vector6<f64>) -> f64 {
+    let scale = w.amax().max(residual.amax()).max(1.0);
+    (residual / scale).norm() / (w / scale).norm().max(1.0 / scale)
 }
 
 fn diag<const N: usize>(d: &[f64; N]) -> SMatrix<f64, N, N> {
@@ -210,6 +221,7 @@ impl Mission {
         };
         let mut agents = Vec::with_capacity(scenario.agents.len());
         let mut vehicles = Vec::with_capacity(scenario.agents.len());
+        let mut command_units = Vec::with_capacity(scenario.agents.len());
         for (i, (spec, (vehicle, mount))) in
             scenario.agents.iter().zip(scenario.team()?).enumerate()
         {
@@ -238,6 +250,7 @@ impl Mission {
             let agent = Agent::new(gains, scenario.gravity, Estimates { a: a0, d: d0 }, options)
                 .map_err(|e| SimError::invalid("controller", e.to_string()))?;
             let k = matrix.ncols();
+            command_units.push(vehicle.actuators.iter().map(|a| a.command_unit()).collect());
             vehicles.push((vehicle.body, mount));
             agents.push(AgentRun {
                 agent,
@@ -291,6 +304,7 @@ impl Mission {
             } else {
                 1.0
             },
+            command_units,
         })
     }
 
@@ -360,6 +374,11 @@ impl Mission {
             rotation: exp(&dr) * truth.rotation,
             twist: truth.twist + stack(&dv, &dw),
         }
+    }
+
+    /// Each agent's actuators' command units, in actuator order.
+    pub fn command_units(&self) -> &[Vec<&'static str>] {
+        &self.command_units
     }
 
     /// Whether the mission has run to its end.
@@ -461,7 +480,7 @@ impl Mission {
                 desired: out.applied,
                 realised: Vector6::zeros(),
                 commands: allocation.commands,
-                shortfall: residual.norm() / w_u.norm().max(1.0),
+                shortfall: shortfall(&residual, &w_u),
                 status: allocation.status,
             });
         }
@@ -527,7 +546,6 @@ impl Mission {
             lyapunov: v,
             truth: body.parameter_vector(),
             agents: records,
-            total_world: twist_rotation(&truth.rotation) * total_body,
             total_body,
         })
     }
@@ -567,6 +585,8 @@ impl Mission {
                     (p.effectiveness.lower.clone(), p.effectiveness.upper.clone())
                 })
                 .collect(),
+            final_state: self.plant.state(),
+            command_units: self.command_units,
             ticks,
         }
     }

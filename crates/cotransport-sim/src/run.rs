@@ -48,6 +48,7 @@ pub fn run_on(
     };
     let plant = mission.plant().name().to_owned();
     let total = mission.total_ticks();
+    let units = mission.command_units().to_vec();
     let mut ticks = Vec::with_capacity(total);
     let csv = if let Some(dir) = out {
         prepare(dir)?;
@@ -57,7 +58,7 @@ pub fn run_on(
                 let Ok(first) = receive.recv() else {
                     return Ok(Vec::new());
                 };
-                let mut csv = report::trajectory::TrajectoryCsv::new(&first, total)?;
+                let mut csv = report::trajectory::TrajectoryCsv::new(&first, &units, total)?;
                 csv.push(&first)?;
                 for tick in receive {
                     csv.push(&tick)?;

@@ -8,15 +8,16 @@ use serde::Serialize;
 
 use super::summary::{Summary, Timing};
 use super::trajectory::{csv_error, trajectory_csv};
-use super::{figures, saturation};
+use super::{columns, figures, saturation};
 use crate::SimError;
 use crate::mission::Outcome;
 use crate::scenario::Scenario;
 
 /// The files of a run, in the order they are written.
-pub const FILES: [&str; 11] = [
+pub const FILES: [&str; 12] = [
     "scenario.toml",
     "trajectory.csv",
+    "trajectory.columns.json",
     "summary.json",
     "saturation.json",
     "saturation.csv",
@@ -28,24 +29,15 @@ pub const FILES: [&str; 11] = [
     "commands.svg",
 ];
 
-/// Writes every deterministic output of a run ([`FILES`]) into `dir` (created if missing),
-/// formatting the trajectory CSV on a second thread meanwhile unless `csv` already holds it.
-/// Returns the paths written.
-pub fn write(
-    dir: &Path,
+/// Every deterministic output of a run ([`FILES`], in that order) as name and bytes, written
+/// nowhere; the trajectory CSV is formatted on a second thread meanwhile unless `csv` already
+/// holds it.
+pub fn render(
     scenario: &Scenario,
     summary: &Summary,
     outcome: &Outcome,
     csv: Option<Vec<u8>>,
-) -> Result<Vec<PathBuf>, SimError> {
-    let fail = |e: cotransport_alloc::AllocError| SimError::Invalid {
-        field: "--out".into(),
-        reason: e.to_string(),
-    };
-    std::fs::create_dir_all(dir).map_err(|e| SimError::Invalid {
-        field: "--out".into(),
-        reason: format!("{} cannot be created: {e}", dir.display()),
-    })?;
+) -> Result<Vec<(&'static str, Vec<u8>)>, SimError> {
     let (csv, files) = match csv {
         Some(csv) => (Ok(csv), other_files(scenario, summary, outcome)),
         None => std::thread::scope(|scope| {
@@ -59,10 +51,26 @@ pub fn write(
     };
     let mut files = files?;
     files.insert(1, ("trajectory.csv", csv?));
+    Ok(files)
+}
+
+/// Writes every deterministic output of a run ([`render`]) into `dir` (created if missing).
+/// Returns the paths written.
+pub fn write(
+    dir: &Path,
+    scenario: &Scenario,
+    summary: &Summary,
+    outcome: &Outcome,
+    csv: Option<Vec<u8>>,
+) -> Result<Vec<PathBuf>, SimError> {
+    let files = render(scenario, summary, outcome, csv)?;
+    std::fs::create_dir_all(dir).map_err(|e| {
+        SimError::invalid("--out", format!("{} cannot be created: {e}", dir.display()))
+    })?;
     let mut written = Vec::with_capacity(files.len());
     for (name, bytes) in files {
         let path = dir.join(name);
-        write_atomic(&path, &bytes).map_err(fail)?;
+        write_atomic(&path, &bytes).map_err(|e| SimError::invalid("--out", e.to_string()))?;
         written.push(path);
     }
     Ok(written)
@@ -74,8 +82,14 @@ fn other_files(
     summary: &Summary,
     outcome: &Outcome,
 ) -> Result<Vec<(&'static str, Vec<u8>)>, SimError> {
+    let first = outcome
+        .ticks
+        .first()
+        .ok_or_else(|| csv_error("no ticks to write"))?;
+    let dictionary = columns::dictionary_json(&columns::columns(first, &outcome.command_units));
     let mut files: Vec<(&str, Vec<u8>)> = vec![
         ("scenario.toml", scenario.to_toml()?.into_bytes()),
+        ("trajectory.columns.json", dictionary.into_bytes()),
         ("summary.json", json(summary)?.into_bytes()),
         (
             "saturation.json",
