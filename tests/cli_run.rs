@@ -71,10 +71,9 @@ fn run_writes_every_output_and_reruns_byte_identically() {
         assert!(header.contains(&column), "no column {column}");
     }
     // The data dictionary describes exactly the header's columns, in order.
-    let dictionary: serde_json::Value = serde_json::from_str(
-        &std::fs::read_to_string(a.join("trajectory.columns.json")).unwrap(),
-    )
-    .unwrap();
+    let dictionary: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(a.join("trajectory.columns.json")).unwrap())
+            .unwrap();
     let described: Vec<&str> = dictionary["columns"]
         .as_array()
         .unwrap()
@@ -88,7 +87,11 @@ fn run_writes_every_output_and_reruns_byte_identically() {
         .iter()
         .find(|c| c["name"] == "a0_u8")
         .map(|c| c["unit"].as_str().unwrap().to_owned());
-    assert_eq!(u8_unit.as_deref(), Some("N m"), "the tug's wheels give torque");
+    assert_eq!(
+        u8_unit.as_deref(),
+        Some("N m"),
+        "the tug's wheels give torque"
+    );
     // The copy of the scenario runs as the original.
     let copy = std::fs::read_to_string(a.join("scenario.toml")).unwrap();
     assert_eq!(

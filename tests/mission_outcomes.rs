@@ -174,6 +174,8 @@ fn paper_hexarotor_meets_its_targets() {
         "{}",
         summary.saturation.verdict
     );
+    let e = &summary.excitation;
+    assert!(e.parameters_moved && e.points_moved, "{e:?}");
     assert_eq!(summary.phases.len(), 2);
     for p in &summary.phases {
         assert!(
@@ -263,7 +265,12 @@ fn paper_tug_is_feasible_after_the_start() {
 #[test]
 fn detumble_brings_the_client_to_rest() {
     let s = Scenario::builtin("tug-detumble").unwrap();
-    let (outcome, _) = run(&s);
+    let (outcome, summary) = run(&s);
+    // The reference starts on the spin, so s stays near 0 and the adaptation is never excited:
+    // the summary says the detumble was done by −K s alone.
+    let e = &summary.excitation;
+    assert!(!e.parameters_moved && !e.points_moved, "{e:?}");
+    assert!(e.note.contains("did not move"), "{}", e.note);
     let last = outcome.ticks.last().unwrap();
     let w = last.state.twist.fixed_rows::<3>(3).norm();
     assert!(w < 1e-3, "still turning at {w} rad/s");

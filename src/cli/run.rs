@@ -120,8 +120,14 @@ fn table(s: &Summary, timing: &sim::Timing) -> String {
         .take(1)
         .map(|(_, e, truth)| format!("Σ m̂_i = {e:.3} kg (truth {truth:.3} kg)"))
         .collect();
+    let e = &s.excitation;
+    let excitation = if e.parameters_moved && e.points_moved {
+        String::new()
+    } else {
+        format!("\nestimates: {}", e.note)
+    };
     format!(
-        "{} on the {} plant, {} allocator, sharing {}, feedback {}: {} s in {:.3} s wall ({:.0}× real time)\n{t}\n{}\nsaturation: {}",
+        "{} on the {} plant, {} allocator, sharing {}, feedback {}: {} s in {:.3} s wall ({:.0}× real time)\n{t}\n{}{excitation}\nsaturation: {}",
         s.scenario,
         s.plant,
         s.allocator,

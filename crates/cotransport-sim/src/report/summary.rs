@@ -3,7 +3,7 @@
 
 use cotransport_model::ParamVector;
 use cotransport_model::inertia::unpack_inertia;
-use nalgebra::Vector3;
+use nalgebra::{UnitQuaternion, Vector3};
 use serde::Serialize;
 
 use super::saturation::{SaturationSummary, saturation};
@@ -81,11 +81,67 @@ pub struct AgentEstimate {
     pub first_moment_error: f64,
     /// `‖Ĵ_i − J/n_alive‖_F`, kg m² (against the equal share, as `mass`).
     pub inertia_error: f64,
-    /// `d̂_i` and the true `d_i`, m.
-    pub grasp: [[f64; 3]; 2],
+    /// `d̂_i` and the true `d_i`: the vehicle's centre of mass relative to `P_s`, payload frame,
+    /// m (the point the agent applies its wrench at; its gripper's grasp point is in
+    /// [`Truth::grasps`]).
+    pub point: [[f64; 3]; 2],
     /// `|d̂_i − d_i|`, m.
-    pub grasp_error: f64,
+    pub point_error: f64,
 }
+
+/// The truth the agents do not know, for checks from the files alone.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct Truth {
+    /// The composite's 10-vector `a` (payload and every vehicle, about `P_s`, payload frame;
+    /// kg, kg m, kg m²) at the start, by entry name.
+    pub parameters_start: Vec<(String, f64)>,
+    /// The same at the end (differs after a payload-mass event).
+    pub parameters_end: Vec<(String, f64)>,
+    /// Each vehicle's centre of mass relative to `P_s`, payload frame, m: the true `d_i`.
+    pub points: Vec<[f64; 3]>,
+    /// Each gripper's grasp point relative to `P_s`, payload frame, m (the scenario's
+    /// `agents[i].grasp`).
+    pub grasps: Vec<[f64; 3]>,
+}
+
+/// The true state at `t = duration`, after the last tick (the trajectory's rows end one control
+/// period earlier).
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct FinalState {
+    /// Time, s.
+    pub t: f64,
+    /// Position of `P_s`, world, m.
+    pub position: [f64; 3],
+    /// Attitude (payload to world) as a unit quaternion `(w, x, y, z)`.
+    pub quaternion: [f64; 4],
+    /// Velocity of `P_s`, world, m/s.
+    pub velocity: [f64; 3],
+    /// Angular velocity, world, rad/s.
+    pub angular_velocity: [f64; 3],
+}
+
+/// How far the estimates moved from their first values: a mission whose estimates stay put was
+/// flown by the feedback `−K s` alone, whatever its adaptation gains.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct Excitation {
+    /// Largest `|m̂_i(t) − m̂_i(0)|` of a living agent over the run, over the true mass.
+    pub mass: f64,
+    /// Largest `|ĥ_i(t) − ĥ_i(0)|`, over `m ℓ` (`ℓ` the largest `|d_i|`, the team's lever).
+    pub first_moment: f64,
+    /// Largest `‖Ĵ_i(t) − Ĵ_i(0)‖_F`, over the true `‖J‖_F` about `P_s`.
+    pub inertia: f64,
+    /// Largest `|d̂_i(t) − d̂_i(0)|`, m.
+    pub points: f64,
+    /// Whether a parameter estimate's change reached [`EXCITED`].
+    pub parameters_moved: bool,
+    /// Whether a point estimate's change reached [`EXCITED`] of `ℓ`.
+    pub points_moved: bool,
+    /// The finding in words.
+    pub note: String,
+}
+
+/// Relative change below which an estimate counts as not having moved.
+pub const EXCITED: f64 = 1e-3;
 
 /// Where the actuators came closest to a bound.
 #[derive(Debug, Clone, PartialEq, Serialize)]
@@ -131,6 +187,12 @@ pub struct Summary {
     pub upper_margin: Option<Margin>,
     /// Smallest distance above a lower bound.
     pub lower_margin: Option<Margin>,
+    /// How far the estimates moved.
+    pub excitation: Excitation,
+    /// The truth: parameters, points, grasps.
+    pub truth: Truth,
+    /// The true state at the end of the run.
+    pub final_state: FinalState,
 }
 
 /// Wall time of a run (not deterministic: written apart from the summary).
@@ -233,8 +295,8 @@ fn estimates(outcome: &Outcome) -> (Vec<AgentEstimate>, Vec<(String, f64, f64)>)
                 mass: [e.a[0], share[0]],
                 first_moment_error: Vector3::new(err[1], err[2], err[3]).norm(),
                 inertia_error: unpack_inertia(&err).norm(),
-                grasp: [e.d.into(), (*d).into()],
-                grasp_error: (e.d - d).norm(),
+                point: [e.d.into(), (*d).into()],
+                point_error: (e.d - d).norm(),
             }
         })
         .collect();
@@ -275,6 +337,107 @@ fn margins(outcome: &Outcome) -> (Option<Margin>, Option<Margin>) {
     (upper, lower)
 }
 
+fn named(a: &ParamVector) -> Vec<(String, f64)> {
+    PARAMETERS
+        .iter()
+        .zip(a.iter())
+        .map(|(n, v)| ((*n).to_owned(), *v))
+        .collect()
+}
+
+fn truth(scenario: &Scenario, outcome: &Outcome) -> Truth {
+    let (start, end) = match (outcome.ticks.first(), outcome.ticks.last()) {
+        (Some(f), Some(l)) => (named(&f.truth), named(&l.truth)),
+        _ => (Vec::new(), Vec::new()),
+    };
+    Truth {
+        parameters_start: start,
+        parameters_end: end,
+        points: outcome.points.iter().map(|d| (*d).into()).collect(),
+        grasps: scenario.agents.iter().map(|a| a.grasp).collect(),
+    }
+}
+
+fn final_state(scenario: &Scenario, outcome: &Outcome) -> FinalState {
+    let s = &outcome.final_state;
+    let q = UnitQuaternion::from_rotation_matrix(&s.rotation);
+    FinalState {
+        t: scenario.duration,
+        position: s.position.into(),
+        quaternion: [q.w, q.i, q.j, q.k],
+        velocity: [s.twist[0], s.twist[1], s.twist[2]],
+        angular_velocity: [s.twist[3], s.twist[4], s.twist[5]],
+    }
+}
+
+fn excitation(outcome: &Outcome) -> Excitation {
+    let (mut mass, mut first_moment, mut inertia, mut points) =
+        (0.0_f64, 0.0_f64, 0.0_f64, 0.0_f64);
+    let Some(first) = outcome.ticks.first() else {
+        return Excitation {
+            mass,
+            first_moment,
+            inertia,
+            points,
+            parameters_moved: false,
+            points_moved: false,
+            note: "no ticks".into(),
+        };
+    };
+    let a = &first.truth;
+    let lever = outcome
+        .points
+        .iter()
+        .map(|d| d.norm())
+        .fold(0.0, f64::max)
+        .max(1e-3);
+    let m = a[0].max(f64::MIN_POSITIVE);
+    let j = unpack_inertia(a).norm().max(f64::MIN_POSITIVE);
+    for tick in &outcome.ticks {
+        for (x, x0) in tick.agents.iter().zip(&first.agents) {
+            if !x.alive {
+                continue;
+            }
+            let da = x.estimates.a - x0.estimates.a;
+            mass = mass.max(da[0].abs() / m);
+            first_moment = first_moment.max(Vector3::new(da[1], da[2], da[3]).norm() / (m * lever));
+            inertia = inertia.max(unpack_inertia(&da).norm() / j);
+            points = points.max((x.estimates.d - x0.estimates.d).norm());
+        }
+    }
+    let parameters = mass.max(first_moment).max(inertia) >= EXCITED;
+    let grasp = points >= EXCITED * lever;
+    let figures = format!(
+        "mass {:.2} %, first moments {:.2} %, inertia {:.2} % of the truth; points {:.1} mm",
+        100.0 * mass,
+        100.0 * first_moment,
+        100.0 * inertia,
+        1e3 * points
+    );
+    let note = match (parameters, grasp) {
+        (true, true) => format!("the estimates moved (largest change: {figures})"),
+        (false, false) => format!(
+            "the estimates did not move (largest change: {figures}): the mission was flown by the \
+             feedback −K s alone, the adaptation was not excited"
+        ),
+        (false, true) => format!(
+            "the parameter estimates did not move, only the points (largest change: {figures})"
+        ),
+        (true, false) => format!(
+            "the points did not move, only the parameter estimates (largest change: {figures})"
+        ),
+    };
+    Excitation {
+        mass,
+        first_moment,
+        inertia,
+        points,
+        parameters_moved: parameters,
+        points_moved: grasp,
+        note,
+    }
+}
+
 /// The summary of `outcome`.
 pub fn summarise(scenario: &Scenario, plant: &str, outcome: &Outcome) -> Summary {
     let (estimates, team_estimate) = estimates(outcome);
@@ -294,5 +457,8 @@ pub fn summarise(scenario: &Scenario, plant: &str, outcome: &Outcome) -> Summary
         saturation: saturation(outcome),
         upper_margin,
         lower_margin,
+        excitation: excitation(outcome),
+        truth: truth(scenario, outcome),
+        final_state: final_state(scenario, outcome),
     }
 }
