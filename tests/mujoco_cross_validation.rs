@@ -180,3 +180,29 @@ fn exported_scenes_compile_with_our_masses() {
         );
     }
 }
+
+/// MuJoCo reads the exported keyframe as the scenario's initial state: after a reset to key 0
+/// its own kinematics give our initial position and world angular velocity.
+#[test]
+fn the_keyframe_starts_mujoco_in_the_initial_state() {
+    use cotransport::sim::mujoco_plant::mujoco_rs::prelude::{MjData, MjModel};
+    for (name, _) in cotransport::sim::scenario::BUILTIN {
+        // Tilted and turning about an axis off the tilt's, so a twist in the wrong frame shows.
+        let mut s = Scenario::builtin(name).unwrap();
+        s.initial.attitude = [0.3, -0.2, 0.5];
+        s.initial.angular_velocity = [0.1, 0.2, -0.15];
+        s.initial.velocity = [0.05, -0.02, 0.01];
+        let xml = cotransport::sim::mjcf::scene(&s).unwrap();
+        let model = MjModel::from_xml_string(&xml).unwrap();
+        let mut data = MjData::new(&model);
+        data.reset_keyframe(0).unwrap();
+        data.forward();
+        let initial = s.initial_state();
+        let xpos = data.xpos()[1];
+        let dp = (nalgebra::Vector3::from(xpos) - initial.position).norm();
+        // cvel: world-frame (angular; linear at the subtree's centre of mass).
+        let w = nalgebra::Vector3::new(data.cvel()[1][0], data.cvel()[1][1], data.cvel()[1][2]);
+        let dw = (w - initial.twist.fixed_rows::<3>(3)).norm();
+        assert!(dp <= 1e-12 && dw <= 1e-12, "{name}: {dp} m, {dw} rad/s");
+    }
+}

@@ -5,7 +5,11 @@
 //! `agent<i>` welded to it (no joint) at its mount, with its own inertia, a marker geom and one
 //! site per actuator (`agent<i>_u<j>`, z axis along the thrust or spin axis). Geoms have no
 //! contact and no mass (the `<inertial>` elements set the masses). RK4 at the scenario's
-//! physics step; gravity from the scenario. Numbers are written in shortest round-trip form.
+//! physics step; gravity from the scenario. The keyframe `initial` holds the scenario's initial
+//! state (`qpos`: position and quaternion; `qvel`: velocity in the world frame and angular
+//! velocity in the payload frame, MuJoCo's free-joint convention), so MuJoCo's viewer starts
+//! where the mission starts (a spinning client spins). Numbers are written in shortest
+//! round-trip form.
 
 use std::fmt::Write;
 
@@ -45,7 +49,25 @@ pub fn agent_body(i: usize) -> usize {
     2 + i
 }
 
-/// The MJCF text of `scenario`, starting at its initial pose (velocities are set in `MjData`).
+/// The free joint's `qpos` (7) and `qvel` (6) for a state: `[p, q_w, q_x, q_y, q_z]` and
+/// `[v (world), Rᵀω (payload frame)]`.
+pub fn free_joint(state: &cotransport_model::BodyState) -> ([f64; 7], [f64; 6]) {
+    let q = UnitQuaternion::from_rotation_matrix(&state.rotation);
+    let p = state.position;
+    let v = state.twist.fixed_rows::<3>(0);
+    let w = state.rotation.inverse() * state.twist.fixed_rows::<3>(3).into_owned();
+    (
+        [p.x, p.y, p.z, q.w, q.i, q.j, q.k],
+        [v[0], v[1], v[2], w.x, w.y, w.z],
+    )
+}
+
+fn numbers(x: &[f64]) -> String {
+    x.iter().map(f64::to_string).collect::<Vec<_>>().join(" ")
+}
+
+/// The MJCF text of `scenario`, starting at its initial pose, with its initial state as the
+/// keyframe `initial`.
 pub fn scene(scenario: &Scenario) -> Result<String, SimError> {
     scenario.validate()?;
     let team = scenario.team()?;
@@ -129,7 +151,15 @@ pub fn scene(scenario: &Scenario) -> Result<String, SimError> {
         }
         writeln!(w, "      </body>").map_err(fail)?;
     }
-    writeln!(w, "    </body>\n  </worldbody>\n</mujoco>").map_err(fail)?;
+    writeln!(w, "    </body>\n  </worldbody>").map_err(fail)?;
+    let (qpos, qvel) = free_joint(&initial);
+    writeln!(
+        w,
+        "  <keyframe>\n    <key name=\"initial\" qpos=\"{}\" qvel=\"{}\"/>\n  </keyframe>\n</mujoco>",
+        numbers(&qpos),
+        numbers(&qvel)
+    )
+    .map_err(fail)?;
     Ok(x)
 }
 
@@ -152,6 +182,31 @@ mod tests {
                 .sum();
             assert_eq!(xml.matches("<site name=\"agent").count(), actuators);
             assert!(xml.contains(&format!("timestep=\"{}\"", s.physics_step)));
+            let (qpos, qvel) = free_joint(&s.initial_state());
+            assert!(
+                xml.contains(&format!(
+                    "<key name=\"initial\" qpos=\"{}\" qvel=\"{}\"/>",
+                    numbers(&qpos),
+                    numbers(&qvel)
+                )),
+                "{name}"
+            );
         }
+    }
+
+    /// The keyframe's twist is the scenario's: the detumble's client spins in it.
+    #[test]
+    fn the_keyframe_carries_the_initial_twist() {
+        let s = Scenario::builtin("tug-detumble").unwrap();
+        let initial = s.initial_state();
+        let (_, qvel) = free_joint(&initial);
+        let w_body = Vector3::new(qvel[3], qvel[4], qvel[5]);
+        let w_world = initial.rotation * w_body;
+        assert!((w_world - initial.twist.fixed_rows::<3>(3)).norm() < 1e-15);
+        assert!(
+            w_body.norm() > 0.1,
+            "the client spins at {} rad/s",
+            w_body.norm()
+        );
     }
 }

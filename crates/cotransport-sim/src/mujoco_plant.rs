@@ -51,15 +51,9 @@ impl MujocoPlant {
             .map_err(|e| SimError::invalid("mujoco", format!("the scene does not compile: {e}")))?;
         let team = scenario.team()?;
         let mut data = MjData::new(Box::new(model));
-        let r = initial.rotation;
-        let q = UnitQuaternion::from_rotation_matrix(&r);
-        let qpos = data.qpos_mut();
-        qpos[..3].copy_from_slice(initial.position.as_slice());
-        qpos[3..7].copy_from_slice(&[q.w, q.i, q.j, q.k]);
-        let w_body = r.inverse() * angular(&initial.twist);
-        let qvel = data.qvel_mut();
-        qvel[..3].copy_from_slice(linear(&initial.twist).as_slice());
-        qvel[3..6].copy_from_slice(w_body.as_slice());
+        let (qpos, qvel) = mjcf::free_joint(initial);
+        data.qpos_mut()[..7].copy_from_slice(&qpos);
+        data.qvel_mut()[..6].copy_from_slice(&qvel);
         data.forward();
         Ok(Self {
             data,
