@@ -1,0 +1,266 @@
+//! What serde cannot check in a scenario: finite numbers, positive times, a whole number of
+//! physics steps per control period, a non-empty team of known vehicles, events that name
+//! existing agents and actuators within the run. One function per part of the file; each error
+//! names the field by its path.
+
+use nalgebra::Vector3;
+
+use super::{EventKind, MAX_AGENTS, MAX_SUBSTEPS, MAX_TICKS, ReferenceSpec, Scenario};
+use crate::SimError;
+
+pub(super) fn finite(field: &str, values: &[f64]) -> Result<(), SimError> {
+    match values.iter().position(|v| !v.is_finite()) {
+        None => Ok(()),
+        Some(i) if values.len() == 1 => Err(SimError::invalid(field, format!("is {}", values[i]))),
+        Some(i) => Err(SimError::invalid(
+            format!("{field}[{i}]"),
+            format!("is {}", values[i]),
+        )),
+    }
+}
+
+pub(super) fn positive(field: &str, v: f64) -> Result<(), SimError> {
+    if v.is_finite() && v > 0.0 {
+        Ok(())
+    } else {
+        Err(SimError::invalid(field, format!("must be > 0, got {v}")))
+    }
+}
+
+/// Rotation vectors must be finite with a finite length (a component near `f64::MAX` is not).
+fn rotation_vector(field: &str, v: &[f64; 3]) -> Result<(), SimError> {
+    finite(field, v)?;
+    if Vector3::from(*v).norm().is_finite() {
+        Ok(())
+    } else {
+        Err(SimError::invalid(
+            field,
+            "is too long to be a rotation vector",
+        ))
+    }
+}
+
+/// An allocation-crate error about a field of the object at `prefix`, with the paths joined.
+fn nest(prefix: &str, e: cotransport_alloc::AllocError) -> SimError {
+    match e {
+        cotransport_alloc::AllocError::Invalid { field, reason } => {
+            SimError::invalid(format!("{prefix}.{field}"), reason)
+        }
+        other => SimError::invalid(prefix, other.to_string()),
+    }
+}
+
+impl Scenario {
+    /// Checks what serde cannot (see the module's docs); the first problem found is the error.
+    pub fn validate(&self) -> Result<(), SimError> {
+        self.check_timing()?;
+        let actuators = self.check_team()?;
+        self.check_controller()?;
+        self.check_initial_and_noise()?;
+        self.check_reference()?;
+        self.trajectory()?;
+        self.check_events(&actuators)
+    }
+
+    /// Durations, steps and their ratios.
+    fn check_timing(&self) -> Result<(), SimError> {
+        positive("duration", self.duration)?;
+        positive("physics_step", self.physics_step)?;
+        positive("control_period", self.control_period)?;
+        let ratio = self.control_period / self.physics_step;
+        if (ratio - ratio.round()).abs() > 1e-9 * ratio || ratio.round() < 1.0 {
+            return Err(SimError::invalid(
+                "control_period",
+                format!(
+                    "{} s is not a whole multiple of physics_step {} s",
+                    self.control_period, self.physics_step
+                ),
+            ));
+        }
+        if self.control_period > self.duration {
+            return Err(SimError::invalid(
+                "control_period",
+                "is longer than duration",
+            ));
+        }
+        if ratio.round() > MAX_SUBSTEPS as f64 {
+            return Err(SimError::invalid(
+                "physics_step",
+                format!(
+                    "gives {ratio:.0} physics steps per control period (at most {MAX_SUBSTEPS})"
+                ),
+            ));
+        }
+        let ticks = self.duration / self.control_period;
+        if ticks > MAX_TICKS as f64 {
+            return Err(SimError::invalid(
+                "duration",
+                format!("gives {ticks:.0} control ticks (at most {MAX_TICKS})"),
+            ));
+        }
+        Ok(())
+    }
+
+    /// The team and its vehicles; returns each agent's number of actuators.
+    fn check_team(&self) -> Result<Vec<usize>, SimError> {
+        if self.agents.is_empty() {
+            return Err(SimError::invalid("agents", "the team is empty"));
+        }
+        if self.agents.len() > MAX_AGENTS {
+            return Err(SimError::invalid(
+                "agents",
+                format!("has {} agents (at most {MAX_AGENTS})", self.agents.len()),
+            ));
+        }
+        for (name, v) in &self.vehicles {
+            v.effectiveness()
+                .map_err(|e| nest(&format!("vehicles.{name}"), e))?;
+        }
+        let mut actuators = Vec::with_capacity(self.agents.len());
+        for (i, a) in self.agents.iter().enumerate() {
+            finite(&format!("agents[{i}].grasp"), &a.grasp)?;
+            finite(&format!("agents[{i}].initial_d"), &a.initial_d)?;
+            let v = self.vehicle(i)?;
+            v.effectiveness()
+                .map_err(|e| nest(&format!("agents[{i}].vehicle"), e))?;
+            actuators.push(v.actuators.len());
+        }
+        Ok(actuators)
+    }
+
+    /// Gains, the first estimate, the deadband and the actuators' lag.
+    fn check_controller(&self) -> Result<(), SimError> {
+        let c = &self.controller;
+        positive("controller.beta", c.beta)?;
+        for (name, diag) in [
+            ("controller.k", &c.k[..]),
+            ("controller.gamma_a", &c.gamma_a[..]),
+            ("controller.gamma_d", &c.gamma_d[..]),
+        ] {
+            for (j, v) in diag.iter().enumerate() {
+                positive(&format!("{name}[{j}]"), *v)?;
+            }
+        }
+        finite("controller.initial_a", &c.initial_a)?;
+        if !(c.deadband.is_finite() && c.deadband >= 0.0) {
+            return Err(SimError::invalid("controller.deadband", "must be ≥ 0"));
+        }
+        if !(self.actuators.lag.is_finite() && self.actuators.lag >= 0.0) {
+            return Err(SimError::invalid("actuators.lag", "must be ≥ 0 s"));
+        }
+        Ok(())
+    }
+
+    /// The initial state and the noise levels.
+    fn check_initial_and_noise(&self) -> Result<(), SimError> {
+        let i = &self.initial;
+        finite("initial.position", &i.position)?;
+        finite("initial.attitude", &i.attitude)?;
+        finite("initial.velocity", &i.velocity)?;
+        finite("initial.angular_velocity", &i.angular_velocity)?;
+        rotation_vector("initial.attitude", &i.attitude)?;
+        let n = &self.noise;
+        for (name, v) in [
+            ("noise.position", n.position),
+            ("noise.attitude", n.attitude),
+            ("noise.velocity", n.velocity),
+            ("noise.angular_velocity", n.angular_velocity),
+        ] {
+            if !(v.is_finite() && v >= 0.0) {
+                return Err(SimError::invalid(name, format!("must be ≥ 0, got {v}")));
+            }
+        }
+        Ok(())
+    }
+
+    /// The reference's numbers (its construction, [`Scenario::trajectory`], checks the rest).
+    fn check_reference(&self) -> Result<(), SimError> {
+        match &self.reference {
+            ReferenceSpec::Hold { position, attitude } => {
+                finite("reference.position", position)?;
+                rotation_vector("reference.attitude", attitude)?;
+            }
+            ReferenceSpec::Lissajous {
+                amplitude,
+                frequency,
+                height,
+                attitude,
+            } => {
+                finite("reference.amplitude", amplitude)?;
+                finite("reference.frequency", frequency)?;
+                finite("reference.height", &[*height])?;
+                rotation_vector("reference.attitude", attitude)?;
+            }
+            ReferenceSpec::SwingingLissajous {
+                amplitude,
+                frequency,
+                height,
+                attitude,
+                swing_axis,
+                swing_amplitude,
+                swing_frequency,
+            } => {
+                finite("reference.amplitude", amplitude)?;
+                finite("reference.frequency", frequency)?;
+                finite("reference.height", &[*height])?;
+                rotation_vector("reference.attitude", attitude)?;
+                finite("reference.swing_axis", swing_axis)?;
+                finite("reference.swing_amplitude", &[*swing_amplitude])?;
+                finite("reference.swing_frequency", &[*swing_frequency])?;
+            }
+            ReferenceSpec::Detumble {
+                position,
+                attitude,
+                axis,
+                rate,
+                duration,
+            } => {
+                finite("reference.position", position)?;
+                rotation_vector("reference.attitude", attitude)?;
+                finite("reference.axis", axis)?;
+                finite("reference.rate", &[*rate])?;
+                positive("reference.duration", *duration)?;
+            }
+        }
+        Ok(())
+    }
+
+    /// Events: within the run, naming agents and actuators that exist.
+    fn check_events(&self, actuators: &[usize]) -> Result<(), SimError> {
+        for (j, e) in self.events.iter().enumerate() {
+            let field = |f: &str| format!("events[{j}].{f}");
+            if !(e.at.is_finite() && e.at >= 0.0 && e.at <= self.duration) {
+                return Err(SimError::invalid(
+                    field("at"),
+                    format!("{} s is outside the run [0, {}] s", e.at, self.duration),
+                ));
+            }
+            let agent = match e.kind {
+                EventKind::AgentLoss { agent } => Some((agent, None)),
+                EventKind::ActuatorStuck { agent, actuator }
+                | EventKind::ActuatorLost { agent, actuator } => Some((agent, Some(actuator))),
+                EventKind::PayloadMass { mass } => {
+                    positive(&field("mass"), mass)?;
+                    None
+                }
+            };
+            if let Some((agent, actuator)) = agent {
+                let Some(&k) = actuators.get(agent) else {
+                    return Err(SimError::invalid(
+                        field("agent"),
+                        format!("no agent {agent} (the team has {})", self.agents.len()),
+                    ));
+                };
+                if let Some(a) = actuator
+                    && a >= k
+                {
+                    return Err(SimError::invalid(
+                        field("actuator"),
+                        format!("agent {agent}'s vehicle has {k} actuators, no {a}"),
+                    ));
+                }
+            }
+        }
+        Ok(())
+    }
+}
