@@ -388,8 +388,39 @@ impl Mission {
 
     /// Runs one control tick and returns its record.
     pub fn step(&mut self) -> Result<Tick, SimError> {
-        let period = self.scenario.control_period;
-        let t = self.tick as f64 * period;
+        let t = self.tick as f64 * self.scenario.control_period;
+        self.apply_due_events()?;
+        let truth = self.plant.state();
+        let measured = self.measure(&truth);
+        let reference = self.trajectory.reference(t);
+        let body = self.plant.body();
+        let v = self.lyapunov(&body, &truth, &reference)?;
+        let tracking = TrackingError::new(&truth, &reference, self.scenario.controller.beta);
+        let mut records = self.control(t, &measured, &reference)?;
+        let sums = self.advance()?;
+        let substeps = self.scenario.substeps() as f64;
+        let mut total_body = Vector6::zeros();
+        for ((a, r), s) in self.agents.iter().zip(records.iter_mut()).zip(&sums) {
+            let mean = s / substeps;
+            total_body += a.mount.lift(&mean);
+            r.realised = twist_rotation(&(truth.rotation * a.mount.rotation)) * mean;
+        }
+        self.check_finite(t)?;
+        self.tick += 1;
+        Ok(Tick {
+            t,
+            state: truth,
+            reference,
+            tracking,
+            lyapunov: v,
+            truth: body.parameter_vector(),
+            agents: records,
+            total_body,
+        })
+    }
+
+    /// Step 1: the events due at this tick.
+    fn apply_due_events(&mut self) -> Result<(), SimError> {
         while let Some(&(k, kind)) = self.events.get(self.next_event) {
             if k > self.tick {
                 break;
@@ -397,10 +428,17 @@ impl Mission {
             self.apply(kind)?;
             self.next_event += 1;
         }
-        let truth = self.plant.state();
-        let measured = self.measure(&truth);
-        let reference = self.trajectory.reference(t);
-        let body = self.plant.body();
+        Ok(())
+    }
+
+    /// Step 3: `V` on the true state with the current estimates, re-based on the survivors
+    /// (0 once every agent is dead).
+    fn lyapunov(
+        &self,
+        body: &cotransport_model::RigidBody,
+        truth: &BodyState,
+        reference: &Reference,
+    ) -> Result<Lyapunov, SimError> {
         let team: Vec<TeamMember<'_>> = self
             .agents
             .iter()
@@ -410,18 +448,27 @@ impl Mission {
                 alive: a.alive,
             })
             .collect();
-        let v = if team.iter().any(|m| m.alive) {
-            lyapunov(&body, &truth, &reference, &team)
-                .map_err(|e| SimError::invalid("lyapunov", e.to_string()))?
-        } else {
-            Lyapunov {
+        if !team.iter().any(|m| m.alive) {
+            return Ok(Lyapunov {
                 kinetic: 0.0,
                 parameters: 0.0,
                 grasp: 0.0,
-            }
-        };
-        drop(team);
-        let tracking = TrackingError::new(&truth, &reference, self.scenario.controller.beta);
+            });
+        }
+        lyapunov(body, truth, reference, &team)
+            .map_err(|e| SimError::invalid("lyapunov", e.to_string()))
+    }
+
+    /// Step 4: each living agent's wrench from the measurement, rotated into its vehicle frame
+    /// with the measured attitude and allocated; faults override the commands' targets.
+    fn control(
+        &mut self,
+        t: f64,
+        measured: &BodyState,
+        reference: &Reference,
+    ) -> Result<Vec<AgentTick>, SimError> {
+        let period = self.scenario.control_period;
+        let first = self.tick == 0;
         let mut records = Vec::with_capacity(self.agents.len());
         for (i, a) in self.agents.iter_mut().enumerate() {
             let estimates = *a.agent.estimates();
@@ -437,20 +484,17 @@ impl Mission {
                 });
                 continue;
             }
-            let out = a.agent.step(&measured, &reference, period).map_err(|e| {
-                SimError::invalid(
-                    format!("agents[{i}] at t = {} s", seconds(t)),
-                    e.to_string(),
-                )
-            })?;
+            let at = || format!("agents[{i}] at t = {} s", seconds(t));
+            let out = a
+                .agent
+                .step(measured, reference, period)
+                .map_err(|e| SimError::invalid(at(), e.to_string()))?;
             let to_world = twist_rotation(&(measured.rotation * a.mount.rotation));
             let w_u = to_world.transpose() * out.applied;
-            let allocation = a.allocator.allocate(&w_u).map_err(|e| {
-                SimError::invalid(
-                    format!("agents[{i}] at t = {} s", seconds(t)),
-                    e.to_string(),
-                )
-            })?;
+            let allocation = a
+                .allocator
+                .allocate(&w_u)
+                .map_err(|e| SimError::invalid(at(), e.to_string()))?;
             for (j, h) in a.health.iter().enumerate() {
                 a.target[j] = match *h {
                     Health::Healthy => allocation.commands[j],
@@ -458,7 +502,7 @@ impl Mission {
                     Health::Lost => 0.0,
                 };
             }
-            if self.tick == 0 {
+            if first {
                 a.output.copy_from(&a.target);
             }
             let delivered = a.wrench(&a.target);
@@ -484,13 +528,18 @@ impl Mission {
                 status: allocation.status,
             });
         }
-        // Physics at its own step, the actuators following their targets.
-        let substeps = self.scenario.substeps();
+        Ok(records)
+    }
+
+    /// Step 5: the plant over one control period at its own step, the actuator outputs
+    /// following their targets; returns each vehicle's wrench summed over the physics steps
+    /// (vehicle frame).
+    fn advance(&mut self) -> Result<Vec<Vector6<f64>>, SimError> {
         let h = self.scenario.physics_step;
         let lag = self.lag_factor;
         let mut wrenches = vec![Vector6::zeros(); self.agents.len()];
         let mut sums = vec![Vector6::zeros(); self.agents.len()];
-        for step in 0..substeps {
+        for step in 0..self.scenario.substeps() {
             // Without lag the outputs equal the targets all tick: one product per tick.
             if lag < 1.0 || step == 0 {
                 for (a, w) in self.agents.iter_mut().zip(wrenches.iter_mut()) {
@@ -504,12 +553,11 @@ impl Mission {
             }
             self.plant.step(&wrenches, h)?;
         }
-        let mut total_body = Vector6::zeros();
-        for ((a, r), s) in self.agents.iter().zip(records.iter_mut()).zip(&sums) {
-            let mean = s / substeps as f64;
-            total_body += a.mount.lift(&mean);
-            r.realised = twist_rotation(&(truth.rotation * a.mount.rotation)) * mean;
-        }
+        Ok(sums)
+    }
+
+    /// A non-finite state after the tick stops the run, saying what and when.
+    fn check_finite(&self, t: f64) -> Result<(), SimError> {
         let after = self.plant.state();
         let bad = [
             ("position", after.position.iter().all(|x| x.is_finite())),
@@ -526,28 +574,18 @@ impl Mission {
                 after.twist.iter().skip(3).all(|x| x.is_finite()),
             ),
         ];
-        if let Some((what, _)) = bad.iter().find(|(_, ok)| !ok) {
-            return Err(SimError::invalid(
+        match bad.iter().find(|(_, ok)| !ok) {
+            None => Ok(()),
+            Some((what, _)) => Err(SimError::invalid(
                 "state",
                 format!(
                     "the {what} of P_s became non-finite between t = {} s and t = {} s \
                      (the plant diverged: check the gains, the physics step and the masses)",
                     seconds(t),
-                    seconds(t + period)
+                    seconds(t + self.scenario.control_period)
                 ),
-            ));
+            )),
         }
-        self.tick += 1;
-        Ok(Tick {
-            t,
-            state: truth,
-            reference,
-            tracking,
-            lyapunov: v,
-            truth: body.parameter_vector(),
-            agents: records,
-            total_body,
-        })
     }
 
     /// Runs to the end, calling `progress(done, total)` every tick.
