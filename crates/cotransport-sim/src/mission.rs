@@ -158,6 +158,9 @@ pub struct Outcome {
     pub command_units: Vec<Vec<&'static str>>,
     /// The true state at `t = duration`, after the last tick.
     pub final_state: BodyState,
+    /// Each agent's gains as formed for its sharing (under own-point sharing
+    /// `Γ_{a,i} = T(d̂_i(0)) Γ_θ T(d̂_i(0))ᵀ`, MODEL.md §7).
+    pub gains: Vec<Gains>,
 }
 
 fn composite(
@@ -624,6 +627,7 @@ impl Mission {
                 })
                 .collect(),
             final_state: self.plant.state(),
+            gains: self.agents.iter().map(|a| *a.agent.gains()).collect(),
             command_units: self.command_units,
             ticks,
         }

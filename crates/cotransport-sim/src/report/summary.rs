@@ -104,6 +104,18 @@ pub struct Truth {
     pub grasps: Vec<[f64; 3]>,
 }
 
+/// The adaptation gains an agent flew with, as formed for its sharing: what `V`'s parameter and
+/// grasp terms are weighted by.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct AgentGains {
+    /// Agent index.
+    pub agent: usize,
+    /// `Γ_{a,i}`, 10×10 by rows, in the order of the 10-vector (`[a_k][a_l]/J`).
+    pub gamma_a: Vec<[f64; 10]>,
+    /// `Γ_d`, 3×3 by rows, m²/J.
+    pub gamma_d: [[f64; 3]; 3],
+}
+
 /// The true state at `t = duration`, after the last tick (the trajectory's rows end one control
 /// period earlier).
 #[derive(Debug, Clone, PartialEq, Serialize)]
@@ -193,6 +205,8 @@ pub struct Summary {
     pub truth: Truth,
     /// The true state at the end of the run.
     pub final_state: FinalState,
+    /// Each agent's adaptation gains.
+    pub gains: Vec<AgentGains>,
 }
 
 /// Wall time of a run (not deterministic: written apart from the summary).
@@ -460,5 +474,17 @@ pub fn summarise(scenario: &Scenario, plant: &str, outcome: &Outcome) -> Summary
         excitation: excitation(outcome),
         truth: truth(scenario, outcome),
         final_state: final_state(scenario, outcome),
+        gains: outcome
+            .gains
+            .iter()
+            .enumerate()
+            .map(|(agent, g)| AgentGains {
+                agent,
+                gamma_a: (0..10)
+                    .map(|r| std::array::from_fn(|c| g.gamma_a[(r, c)]))
+                    .collect(),
+                gamma_d: std::array::from_fn(|r| std::array::from_fn(|c| g.gamma_d[(r, c)])),
+            })
+            .collect(),
     }
 }
