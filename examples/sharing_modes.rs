@@ -14,7 +14,8 @@
 #![allow(clippy::print_stdout)]
 
 use cotransport::control::{Feedback, Sharing};
-use cotransport::sim::report::summary::{Phase, Summary, TRANSIENT};
+use cotransport::sim::report::saturation::TRANSIENT;
+use cotransport::sim::report::summary::{Phase, Summary};
 use cotransport::sim::{Event, EventKind, Scenario};
 
 fn summary(s: &Scenario) -> Result<(Summary, Vec<usize>), String> {

@@ -30,7 +30,7 @@ use rand_chacha::ChaCha8Rng;
 use rand_chacha::rand_core::SeedableRng;
 use rand_distr::{Distribution, StandardNormal};
 
-use crate::SimError;
+use crate::error::SimError;
 use crate::plant::{Mount, Plant, RigidPlant};
 use crate::scenario::{EventKind, Scenario};
 

@@ -17,7 +17,8 @@ use cotransport_alloc::Actuator;
 use cotransport_model::InertialParams;
 use nalgebra::{Matrix3, Rotation3, UnitQuaternion, Vector3};
 
-use crate::{Scenario, SimError};
+use crate::error::SimError;
+use crate::scenario::Scenario;
 
 fn v3(v: &Vector3<f64>) -> String {
     format!("{} {} {}", v.x, v.y, v.z)

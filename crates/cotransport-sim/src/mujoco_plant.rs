@@ -17,8 +17,10 @@ pub use mujoco_rs;
 use mujoco_rs::prelude::{MjData, MjModel};
 use nalgebra::{Quaternion, Rotation3, UnitQuaternion, Vector3, Vector6};
 
+use crate::error::SimError;
+use crate::mjcf;
 use crate::plant::{Mount, Plant};
-use crate::{Scenario, SimError, mjcf};
+use crate::scenario::Scenario;
 
 /// The MuJoCo plant of a scenario.
 pub struct MujocoPlant {

@@ -29,7 +29,7 @@ use cotransport_model::so3::{exp, hat};
 use cotransport_model::{BodyState, InertialParams, RigidBody};
 use nalgebra::{Matrix3, Matrix6, Rotation3, Vector3, Vector6};
 
-use crate::SimError;
+use crate::error::SimError;
 
 /// Where one vehicle sits on the composite.
 #[derive(Debug, Clone, Copy, PartialEq)]

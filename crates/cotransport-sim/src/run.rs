@@ -1,6 +1,6 @@
 //! Running a scenario end to end: the mission, its report as data, and (if asked) its files.
 
-use crate::SimError;
+use crate::error::SimError;
 use crate::mission::{self, Mission, Outcome, Tick};
 use crate::report::files::{INCOMPLETE_FILES, prepare, write_incomplete};
 use crate::report::{self, Summary, Timing};

@@ -15,9 +15,13 @@ use cotransport_alloc::saturation::{AXES, REALISED_RTOL};
 use nalgebra::UnitQuaternion;
 use serde::Serialize;
 
-use super::summary::PARAMETERS;
-use crate::SimError;
+use crate::error::SimError;
 use crate::mission::{Outcome, Tick};
+
+/// Names of the entries of the 10-vector `a`.
+pub const PARAMETERS: [&str; 10] = [
+    "m", "h_x", "h_y", "h_z", "J_xx", "J_xy", "J_xz", "J_yy", "J_yz", "J_zz",
+];
 
 /// What one column holds.
 #[derive(Debug, Clone, PartialEq, Eq, Serialize)]

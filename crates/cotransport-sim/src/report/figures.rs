@@ -6,8 +6,8 @@
 use plotters::coord::Shift;
 use plotters::prelude::*;
 
-use super::summary::PARAMETERS;
-use crate::SimError;
+use super::columns::PARAMETERS;
+use crate::error::SimError;
 use crate::mission::{Outcome, Tick};
 use crate::scenario::Scenario;
 

@@ -9,7 +9,7 @@ use serde::Serialize;
 use super::summary::{Summary, Timing};
 use super::trajectory::{csv_error, trajectory_csv};
 use super::{columns, figures, saturation};
-use crate::SimError;
+use crate::error::SimError;
 use crate::mission::Outcome;
 use crate::scenario::Scenario;
 

@@ -4,10 +4,23 @@
 use cotransport_alloc::saturation::{REALISED_RTOL, SaturationReport};
 use serde::Serialize;
 
-use super::summary::{EVENT_SHORTFALL, EVENT_WINDOW, TRANSIENT};
-use super::trajectory::csv_error;
-use crate::SimError;
+use crate::error::SimError;
 use crate::mission::{Outcome, Tick};
+
+/// The start's transient, s: shortfalls before it do not make a mission infeasible.
+pub const TRANSIENT: f64 = 1.0;
+
+/// After an event (an agent lost, say), s: shortfalls within this window that stay within
+/// [`EVENT_SHORTFALL`] are reported as the event's transient, not as infeasibility.
+pub const EVENT_WINDOW: f64 = 2.0;
+
+/// Largest relative shortfall (`|Δw| / max(|w|, 1)`) an event's transient may have and the
+/// mission still count as feasible.
+pub const EVENT_SHORTFALL: f64 = 0.01;
+
+fn csv_error(e: impl std::fmt::Display) -> SimError {
+    SimError::invalid("saturation.csv", e.to_string())
+}
 
 /// The saturation verdict of the whole team.
 #[derive(Debug, Clone, PartialEq, Serialize)]

@@ -6,25 +6,10 @@ use cotransport_model::inertia::unpack_inertia;
 use nalgebra::{UnitQuaternion, Vector3};
 use serde::Serialize;
 
+use super::columns::PARAMETERS;
 use super::saturation::{SaturationSummary, saturation};
 use crate::mission::{Outcome, Tick};
 use crate::scenario::Scenario;
-
-/// Names of the entries of the 10-vector `a`.
-pub const PARAMETERS: [&str; 10] = [
-    "m", "h_x", "h_y", "h_z", "J_xx", "J_xy", "J_xz", "J_yy", "J_yz", "J_zz",
-];
-
-/// The start's transient, s: shortfalls before it do not make a mission infeasible.
-pub const TRANSIENT: f64 = 1.0;
-
-/// After an event (an agent lost, say), s: shortfalls within this window that stay within
-/// [`EVENT_SHORTFALL`] are reported as the event's transient, not as infeasibility.
-pub const EVENT_WINDOW: f64 = 2.0;
-
-/// Largest relative shortfall (`|Δw| / max(|w|, 1)`) an event's transient may have and the
-/// mission still count as feasible.
-pub const EVENT_SHORTFALL: f64 = 0.01;
 
 /// Settled: `|p − p_d|` within this, m, ...
 pub const SETTLE_POSITION: f64 = 0.01;

@@ -1,7 +1,7 @@
 //! The trajectory CSV: one row per control tick, the columns of [`super::columns`].
 
 use super::columns::{self, Column};
-use crate::SimError;
+use crate::error::SimError;
 use crate::mission::{Outcome, Tick};
 
 pub(crate) fn csv_error(e: impl std::fmt::Display) -> SimError {

@@ -14,7 +14,7 @@ use nalgebra::{Rotation3, Unit, Vector3, Vector6};
 use serde::{Deserialize, Deserializer, Serialize};
 use std::collections::BTreeMap;
 
-use crate::SimError;
+use crate::error::SimError;
 
 pub mod overrides;
 mod validate;

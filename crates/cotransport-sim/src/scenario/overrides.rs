@@ -8,7 +8,7 @@
 //! last must exist (an index within its list), and a last step that does not exist yet is added
 //! only to a table, where the deserializer then refuses a name the scenario does not know.
 
-use crate::SimError;
+use crate::error::SimError;
 use crate::scenario::Scenario;
 
 /// One step of a field path: a table key or a list index.

@@ -6,7 +6,7 @@
 use nalgebra::Vector3;
 
 use super::{EventKind, MAX_AGENTS, MAX_SUBSTEPS, MAX_TICKS, ReferenceSpec, Scenario};
-use crate::SimError;
+use crate::error::SimError;
 
 pub(super) fn finite(field: &str, values: &[f64]) -> Result<(), SimError> {
     match values.iter().position(|v| !v.is_finite()) {
