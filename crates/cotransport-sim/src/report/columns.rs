@@ -2,7 +2,7 @@
 //! and point, written beside the data as `trajectory.columns.json` (and as a table in
 //! `docs/outputs.md`).
 //!
-//! One function, [`visit`], walks a tick's record in column order and hands each group of
+//! One private function, `visit`, walks a tick's record in column order and hands each group of
 //! columns to a sink with its description: the header, the dictionary and every row come from
 //! that one walk, so names, descriptions and numbers cannot drift apart.
 //!
