@@ -84,6 +84,9 @@ pub struct RigidPlant {
     rotation: Rotation3<f64>,
     /// Body twist `ν = [v_b; ω_b]`.
     nu: Vector6<f64>,
+    /// The vehicle wrenches of the last step and their total about `P_s`: under a zero-order
+    /// hold the same wrenches come every physics step of a tick, lifted once.
+    held: (Vec<Vector6<f64>>, Vector6<f64>),
 }
 
 /// Derivatives of the integrated coordinates `(p, θ, ν)`.
@@ -117,6 +120,7 @@ impl RigidPlant {
             position: initial.position,
             rotation: r,
             nu,
+            held: (Vec::new(), Vector6::zeros()),
         })
     }
 
@@ -173,7 +177,12 @@ impl RigidPlant {
             let theta = k.theta * (c * h);
             (p0 + k.p * (c * h), theta, nu0 + k.nu * (c * h))
         };
-        let k1 = self.rate(&r0, &Vector3::zeros(), &nu0, body_wrench);
+        // At θ = 0, J_r⁻¹ = I.
+        let k1 = Rate {
+            p: r0 * linear(&nu0),
+            theta: angular(&nu0).into_owned(),
+            nu: self.body_acceleration(&r0, &nu0, body_wrench),
+        };
         let (_, th, nu) = stage(&k1, 0.5);
         let k2 = self.rate(&(r0 * exp(&th)), &th, &nu, body_wrench);
         let (_, th, nu) = stage(&k2, 0.5);
@@ -254,7 +263,13 @@ impl Plant for RigidPlant {
                 ),
             });
         }
-        let w = self.body_wrench(vehicle_wrenches);
+        if self.held.0 != vehicle_wrenches {
+            self.held = (
+                vehicle_wrenches.to_vec(),
+                self.body_wrench(vehicle_wrenches),
+            );
+        }
+        let w = self.held.1;
         self.advance(&w, dt);
         Ok(())
     }
