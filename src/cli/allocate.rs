@@ -2,11 +2,9 @@
 
 use std::io::Read;
 
-use cotransport::alloc::{
-    Actuator, Allocation, AllocationProblem, BoundState, Method, Vehicle, Weights, presets,
-};
+use cotransport::alloc::request::{self, Request};
+use cotransport::alloc::{Actuator, AllocationProblem, BoundState, Method, Vehicle, Weights};
 use nalgebra::Vector6;
-use serde::{Deserialize, Serialize};
 
 /// Options of `cotransport allocate`.
 #[derive(clap::Args)]
@@ -36,117 +34,8 @@ pub struct AllocateArgs {
     json: bool,
 }
 
-/// The JSON request read with `--stdin`.
-#[derive(Deserialize)]
-#[serde(deny_unknown_fields)]
-struct Request {
-    /// A preset name or a full vehicle, told apart by [`vehicle_from_json`] (an untagged enum
-    /// would report only that neither matched, not the bad key inside the vehicle). Kept as
-    /// text, not a `serde_json::Value`, so that a duplicated key is still refused.
-    vehicle: Box<serde_json::value::RawValue>,
-    wrench: [f64; 6],
-    #[serde(default)]
-    solver: Method,
-    #[serde(default)]
-    weights: Weights,
-}
-
-#[derive(Serialize)]
-struct Output<'a> {
-    vehicle: &'a str,
-    solver: Method,
-    #[serde(flatten)]
-    allocation: &'a Allocation,
-    /// Rotor speeds √u (rad/s); null for other actuators.
-    speeds: Vec<Option<f64>>,
-}
-
-/// A deserialization error as one line: the path (`vehicle.actuators[3].thrustt`, under
-/// `prefix`) and serde's message. Inside an actuator (an internally tagged enum, buffered before
-/// its variant is read) the tracked path stops at the actuator, so an unknown key's name is
-/// appended from the message.
-fn at_path(prefix: &str, path: &serde_path_to_error::Path, message: &str) -> String {
-    let path = path.to_string();
-    let mut at = match (prefix, path.as_str()) {
-        (p, ".") => p.to_owned(),
-        ("", q) => q.to_owned(),
-        (p, q) if q.starts_with('[') => format!("{p}{q}"),
-        (p, q) => format!("{p}.{q}"),
-    };
-    if let Some(key) = message
-        .strip_prefix("unknown field `")
-        .and_then(|rest| rest.split('`').next())
-    {
-        let last = at.rsplit(['.', '[']).next().unwrap_or_default();
-        if last != key {
-            at = if at.is_empty() {
-                key.to_owned()
-            } else {
-                format!("{at}.{key}")
-            };
-        }
-    }
-    let message = message.replace('\n', " ");
-    if at.is_empty() {
-        message
-    } else {
-        format!("{at}: {message}")
-    }
-}
-
-/// Parses JSON `text` into `T`, reporting the failing field's path under `prefix`, and the line
-/// and column when `position` (false for a piece cut out of a larger text, where they would
-/// mislead).
-fn parse_json<T: serde::de::DeserializeOwned>(
-    text: &str,
-    prefix: &str,
-    position: bool,
-) -> Result<T, String> {
-    let mut de = serde_json::Deserializer::from_str(text);
-    let value = serde_path_to_error::deserialize(&mut de).map_err(|e| {
-        let inner = e.inner();
-        let mut message = inner.to_string();
-        let suffix = format!(" at line {} column {}", inner.line(), inner.column());
-        if !position && message.ends_with(&suffix) {
-            message.truncate(message.len() - suffix.len());
-        }
-        at_path(prefix, e.path(), &message)
-    })?;
-    de.end().map_err(|e| e.to_string())?;
-    Ok(value)
-}
-
-/// The request's `vehicle`: a string is a preset name; an object (or the sequence form serde
-/// also accepts for a struct) is a vehicle; anything else is refused.
-fn vehicle_from_json(raw: &serde_json::value::RawValue) -> Result<Vehicle, String> {
-    let text = raw.get();
-    match text.as_bytes().first() {
-        Some(b'"') => {
-            let name: String = parse_json(text, "vehicle", false)?;
-            presets::by_name(&name).map_err(|e| format!("vehicle: {e}"))
-        }
-        Some(b'{' | b'[') => parse_json(text, "vehicle", false),
-        _ => Err(format!(
-            "vehicle: expected a preset name or a vehicle object, got {text}"
-        )),
-    }
-    .map_err(|e| format!("request: {e}"))
-}
-
 pub(crate) fn load_vehicle(spec: &str) -> Result<Vehicle, String> {
-    if presets::NAMES.contains(&spec) {
-        return presets::by_name(spec).map_err(|e| e.to_string());
-    }
-    let path = std::path::Path::new(spec);
-    if !path.exists() {
-        return Err(presets::by_name(spec)
-            .map_err(|e| e.to_string())
-            .err()
-            .unwrap_or_default()
-            + " and no file of that name exists");
-    }
-    let text = std::fs::read_to_string(path).map_err(|e| format!("vehicle file {spec}: {e}"))?;
-    parse_json(&text, "", true).map_err(|e| format!("vehicle file {spec}: {e}"))
+    request::load_vehicle(spec).map_err(|e| e.to_string())
 }
 
 /// Runs one allocation and prints it. `Ok(true)` on success.
@@ -156,13 +45,8 @@ pub fn run(args: &AllocateArgs) -> Result<bool, String> {
         std::io::stdin()
             .read_to_string(&mut text)
             .map_err(|e| format!("stdin: {e}"))?;
-        let r: Request = parse_json(&text, "", true).map_err(|e| format!("request: {e}"))?;
-        (
-            vehicle_from_json(&r.vehicle)?,
-            Vector6::from_column_slice(&r.wrench),
-            r.solver,
-            r.weights,
-        )
+        let r = Request::from_json(&text).map_err(|e| e.to_string())?;
+        (r.vehicle, r.wrench, r.solver, r.weights)
     } else {
         let wrench = args
             .wrench
@@ -198,23 +82,10 @@ pub fn run(args: &AllocateArgs) -> Result<bool, String> {
     let problem = AllocationProblem::new(effectiveness, &weights).map_err(|e| e.to_string())?;
     let mut allocator = solver.build(problem).map_err(|e| e.to_string())?;
     let a = allocator.allocate(&wrench).map_err(|e| e.to_string())?;
-    if !a.objective.is_finite() {
-        // `J` squares the weighted wrench: components beyond about 1e154 overflow it.
-        return Err(format!(
-            "desired wrench is too large: the objective ‖W_w(Bu − w)‖² + ε‖W_u(u − u_pref)‖² is \
-             not finite ({}) with its largest component {:e} (keep each weighted component below about 1e150)",
-            a.objective,
-            wrench.amax()
-        ));
-    }
-    let speeds: Vec<Option<f64>> = vehicle
-        .actuators
-        .iter()
-        .zip(a.commands.iter())
-        .map(|(act, u)| matches!(act, Actuator::Rotor { .. }).then(|| u.max(0.0).sqrt()))
-        .collect();
+    request::check_objective(&a, &wrench).map_err(|e| e.to_string())?;
+    let speeds = request::rotor_speeds(&vehicle, &a.commands);
     if args.json {
-        let out = Output {
+        let out = request::Reply {
             vehicle: &vehicle.name,
             solver,
             allocation: &a,

@@ -8,6 +8,8 @@
 //! - [`problem`]: the allocation QP `min ‖W_w(Bu − w)‖² + ε‖W_u(u − u_pref)‖²`, `u_min ≤ u ≤ u_max`;
 //! - [`allocator`]: the [`Allocator`] trait and its result;
 //! - [`active_set`], [`clarabel_qp`], [`pseudo_inverse`]: three allocators;
+//! - [`request`]: vehicles and allocation requests from names, files and JSON, refused in one
+//!   line naming the field (what the CLI and the Python package read);
 //! - [`saturation`]: per-actuator and per-axis saturation accounting, written as JSON and CSV;
 //! - [`analysis`]: what allocation researchers compute about a vehicle: rank and conditioning,
 //!   hover margin, the attainable wrench and torque sets (facets, sections, SVG), per-axis limits
@@ -38,6 +40,7 @@ pub mod clarabel_qp;
 pub mod presets;
 pub mod problem;
 pub mod pseudo_inverse;
+pub mod request;
 pub mod saturation;
 pub mod vehicle;
 
