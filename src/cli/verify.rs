@@ -1,13 +1,7 @@
 //! `cotransport verify`: the proof-property checks on the paper's payload and random bodies.
 
-use cotransport::alloc::presets;
-use cotransport::control::{Agent, AgentOptions, Estimates, Feedback, Gains, Sharing};
-use cotransport::model::{Gravity, ParamVector, Reference, RigidBody, paper};
-use cotransport::verify::{
-    ClosedLoop, DynamicsModel, LinearizationEvidence, Motion, PaperPrinted, Report, sample_bodies,
-    sample_motions, verify, verify_model,
-};
-use nalgebra::{Rotation3, Vector3};
+use cotransport::model::Gravity;
+use cotransport::verify::suite::{self, LawEvidence, SuiteOptions};
 
 /// Options of `cotransport verify`.
 #[derive(clap::Args)]
@@ -27,97 +21,6 @@ pub struct VerifyArgs {
     /// Print the evidence as JSON instead of tables.
     #[arg(long)]
     pub json: bool,
-}
-
-#[derive(serde::Serialize)]
-struct VerifyOutput {
-    /// Whether the model passed everywhere and the printed matrices failed every check.
-    passed: bool,
-    /// Sections that must pass.
-    model: Vec<Report>,
-    /// The paper's printed matrices: every check must report a violation.
-    paper_printed: Report,
-    /// The paper's team (four `hexarotor` bodies at the grasp points, default gains) linearized
-    /// while holding a pose with exact estimates, under each law of MODEL.md §7.
-    closed_loop: Vec<LawEvidence>,
-}
-
-/// One law's linearization.
-#[derive(serde::Serialize)]
-struct LawEvidence {
-    /// `"equal"` or `"own-point"`.
-    sharing: &'static str,
-    /// `"p_s"` or `"own-point"`.
-    feedback: &'static str,
-    /// Whether it shows what the proof predicts.
-    passed: bool,
-    /// The eigenvalues.
-    evidence: LinearizationEvidence,
-}
-
-/// The laws `verify` linearizes: the paper's, and agent-frame sharing with own-point feedback.
-const LAWS: [(Sharing, Feedback); 2] = [
-    (Sharing::Equal, Feedback::MeasurementPoint),
-    (Sharing::OwnPoint, Feedback::OwnPoint),
-];
-
-/// Relative bound on the full loop's largest real part (difference noise; see
-/// `tests/closed_loop_linearization.rs`).
-const NEUTRAL_RTOL: f64 = 1e-6;
-
-/// Linearizes the paper's team at a hold under one law: composite of the payload and four
-/// `hexarotor` bodies, default gains (read about each agent's point under own-point sharing),
-/// exact estimates (the equal split `a/n`, an equilibrium of every law).
-fn paper_closed_loop(
-    gravity: Gravity,
-    sharing: Sharing,
-    feedback: Feedback,
-) -> Result<LinearizationEvidence, String> {
-    let vehicle = presets::by_name("hexarotor").map_err(|e| e.to_string())?;
-    let (composite, points) = presets::paper_team(&vehicle).map_err(|e| e.to_string())?;
-    let body = RigidBody::new(&composite.params().map_err(|e| e.to_string())?, gravity);
-    let agents = points
-        .iter()
-        .map(|d| {
-            let base = Gains::default();
-            let (gamma_a, a) = sharing.agent_start(&base.gamma_a, &ParamVector::zeros(), d);
-            let gains = Gains {
-                feedback,
-                gamma_a,
-                ..base
-            };
-            Agent::new(
-                gains,
-                gravity,
-                Estimates { a, d: *d },
-                AgentOptions::default(),
-            )
-        })
-        .collect::<Result<Vec<_>, _>>()
-        .map_err(|e| e.to_string())?;
-    let rates = |a: &Agent,
-                 s: &cotransport::model::BodyState,
-                 o: &cotransport::control::LawOutput| a.rates(s, o);
-    let loop_ = ClosedLoop {
-        split: ClosedLoop::equal_split(&body, points.len()),
-        body,
-        points,
-        agents,
-        hold: Reference::hold(Vector3::zeros(), Rotation3::identity()),
-        rates: &rates,
-    };
-    loop_.linearize().map_err(|e| e.to_string())
-}
-
-/// Whether the linearization shows what the proof predicts.
-fn closed_loop_ok(e: &LinearizationEvidence) -> bool {
-    let scale = e
-        .predicted_tracking
-        .iter()
-        .fold(0.0f64, |a, b| a.max(b.abs()));
-    e.tracking_max_real < 0.0
-        && e.tracking_mismatch <= 1e-4
-        && e.full_max_real <= NEUTRAL_RTOL * scale
 }
 
 fn closed_loop_table(law: &LawEvidence) -> String {
@@ -174,61 +77,14 @@ fn closed_loop_table(law: &LawEvidence) -> String {
 
 /// Runs the checks; `Ok(true)` when the model passes and the printed matrices are caught.
 pub fn run(args: &VerifyArgs) -> Result<bool, String> {
-    let payload = paper::payload().map_err(|e| format!("paper payload: {e}"))?;
-    let motions: Vec<Motion> =
-        sample_motions(args.samples as usize, args.seed).map_err(|e| e.to_string())?;
-    let body = RigidBody::new(&payload, args.gravity);
-    let g = args.gravity.0;
-
-    let paper_report = verify_model(
-        &format!("paper payload (MODEL.md §6), g = {g} m/s²"),
-        &body,
-        &motions,
-    );
-
-    let bodies: Vec<RigidBody> = sample_bodies(args.bodies as usize, args.seed.wrapping_add(1))
-        .map_err(|e| e.to_string())?
-        .iter()
-        .map(|b| RigidBody::new(b, args.gravity))
-        .collect();
-    let cases: Vec<(&dyn DynamicsModel, &Motion)> = motions
-        .iter()
-        .enumerate()
-        .map(|(i, m)| (&bodies[i % bodies.len()] as &dyn DynamicsModel, m))
-        .collect();
-    let random_report = verify(
-        &format!("{} random consistent bodies, g = {g} m/s²", bodies.len()),
-        &cases,
-    );
-
-    let printed = PaperPrinted::new(body);
-    let printed_report = verify_model(
-        "paper's printed M and C (MODEL.md Errata), paper payload: every check must FAIL",
-        &printed,
-        &motions,
-    );
-
-    let closed_loop = LAWS
-        .iter()
-        .map(|(sharing, feedback)| {
-            let evidence = paper_closed_loop(args.gravity, *sharing, *feedback)?;
-            Ok(LawEvidence {
-                sharing: sharing.name(),
-                feedback: feedback.name(),
-                passed: closed_loop_ok(&evidence),
-                evidence,
-            })
-        })
-        .collect::<Result<Vec<_>, String>>()?;
-    let loop_ok = closed_loop.iter().all(|l| l.passed);
-    let model_ok = paper_report.passed() && random_report.passed() && loop_ok;
-    let printed_caught = printed_report.evidence.iter().all(|e| !e.passed);
-    let out = VerifyOutput {
-        passed: model_ok && printed_caught,
-        model: vec![paper_report, random_report],
-        paper_printed: printed_report,
-        closed_loop,
-    };
+    let out = suite::run(&SuiteOptions {
+        samples: args.samples as usize,
+        bodies: args.bodies as usize,
+        seed: args.seed,
+        gravity: args.gravity,
+    })
+    .map_err(|e| e.to_string())?;
+    let (model_ok, printed_caught) = (out.model_ok(), out.printed_caught());
     if args.json {
         let text = serde_json::to_string_pretty(&out).map_err(|e| format!("json: {e}"))?;
         super::emit(&text)?;

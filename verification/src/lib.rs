@@ -12,7 +12,8 @@
 //! figures. [`verify`] runs them all and [`Report::table`] prints the result. Property tests call
 //! the per-sample functions with proptest inputs; the CLI draws samples with [`sample_motions`].
 //! The checks examine any [`DynamicsModel`], so they can be shown to fail on the paper's printed
-//! matrices ([`PaperPrinted`]).
+//! matrices ([`PaperPrinted`]). [`suite::run`] is everything `cotransport verify` runs, as one
+//! serializable [`suite::Suite`].
 
 pub mod closed_loop;
 pub mod consistency;
@@ -21,6 +22,7 @@ pub mod mass_matrix;
 pub mod model_under_test;
 pub mod motion;
 pub mod skew;
+pub mod suite;
 
 use serde::Serialize;
 
