@@ -86,8 +86,12 @@ impl Method {
         }
     }
 
-    /// An allocator of this method for `problem`.
-    pub fn build(self, problem: AllocationProblem) -> Result<Box<dyn Allocator>, AllocError> {
+    /// An allocator of this method for `problem` (`Send`, so that it can be moved to another
+    /// thread, as the Python package does while it runs a batch without the GIL).
+    pub fn build(
+        self,
+        problem: AllocationProblem,
+    ) -> Result<Box<dyn Allocator + Send>, AllocError> {
         Ok(match self {
             Self::ActiveSet => Box::new(crate::ActiveSet::new(problem)?),
             Self::Clarabel => Box::new(crate::ClarabelQp::new(problem)?),

@@ -488,9 +488,15 @@ impl Scenario {
                 ),
             ));
         }
+        Self::from_file(path)
+    }
+
+    /// A scenario TOML file; errors read `PATH: <field> (line n): <why>`.
+    pub fn from_file(path: &std::path::Path) -> Result<Self, SimError> {
+        let spec = path.display().to_string();
         let text = std::fs::read_to_string(path)
-            .map_err(|e| SimError::invalid(spec, format!("cannot be read: {e}")))?;
-        Self::from_toml(&text).map_err(|e| SimError::invalid(spec, e.to_string()))
+            .map_err(|e| SimError::invalid(&spec, format!("cannot be read: {e}")))?;
+        Self::from_toml(&text).map_err(|e| SimError::invalid(&spec, e.to_string()))
     }
 
     /// A built-in scenario by name.
