@@ -1,0 +1,157 @@
+//! `cotransport.run`: a mission end to end on the rigid plant, without the GIL; its summary and
+//! saturation report as dicts and its trajectory as numpy arrays, one per CSV column.
+
+use std::path::PathBuf;
+
+use cotransport_sim::{Outcome, SimError, output};
+use numpy::PyArray1;
+use pyo3::prelude::*;
+use pyo3::types::PyDict;
+
+use crate::convert::{self, refused};
+use crate::guard::guarded;
+use crate::scenario::PyScenario;
+
+/// The trajectory, column-major: `trajectory.csv`'s header names and one vector per column.
+pub struct Columns {
+    /// Column names, as in the CSV header.
+    pub names: Vec<String>,
+    /// One vector per column, one value per control tick.
+    pub values: Vec<Vec<f64>>,
+}
+
+/// The trajectory's columns, read back from the CSV the run writes (numbers in shortest
+/// round-trip form, so the values are exactly the run's).
+fn columns(outcome: &Outcome) -> Result<Columns, SimError> {
+    let csv = output::trajectory_csv(outcome)?;
+    let text =
+        String::from_utf8(csv).map_err(|e| SimError::invalid("trajectory.csv", e.to_string()))?;
+    let mut lines = text.lines();
+    let names: Vec<String> = lines
+        .next()
+        .unwrap_or_default()
+        .split(',')
+        .map(str::to_owned)
+        .collect();
+    let mut values = vec![Vec::with_capacity(outcome.ticks.len()); names.len()];
+    for (row, line) in lines.enumerate() {
+        for (c, cell) in line.split(',').enumerate() {
+            let x: f64 = cell.parse().map_err(|_| {
+                SimError::invalid(
+                    "trajectory.csv",
+                    format!("row {row}, column {c}: {cell:?} is not a number"),
+                )
+            })?;
+            values
+                .get_mut(c)
+                .ok_or_else(|| SimError::invalid("trajectory.csv", "a row longer than the header"))?
+                .push(x);
+        }
+    }
+    Ok(Columns { names, values })
+}
+
+/// A finished mission.
+#[pyclass(module = "cotransport", name = "Run", frozen)]
+pub struct PyRun {
+    /// The summary (what `summary.json` holds), a dict.
+    #[pyo3(get)]
+    summary: Py<PyAny>,
+    /// The saturation report (what `saturation.json` holds), a dict.
+    #[pyo3(get)]
+    saturation: Py<PyAny>,
+    /// The trajectory: a dict from each `trajectory.csv` column name to a float64 array with
+    /// one value per control tick, in the CSV's column order.
+    #[pyo3(get)]
+    trajectory: Py<PyAny>,
+    /// Wall time and real-time factor (what `timing.json` holds), a dict.
+    #[pyo3(get)]
+    timing: Py<PyAny>,
+    /// The files written (empty without `out`).
+    #[pyo3(get)]
+    files: Vec<PathBuf>,
+}
+
+#[pymethods]
+impl PyRun {
+    fn __repr__(&self, py: Python<'_>) -> String {
+        let n = self
+            .trajectory
+            .bind(py)
+            .cast::<PyDict>()
+            .map(|d| d.len())
+            .unwrap_or(0);
+        format!("Run({n} trajectory columns, {} files)", self.files.len())
+    }
+}
+
+/// run(scenario="paper-hexarotor", plant="rigid", out=None): simulates the scenario (a
+/// `Scenario`, a built-in name or a TOML file path) end to end without holding the GIL, and,
+/// with `out`, writes the run's files there as `cotransport run --out` does. Only our rigid
+/// plant is available from Python (the MuJoCo plant needs the CLI built with the `mujoco`
+/// feature).
+#[pyfunction]
+#[pyo3(signature = (scenario = None, plant = None, out = None))]
+pub fn run(
+    py: Python<'_>,
+    scenario: Option<&Bound<'_, PyAny>>,
+    plant: Option<&Bound<'_, PyAny>>,
+    out: Option<&Bound<'_, PyAny>>,
+) -> PyResult<PyRun> {
+    let plant = match plant {
+        Some(p) if !p.is_none() => convert::string(p, "plant")?,
+        _ => "rigid".to_owned(),
+    };
+    let out: Option<PathBuf> = match out {
+        Some(o) if !o.is_none() => Some(convert::path(o, "out")?),
+        _ => None,
+    };
+    let scenario = match scenario {
+        Some(s) if !s.is_none() => PyScenario::from_spec(s)?,
+        _ => guarded(|| {
+            cotransport_sim::Scenario::builtin(cotransport_sim::scenario::DEFAULT)
+                .map_err(|e| refused("", e))
+        })?,
+    };
+    match plant.as_str() {
+        "rigid" => {}
+        "mujoco" => {
+            return Err(refused(
+                "plant",
+                "mujoco is not available from Python: the package is built without the mujoco \
+                 feature (use `cargo run --release --features mujoco -- run SCENARIO --plant \
+                 mujoco`)",
+            ));
+        }
+        other => {
+            return Err(refused(
+                "plant",
+                format!("unknown plant {other:?} (rigid; mujoco from the CLI only)"),
+            ));
+        }
+    }
+    let (run, table, saturation) = py.detach(|| {
+        guarded(|| {
+            let run = cotransport_sim::run(&scenario, out.as_deref(), &mut |_, _| {})
+                .map_err(|e| refused("", e))?;
+            let table = columns(&run.outcome).map_err(|e| refused("", e))?;
+            let saturation: serde_json::Value = serde_json::from_str(&output::saturation_json(
+                &run.summary.saturation,
+                &run.outcome.saturation,
+            ))
+            .map_err(|e| refused("saturation.json", e))?;
+            Ok((run, table, saturation))
+        })
+    })?;
+    let trajectory = PyDict::new(py);
+    for (name, values) in table.names.iter().zip(table.values) {
+        trajectory.set_item(name, PyArray1::from_vec(py, values))?;
+    }
+    Ok(PyRun {
+        summary: convert::to_python(py, &run.summary)?.unbind(),
+        saturation: convert::to_python(py, &saturation)?.unbind(),
+        trajectory: trajectory.into_any().unbind(),
+        timing: convert::to_python(py, &run.timing)?.unbind(),
+        files: run.files,
+    })
+}
