@@ -1,6 +1,6 @@
 //! The paper's figure panels as SVG (plotters, no fonts needed): the 3-D path against the
-//! reference, the composite error, the parameter and grasp-point estimates against the truth,
-//! `V(t)`, and the actuator commands against their limits. Events are marked by grey vertical
+//! reference, the composite error, the parameter and vehicle-point estimates against the truth,
+//! `V(t)` and each of its terms (log scale), and the actuator commands against their limits. Events are marked by grey vertical
 //! lines; truths are dashed. Series are thinned to at most [`MAX_POINTS`] points.
 
 use plotters::coord::Shift;
@@ -87,13 +87,18 @@ fn panel(
         .caption(title, ("sans-serif", 16))
         .margin(8)
         .x_label_area_size(30)
-        .y_label_area_size(60)
+        .y_label_area_size(80)
         .build_cartesian_2d(0.0..duration, lo..hi)
         .map_err(fail)?;
     chart
         .configure_mesh()
         .x_desc("t [s]")
         .y_desc(y_label)
+        .y_label_formatter(&|y| {
+            // Enough decimals that neighbouring ticks differ on a nearly flat line.
+            let digits = (2.0 - (hi - lo).log10().floor()).clamp(0.0, 12.0) as usize;
+            format!("{y:.digits$}")
+        })
         .light_line_style(WHITE.mix(0.0))
         .draw()
         .map_err(fail)?;
@@ -234,202 +239,204 @@ fn path_figure(scenario: &Scenario, outcome: &Outcome) -> Result<String, SimErro
     })
 }
 
-/// Every figure: file name and SVG text.
+/// What every time-series figure shares.
+struct Context<'a> {
+    scenario: &'a Scenario,
+    outcome: &'a Outcome,
+    ticks: &'a [Tick],
+    /// Event times, s.
+    events: Vec<f64>,
+    /// Agents.
+    n: usize,
+}
+
+impl Context<'_> {
+    fn title(&self, what: &str) -> String {
+        format!("{}: {what}", self.scenario.name)
+    }
+
+    fn panel(
+        &self,
+        area: &Area<'_>,
+        title: &str,
+        y_label: &str,
+        lines: &[Line],
+    ) -> Result<(), SimError> {
+        panel(
+            area,
+            title,
+            y_label,
+            self.scenario.duration,
+            &self.events,
+            lines,
+        )
+    }
+
+    fn line(&self, label: impl Into<String>, color: RGBColor, f: impl Fn(&Tick) -> f64) -> Line {
+        Line {
+            label: label.into(),
+            points: series(self.ticks, f),
+            color,
+            dashed: false,
+        }
+    }
+
+    /// A dashed horizontal line at `y` over the whole run.
+    fn level(&self, y: f64, color: RGBColor) -> Line {
+        Line {
+            label: String::new(),
+            points: vec![(0.0, y), (self.scenario.duration, y)],
+            color,
+            dashed: true,
+        }
+    }
+}
+
+const XYZ: [&str; 3] = ["x", "y", "z"];
+
+fn error_figure(c: &Context<'_>) -> Result<String, SimError> {
+    let lines = |f: &dyn Fn(&Tick) -> nalgebra::Vector3<f64>| -> Vec<Line> {
+        (0..3)
+            .map(|k| c.line(XYZ[k], color(k), |t| f(t)[k]))
+            .collect()
+    };
+    figure((900, 700), (2, 1), &c.title("composite error"), &|a| {
+        c.panel(
+            &a[0],
+            "position error p − p_d",
+            "m",
+            &lines(&|t| t.tracking.position_error),
+        )?;
+        c.panel(
+            &a[1],
+            "attitude error e_R",
+            "1",
+            &lines(&|t| t.tracking.attitude_error),
+        )
+    })
+}
+
+fn estimates_figure(c: &Context<'_>) -> Result<String, SimError> {
+    let title = c.title("parameter estimates (sum over living agents) against the truth");
+    figure((1400, 800), (2, 5), &title, &|a| {
+        for (j, p) in PARAMETERS.iter().enumerate() {
+            let sum = c.line("", color(0), |t| {
+                t.agents
+                    .iter()
+                    .filter(|x| x.alive)
+                    .map(|x| x.estimates.a[j])
+                    .sum()
+            });
+            let truth = Line {
+                dashed: true,
+                ..c.line("", BLACK, |t| t.truth[j])
+            };
+            c.panel(&a[j], p, "", &[sum, truth])?;
+        }
+        Ok(())
+    })
+}
+
+fn points_figure(c: &Context<'_>) -> Result<String, SimError> {
+    let title = c.title("estimates d̂_i of each vehicle's centre of mass against the truth d_i");
+    figure((1400, 450), (1, 3), &title, &|a| {
+        for k in 0..3 {
+            let mut lines = Vec::new();
+            for i in 0..c.n {
+                lines.push(c.line(format!("agent {i}"), color(i), |t| {
+                    t.agents[i].estimates.d[k]
+                }));
+                lines.push(c.level(c.outcome.points[i][k], color(i)));
+            }
+            c.panel(&a[k], &format!("d_{}", XYZ[k]), "m", &lines)?;
+        }
+        Ok(())
+    })
+}
+
+/// `V` and each of its terms on a log scale, each in its own panel: a term that dominates the
+/// total (a large grasp term under a small `Γ_d`) no longer hides the others' decay.
+fn lyapunov_figure(c: &Context<'_>) -> Result<String, SimError> {
+    let log = |v: f64| v.max(1e-15).log10();
+    figure(
+        (1200, 800),
+        (2, 2),
+        &c.title("Lyapunov function V and its terms (log10 J)"),
+        &|a| {
+            c.panel(
+                &a[0],
+                "V = kinetic + parameters + grasp",
+                "log10 J",
+                &[c.line("", color(0), |t| log(t.lyapunov.value()))],
+            )?;
+            c.panel(
+                &a[1],
+                "kinetic ½ sᵀ M s",
+                "log10 J",
+                &[c.line("", color(1), |t| log(t.lyapunov.kinetic))],
+            )?;
+            c.panel(
+                &a[2],
+                "parameters ½ ãᵀ (ΣΓ_a,i)⁻¹ ã",
+                "log10 J",
+                &[c.line("", color(2), |t| log(t.lyapunov.parameters))],
+            )?;
+            c.panel(
+                &a[3],
+                "grasp ½ Σ d̃_iᵀ Γ_d⁻¹ d̃_i",
+                "log10 J",
+                &[c.line("", color(3), |t| log(t.lyapunov.grasp))],
+            )
+        },
+    )
+}
+
+fn commands_figure(c: &Context<'_>) -> Result<String, SimError> {
+    let rows = c.n.div_ceil(2).max(1);
+    let title = c.title("actuator commands as a fraction of their range (limits at 0 and 1)");
+    figure((1400, 300 * rows as u32 + 40), (rows, 2), &title, &|a| {
+        for (i, area) in a.iter().enumerate().take(c.n) {
+            let (lo, hi) = &c.outcome.bounds[i];
+            let mut lines: Vec<Line> = (0..lo.len())
+                .map(|j| {
+                    c.line(format!("u{j}"), color(j), |t| {
+                        (t.agents[i].commands[j] - lo[j]) / (hi[j] - lo[j])
+                    })
+                })
+                .collect();
+            lines.extend([c.level(0.0, BLACK), c.level(1.0, BLACK)]);
+            c.panel(area, &format!("agent {i}"), "fraction", &lines)?;
+        }
+        Ok(())
+    })
+}
+
+/// Every figure: file name and SVG text, drawn on two threads (the machine's two cores).
 pub fn figures(
     scenario: &Scenario,
     outcome: &Outcome,
 ) -> Result<Vec<(&'static str, String)>, SimError> {
-    let ticks = &outcome.ticks;
-    let d = scenario.duration;
-    let events: Vec<f64> = outcome.events.iter().map(|e| e.0).collect();
-    let name = &scenario.name;
-    let n = ticks.first().map_or(0, |t| t.agents.len());
-    let xyz = ["x", "y", "z"];
-
-    let error = || {
-        figure(
-            (900, 700),
-            (2, 1),
-            &format!("{name}: composite error"),
-            &|a| {
-                let lines = |f: &dyn Fn(&Tick) -> nalgebra::Vector3<f64>| -> Vec<Line> {
-                    (0..3)
-                        .map(|k| Line {
-                            label: xyz[k].into(),
-                            points: series(ticks, |t| f(t)[k]),
-                            color: color(k),
-                            dashed: false,
-                        })
-                        .collect()
-                };
-                panel(
-                    &a[0],
-                    "position error p − p_d",
-                    "m",
-                    d,
-                    &events,
-                    &lines(&|t| t.tracking.position_error),
-                )?;
-                panel(
-                    &a[1],
-                    "attitude error e_R",
-                    "rad",
-                    d,
-                    &events,
-                    &lines(&|t| t.tracking.attitude_error),
-                )
-            },
-        )
+    let c = Context {
+        scenario,
+        outcome,
+        ticks: &outcome.ticks,
+        events: outcome.events.iter().map(|e| e.0).collect(),
+        n: outcome.ticks.first().map_or(0, |t| t.agents.len()),
     };
-
-    let estimates = || {
-        figure(
-            (1400, 800),
-            (2, 5),
-            &format!("{name}: parameter estimates (sum over living agents) against the truth"),
-            &|a| {
-                for (j, p) in PARAMETERS.iter().enumerate() {
-                    let est = series(ticks, |t| {
-                        t.agents
-                            .iter()
-                            .filter(|x| x.alive)
-                            .map(|x| x.estimates.a[j])
-                            .sum()
-                    });
-                    let truth = series(ticks, |t| t.truth[j]);
-                    panel(
-                        &a[j],
-                        p,
-                        "",
-                        d,
-                        &events,
-                        &[
-                            Line {
-                                label: String::new(),
-                                points: est,
-                                color: color(0),
-                                dashed: false,
-                            },
-                            Line {
-                                label: String::new(),
-                                points: truth,
-                                color: BLACK,
-                                dashed: true,
-                            },
-                        ],
-                    )?;
-                }
-                Ok(())
-            },
-        )
-    };
-
-    let grasp = || {
-        figure(
-            (1400, 450),
-            (1, 3),
-            &format!("{name}: grasp-point estimates d̂_i against the truth d_i"),
-            &|a| {
-                for k in 0..3 {
-                    let mut lines = Vec::new();
-                    for i in 0..n {
-                        lines.push(Line {
-                            label: format!("agent {i}"),
-                            points: series(ticks, |t| t.agents[i].estimates.d[k]),
-                            color: color(i),
-                            dashed: false,
-                        });
-                        let truth = outcome.points[i][k];
-                        lines.push(Line {
-                            label: String::new(),
-                            points: vec![(0.0, truth), (d, truth)],
-                            color: color(i),
-                            dashed: true,
-                        });
-                    }
-                    panel(&a[k], &format!("d_{}", xyz[k]), "m", d, &events, &lines)?;
-                }
-                Ok(())
-            },
-        )
-    };
-
-    let lyapunov = || {
-        figure(
-            (900, 700),
-            (2, 1),
-            &format!("{name}: Lyapunov function"),
-            &|a| {
-                let v = Line {
-                    label: "V".into(),
-                    points: series(ticks, |t| t.lyapunov.value()),
-                    color: color(0),
-                    dashed: false,
-                };
-                panel(&a[0], "V(t)", "J", d, &events, &[v])?;
-                let k = Line {
-                    label: "log10 ½ sᵀMs".into(),
-                    points: series(ticks, |t| t.lyapunov.kinetic.max(1e-15).log10()),
-                    color: color(1),
-                    dashed: false,
-                };
-                panel(&a[1], "kinetic term", "log10 J", d, &events, &[k])
-            },
-        )
-    };
-
-    let rows = n.div_ceil(2).max(1);
-    let commands = || {
-        figure(
-            (1400, 300 * rows as u32 + 40),
-            (rows, 2),
-            &format!("{name}: actuator commands as a fraction of their range (limits at 0 and 1)"),
-            &|a| {
-                for (i, area) in a.iter().enumerate().take(n) {
-                    let (lo, hi) = &outcome.bounds[i];
-                    let mut lines: Vec<Line> = (0..lo.len())
-                        .map(|j| Line {
-                            label: format!("u{j}"),
-                            points: series(ticks, |t| {
-                                (t.agents[i].commands[j] - lo[j]) / (hi[j] - lo[j])
-                            }),
-                            color: color(j),
-                            dashed: false,
-                        })
-                        .collect();
-                    for limit in [0.0, 1.0] {
-                        lines.push(Line {
-                            label: String::new(),
-                            points: vec![(0.0, limit), (d, limit)],
-                            color: BLACK,
-                            dashed: true,
-                        });
-                    }
-                    panel(area, &format!("agent {i}"), "fraction", d, &events, &lines)?;
-                }
-                Ok(())
-            },
-        )
-    };
-
-    type Job<'a> = (
-        &'static str,
-        Box<dyn Fn() -> Result<String, SimError> + Sync + 'a>,
-    );
-    let jobs: Vec<Job<'_>> = vec![
-        ("path.svg", Box::new(|| path_figure(scenario, outcome))),
-        ("error.svg", Box::new(error)),
-        ("estimates.svg", Box::new(estimates)),
-        ("grasp.svg", Box::new(grasp)),
-        ("lyapunov.svg", Box::new(lyapunov)),
-        ("commands.svg", Box::new(commands)),
+    type Draw = fn(&Context<'_>) -> Result<String, SimError>;
+    let jobs: [(&'static str, Draw); 6] = [
+        ("path.svg", |c| path_figure(c.scenario, c.outcome)),
+        ("error.svg", error_figure),
+        ("estimates.svg", estimates_figure),
+        ("grasp.svg", points_figure),
+        ("lyapunov.svg", lyapunov_figure),
+        ("commands.svg", commands_figure),
     ];
-    // Two threads (the machine's two cores), each drawing every other figure.
     let render = |parity: usize| -> Vec<(usize, &'static str, Result<String, SimError>)> {
         jobs.iter()
             .enumerate()
             .filter(|(i, _)| i % 2 == parity)
-            .map(|(i, (name, job))| (i, *name, job()))
+            .map(|(i, (name, draw))| (i, *name, draw(&c)))
             .collect()
     };
     let (mut done, other) = std::thread::scope(|scope| {
