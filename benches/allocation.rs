@@ -11,7 +11,9 @@
 //! the next wrench, so the active set is warm-started from an unrelated wrench every time (harder
 //! than a control loop); `saturated_ticks` times the active sets on a smooth sequence between two
 //! out-of-reach wrenches (one jump back per 64 ticks), warm-started tick to tick. Setup stays out
-//! of the timed loop. Run: `cargo bench --bench allocation`.
+//! of the timed loop. `hexarotor/allocate_many_10k` times `allocate_many` on the 10,000-wrench
+//! batch the Python package's benchmark uses (`crates/cotransport-py/python/bench.py`). Run:
+//! `cargo bench --bench allocation`.
 //!
 //! `wls_alloc` solves the same QP in normalised commands `ũ = (u − u_min) / (u_max − u_min)` in
 //! the unit box: `min ‖A ũ − b‖²` with `A = [W_w B D; √(ε W_u²) D]`, `b = [W_w (w − B u_min);
@@ -256,5 +258,54 @@ fn allocation(c: &mut Criterion) {
     }
 }
 
-criterion_group!(benches, allocation);
+/// The 10,000-wrench batch of `crates/cotransport-py/python/bench.py`, by the same formula
+/// (row `i`, `t = i`): `[20 sin 0.37t, 20 sin(0.59t + 1), 120 + 80 sin 0.11t, 45 sin 0.23t,
+/// 45 cos 0.31t, 25 sin 0.47t]` (N, N m); about half of the rows are out of the hexarotor's
+/// reach (its roll / pitch authority is 30–50 N m).
+fn batch_wrenches() -> Vec<Vector6<f64>> {
+    (0..10_000)
+        .map(|i| {
+            let t = i as f64;
+            Vector6::new(
+                20.0 * (0.37 * t).sin(),
+                20.0 * (0.59 * t + 1.0).sin(),
+                120.0 + 80.0 * (0.11 * t).sin(),
+                45.0 * (0.23 * t).sin(),
+                45.0 * (0.31 * t).cos(),
+                25.0 * (0.47 * t).sin(),
+            )
+        })
+        .collect()
+}
+
+/// `allocate_many` on the 10,000-wrench batch (the Python benchmark's), hexarotor, active set,
+/// warm-started row to row: the Rust side of the Python package's per-solve comparison.
+fn batch(c: &mut Criterion) {
+    let v = presets::hexarotor();
+    let problem = AllocationProblem::new(
+        v.effectiveness().expect("fully actuated"),
+        &Weights::default(),
+    )
+    .expect("valid weights");
+    let rows = batch_wrenches();
+    let mut solver = ActiveSet::new(problem).expect("setup");
+    let saturated = solver
+        .allocate_many(&rows)
+        .expect("finite")
+        .iter()
+        .filter(|a| a.residual.norm() > 1e-6)
+        .count();
+    eprintln!(
+        "hexarotor/allocate_many_10k: {saturated} of {} rows out of reach",
+        rows.len()
+    );
+    let mut group = c.benchmark_group("hexarotor/allocate_many_10k");
+    group.sample_size(20);
+    group.bench_function("active_set", |b| {
+        b.iter(|| black_box(solver.allocate_many(black_box(&rows)).expect("finite")))
+    });
+    group.finish();
+}
+
+criterion_group!(benches, allocation, batch);
 criterion_main!(benches);

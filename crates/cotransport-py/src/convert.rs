@@ -326,13 +326,14 @@ pub fn wrenches(value: &Bound<'_, PyAny>, what: &str) -> PyResult<Vec<Vector6<f6
 }
 
 /// A serializable Rust value as Python, through JSON: what `json.loads` gives for the file the
-/// CLI writes of it (dicts, lists, ints, floats; a non-finite float is `None`, as JSON's null).
+/// CLI writes of it (dicts in the file's key order, lists, ints, floats; a non-finite float is
+/// `None`, as JSON's null).
 pub fn to_python<'py, T: serde::Serialize>(
     py: Python<'py>,
     value: &T,
 ) -> PyResult<Bound<'py, PyAny>> {
-    let json = serde_json::to_value(value).map_err(|e| refused("", e))?;
-    pythonize::pythonize(py, &json).map_err(PyErr::from)
+    let text = serde_json::to_string(value).map_err(|e| refused("", e))?;
+    py.import("json")?.getattr("loads")?.call1((text,))
 }
 
 /// A flat row-major buffer as an `(rows, cols)` float64 array.

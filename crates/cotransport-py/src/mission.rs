@@ -1,9 +1,10 @@
 //! `cotransport.run`: a mission end to end on the rigid plant, without the GIL; its summary and
-//! saturation report as dicts and its trajectory as numpy arrays, one per CSV column.
+//! saturation report as dicts and its trajectory as numpy arrays, one per CSV column, with the
+//! columns' data dictionary.
 
 use std::path::PathBuf;
 
-use cotransport_sim::{Outcome, SimError, output};
+use cotransport_sim::report::{columns, saturation};
 use numpy::PyArray1;
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
@@ -11,45 +12,6 @@ use pyo3::types::PyDict;
 use crate::convert::{self, refused};
 use crate::guard::guarded;
 use crate::scenario::PyScenario;
-
-/// The trajectory, column-major: `trajectory.csv`'s header names and one vector per column.
-pub struct Columns {
-    /// Column names, as in the CSV header.
-    pub names: Vec<String>,
-    /// One vector per column, one value per control tick.
-    pub values: Vec<Vec<f64>>,
-}
-
-/// The trajectory's columns, read back from the CSV the run writes (numbers in shortest
-/// round-trip form, so the values are exactly the run's).
-fn columns(outcome: &Outcome) -> Result<Columns, SimError> {
-    let csv = output::trajectory_csv(outcome)?;
-    let text =
-        String::from_utf8(csv).map_err(|e| SimError::invalid("trajectory.csv", e.to_string()))?;
-    let mut lines = text.lines();
-    let names: Vec<String> = lines
-        .next()
-        .unwrap_or_default()
-        .split(',')
-        .map(str::to_owned)
-        .collect();
-    let mut values = vec![Vec::with_capacity(outcome.ticks.len()); names.len()];
-    for (row, line) in lines.enumerate() {
-        for (c, cell) in line.split(',').enumerate() {
-            let x: f64 = cell.parse().map_err(|_| {
-                SimError::invalid(
-                    "trajectory.csv",
-                    format!("row {row}, column {c}: {cell:?} is not a number"),
-                )
-            })?;
-            values
-                .get_mut(c)
-                .ok_or_else(|| SimError::invalid("trajectory.csv", "a row longer than the header"))?
-                .push(x);
-        }
-    }
-    Ok(Columns { names, values })
-}
 
 /// A finished mission.
 #[pyclass(module = "cotransport", name = "Run", frozen)]
@@ -64,6 +26,10 @@ pub struct PyRun {
     /// one value per control tick, in the CSV's column order.
     #[pyo3(get)]
     trajectory: Py<PyAny>,
+    /// The trajectory's data dictionary: one dict per column, in order, with its `name`,
+    /// `quantity`, `unit`, `frame` and `point` (what `trajectory.columns.json` lists).
+    #[pyo3(get)]
+    columns: Py<PyAny>,
     /// Wall time and real-time factor (what `timing.json` holds), a dict.
     #[pyo3(get)]
     timing: Py<PyAny>,
@@ -130,27 +96,29 @@ pub fn run(
             ));
         }
     }
-    let (run, table, saturation) = py.detach(|| {
+    let (run, table, report) = py.detach(|| {
         guarded(|| {
             let run = cotransport_sim::run(&scenario, out.as_deref(), &mut |_, _| {})
                 .map_err(|e| refused("", e))?;
-            let table = columns(&run.outcome).map_err(|e| refused("", e))?;
-            let saturation: serde_json::Value = serde_json::from_str(&output::saturation_json(
+            let table = columns::table(&run.outcome).map_err(|e| refused("", e))?;
+            let report: serde_json::Value = serde_json::from_str(&saturation::json(
                 &run.summary.saturation,
                 &run.outcome.saturation,
             ))
             .map_err(|e| refused("saturation.json", e))?;
-            Ok((run, table, saturation))
+            Ok((run, table, report))
         })
     })?;
     let trajectory = PyDict::new(py);
-    for (name, values) in table.names.iter().zip(table.values) {
-        trajectory.set_item(name, PyArray1::from_vec(py, values))?;
+    let dictionary = convert::to_python(py, &table.columns)?.unbind();
+    for (column, values) in table.columns.iter().zip(table.values) {
+        trajectory.set_item(&column.name, PyArray1::from_vec(py, values))?;
     }
     Ok(PyRun {
         summary: convert::to_python(py, &run.summary)?.unbind(),
-        saturation: convert::to_python(py, &saturation)?.unbind(),
+        saturation: convert::to_python(py, &report)?.unbind(),
         trajectory: trajectory.into_any().unbind(),
+        columns: dictionary,
         timing: convert::to_python(py, &run.timing)?.unbind(),
         files: run.files,
     })

@@ -1,6 +1,6 @@
 """The paper missions run from Python give the CLI's outcome for the same scenario: the same
 summary (every number), the same saturation report, the trajectory's columns equal to the
-CLI's `trajectory.csv`, and with `out=` the same files byte for byte (all but `timing.json`,
+CLI's `trajectory.csv` and described as its `trajectory.columns.json` describes them, and with `out=` the same files byte for byte (all but `timing.json`,
 the one file that differs between runs)."""
 
 from __future__ import annotations
@@ -61,6 +61,9 @@ def test_trajectory_columns_equal_the_clis_csv(both) -> None:
     assert list(run.trajectory) == header
     for j, name in enumerate(header):
         np.testing.assert_array_equal(run.trajectory[name], data[:, j], err_msg=name)
+    dictionary = json.loads((cli_dir / "trajectory.columns.json").read_text())
+    same(run.columns, dictionary["columns"])
+    assert [c["name"] for c in run.columns] == header
     t = run.trajectory["t"]
     assert len(t) == len(data) > 100 and np.all(np.diff(t) > 0)
 

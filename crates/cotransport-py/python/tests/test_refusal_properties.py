@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import copy
 import math
+import os
 
 import numpy as np
 from hypothesis import HealthCheck, given, settings
@@ -17,7 +18,9 @@ from hypothesis.extra import numpy as hnp
 
 import cotransport as ct
 
-SETTINGS = settings(max_examples=300, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+# COTRANSPORT_HYPOTHESIS_EXAMPLES raises the count for a longer search (300 in CI).
+EXAMPLES = int(os.environ.get("COTRANSPORT_HYPOTHESIS_EXAMPLES", "300"))
+SETTINGS = settings(max_examples=EXAMPLES, deadline=None, suppress_health_check=[HealthCheck.too_slow])
 
 floats = st.floats(allow_nan=True, allow_infinity=True) | st.sampled_from([0.0, -0.0, 1e-300, 1e154, 1e300, -1e308])
 scalars = st.none() | st.booleans() | st.integers(min_value=-(2**80), max_value=2**80) | floats | st.text(max_size=8)
@@ -76,11 +79,11 @@ def put(tree, path, value):
     for step in path[:-1]:
         try:
             here = here[step]
-        except (KeyError, IndexError, TypeError):
+        except (KeyError, IndexError, TypeError, ValueError):
             return tree
     try:
         here[path[-1]] = value
-    except (IndexError, TypeError):
+    except (IndexError, TypeError, ValueError):  # not a container, or a numpy array refusing
         pass
     return tree
 

@@ -75,11 +75,11 @@ def test_wrench_refusals() -> None:
 
 def test_allocation_messages_are_the_clis(cli: pathlib.Path) -> None:
     """The same bad request through `allocate --stdin` and from Python: the same line (the CLI
-    adds `request: ` before a request's field, `error: ` before everything)."""
+    adds `request: ` before a request's field, `error: ` before everything, and the line and
+    column in its text)."""
     cases = [
         ({"weights": {"axis": [1, 2]}}, lambda: ct.Allocator("hexarotor", weights={"axis": [1, 2]})),
         ({"weights": {"regularization": 0}}, lambda: ct.Allocator("hexarotor", weights={"regularization": 0})),
-        ({"vehicle": "octocopter"}, lambda: ct.Allocator("octocopter")),
         ({"vehicle": "quadrotor"}, lambda: ct.Allocator("quadrotor")),
         ({"wrench": [0, 0, 1e300, 0, 0, 0]}, lambda: ct.Allocator("hexarotor").allocate([0, 0, 1e300, 0, 0, 0])),
     ]
@@ -90,9 +90,14 @@ def test_allocation_messages_are_the_clis(cli: pathlib.Path) -> None:
         request = {"vehicle": "hexarotor", "wrench": [0, 0, 90, 0, 0, 0], **edit}
         done = run_cli(cli, "allocate", "--stdin", stdin=json.dumps(request))
         assert done.returncode == 2, (edit, done)
-        line = done.stderr.strip().removeprefix("error: ")
+        # The CLI's text has a position; a dict has none.
+        line = re.sub(r" at line \d+ column \d+$", "", done.stderr.strip().removeprefix("error: "))
         message = refused(call)
         assert line in (message, f"request: {message}", f"request: vehicle: {message}", f"request: vehicle.{message}"), (line, message)
+    # A name that is neither a preset nor a file, as `--vehicle` takes it.
+    done = run_cli(cli, "allocate", "--vehicle", "octocopter", "--wrench", "0,0,90,0,0,0")
+    assert done.returncode == 2
+    assert done.stderr.strip() == "error: " + refused(ct.Allocator, "octocopter")
 
 
 def test_scenario_override_paths() -> None:
