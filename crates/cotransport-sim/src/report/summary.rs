@@ -6,25 +6,10 @@ use cotransport_model::inertia::unpack_inertia;
 use nalgebra::{UnitQuaternion, Vector3};
 use serde::Serialize;
 
+use super::columns::PARAMETERS;
 use super::saturation::{SaturationSummary, saturation};
 use crate::mission::{Outcome, Tick};
 use crate::scenario::Scenario;
-
-/// Names of the entries of the 10-vector `a`.
-pub const PARAMETERS: [&str; 10] = [
-    "m", "h_x", "h_y", "h_z", "J_xx", "J_xy", "J_xz", "J_yy", "J_yz", "J_zz",
-];
-
-/// The start's transient, s: shortfalls before it do not make a mission infeasible.
-pub const TRANSIENT: f64 = 1.0;
-
-/// After an event (an agent lost, say), s: shortfalls within this window that stay within
-/// [`EVENT_SHORTFALL`] are reported as the event's transient, not as infeasibility.
-pub const EVENT_WINDOW: f64 = 2.0;
-
-/// Largest relative shortfall (`|Δw| / max(|w|, 1)`) an event's transient may have and the
-/// mission still count as feasible.
-pub const EVENT_SHORTFALL: f64 = 0.01;
 
 /// Settled: `|p − p_d|` within this, m, ...
 pub const SETTLE_POSITION: f64 = 0.01;
@@ -102,6 +87,18 @@ pub struct Truth {
     /// Each gripper's grasp point relative to `P_s`, payload frame, m (the scenario's
     /// `agents[i].grasp`).
     pub grasps: Vec<[f64; 3]>,
+}
+
+/// The adaptation gains an agent flew with, as formed for its sharing: what `V`'s parameter and
+/// grasp terms are weighted by.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct AgentGains {
+    /// Agent index.
+    pub agent: usize,
+    /// `Γ_{a,i}`, 10×10 by rows, in the order of the 10-vector (`[a_k][a_l]/J`).
+    pub gamma_a: Vec<[f64; 10]>,
+    /// `Γ_d`, 3×3 by rows, m²/J.
+    pub gamma_d: [[f64; 3]; 3],
 }
 
 /// The true state at `t = duration`, after the last tick (the trajectory's rows end one control
@@ -193,6 +190,8 @@ pub struct Summary {
     pub truth: Truth,
     /// The true state at the end of the run.
     pub final_state: FinalState,
+    /// Each agent's adaptation gains.
+    pub gains: Vec<AgentGains>,
 }
 
 /// Wall time of a run (not deterministic: written apart from the summary).
@@ -460,5 +459,17 @@ pub fn summarise(scenario: &Scenario, plant: &str, outcome: &Outcome) -> Summary
         excitation: excitation(outcome),
         truth: truth(scenario, outcome),
         final_state: final_state(scenario, outcome),
+        gains: outcome
+            .gains
+            .iter()
+            .enumerate()
+            .map(|(agent, g)| AgentGains {
+                agent,
+                gamma_a: (0..10)
+                    .map(|r| std::array::from_fn(|c| g.gamma_a[(r, c)]))
+                    .collect(),
+                gamma_d: std::array::from_fn(|r| std::array::from_fn(|c| g.gamma_d[(r, c)])),
+            })
+            .collect(),
     }
 }
