@@ -4,12 +4,28 @@ ValueError with the library's one-line message naming the field by its path."""
 from __future__ import annotations
 
 import os
+import pathlib
 from collections.abc import Mapping, Sequence
-from typing import Any, Optional, Union
+from typing import Any, Optional, Union, final
 
 import numpy as np
 import numpy.typing as npt
 
+__all__ = [
+    "Vehicle",
+    "Allocator",
+    "Allocation",
+    "AllocationBatch",
+    "Scenario",
+    "Run",
+    "run",
+    "verify",
+    "PRESETS",
+    "SCENARIOS",
+    "METHODS",
+    "STATUS_NAMES",
+    "__version__",
+]
 __version__: str
 PRESETS: list[str]
 SCENARIOS: list[str]
@@ -19,10 +35,11 @@ STATUS_NAMES: list[str]
 _Path = Union[str, os.PathLike[str]]
 _Wrench = Union[npt.ArrayLike, Sequence[float]]
 
+@final
 class Vehicle:
     """A vehicle: body, actuators and mounting, checked (every actuator valid, B of rank 6)."""
 
-    def __init__(self, spec: Union[str, os.PathLike[str], Mapping[str, Any], Vehicle]) -> None: ...
+    def __new__(cls, spec: Union[str, os.PathLike[str], Mapping[str, Any], Vehicle]) -> Vehicle: ...
     @staticmethod
     def preset(name: str) -> Vehicle: ...
     @staticmethod
@@ -47,15 +64,16 @@ class Vehicle:
     def analyse(self, gravity: Optional[float] = None, thrusts: Optional[Sequence[float]] = None) -> dict[str, Any]: ...
     def torque_svg(self, gravity: Optional[float] = None) -> str: ...
 
+@final
 class Allocator:
     """One vehicle's allocation QP, built once; warm-started from call to call."""
 
-    def __init__(
-        self,
+    def __new__(
+        cls,
         vehicle: Union[Vehicle, str, os.PathLike[str], Mapping[str, Any]],
         method: Optional[str] = None,
         weights: Optional[Mapping[str, Any]] = None,
-    ) -> None: ...
+    ) -> Allocator: ...
     @property
     def method(self) -> str: ...
     @property
@@ -68,6 +86,7 @@ class Allocator:
     def allocate(self, wrench: _Wrench) -> Allocation: ...
     def allocate_many(self, wrenches: npt.ArrayLike) -> AllocationBatch: ...
 
+@final
 class Allocation:
     """One allocation: commands and what they realise."""
 
@@ -91,6 +110,7 @@ class Allocation:
     def speeds(self) -> npt.NDArray[np.float64]: ...
     def to_dict(self) -> dict[str, Any]: ...
 
+@final
 class AllocationBatch:
     """The answers to N wrenches, one row each."""
 
@@ -114,10 +134,11 @@ class AllocationBatch:
     def reasons(self) -> list[tuple[int, str]]: ...
     def __len__(self) -> int: ...
 
+@final
 class Scenario:
     """A mission scenario, validated."""
 
-    def __init__(self, spec: Union[str, os.PathLike[str], Scenario, None] = None) -> None: ...
+    def __new__(cls, spec: Union[str, os.PathLike[str], Scenario, None] = None) -> Scenario: ...
     @staticmethod
     def builtin(name: str) -> Scenario: ...
     @staticmethod
@@ -136,6 +157,7 @@ class Scenario:
     def to_toml(self) -> str: ...
     def to_dict(self) -> dict[str, Any]: ...
 
+@final
 class Run:
     """A finished mission."""
 
@@ -150,7 +172,7 @@ class Run:
     @property
     def timing(self) -> dict[str, float]: ...
     @property
-    def files(self) -> list[str]: ...
+    def files(self) -> list[pathlib.Path]: ...
 
 def run(
     scenario: Union[Scenario, str, os.PathLike[str], None] = None,

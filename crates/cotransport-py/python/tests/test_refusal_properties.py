@@ -142,3 +142,13 @@ def test_any_run_arguments(name, plant, out) -> None:
     answers_or_refuses(ct.run, name, plant, out)
     answers_or_refuses(ct.Scenario, name)
     answers_or_refuses(ct.Scenario.from_toml, name)
+
+
+HEXAROTOR = ct.Vehicle("hexarotor")
+
+
+@settings(max_examples=max(EXAMPLES // 5, 20), deadline=None)
+@given(gravity=anything | floats, thrusts=anything | st.lists(floats, max_size=4))
+def test_any_analysis_arguments(gravity, thrusts) -> None:
+    answers_or_refuses(HEXAROTOR.analyse, gravity, thrusts)
+    answers_or_refuses(HEXAROTOR.torque_svg, gravity)

@@ -1,7 +1,8 @@
 """The stubs (`_cotransport.pyi`) describe the module: every public name in the stubs exists in
 the module and every public name of the module is in the stubs, with the same parameters for
 functions and methods (from their text signatures), and every public function, class and
-method has a docstring."""
+method has a docstring. (`python -m mypy.stubtest cotransport._cotransport` agrees: run once by
+hand, mypy is not among the pinned test packages.)"""
 
 from __future__ import annotations
 
@@ -27,11 +28,13 @@ def stub_tree() -> dict[str, object]:
             names[node.name] = node
         elif isinstance(node, ast.AnnAssign) and isinstance(node.target, ast.Name):
             names[node.target.id] = node
-    return {k: v for k, v in names.items() if not k.startswith("_") or k == "__version__"}
+        elif isinstance(node, ast.Assign) and isinstance(node.targets[0], ast.Name):
+            names[node.targets[0].id] = node
+    return {k: v for k, v in names.items() if not k.startswith("_") or k in ("__version__", "__all__")}
 
 
 def params(fn: ast.FunctionDef) -> list[str]:
-    return [a.arg for a in fn.args.args + fn.args.kwonlyargs if a.arg != "self"]
+    return [a.arg for a in fn.args.args + fn.args.kwonlyargs if a.arg not in ("self", "cls")]
 
 
 def runtime_params(obj: object) -> list[str] | None:
@@ -45,8 +48,8 @@ def runtime_params(obj: object) -> list[str] | None:
 def test_every_name_is_in_both() -> None:
     stubs = stub_tree()
     public = {n for n in dir(ext) if not n.startswith("_")} | {"__version__"}
-    assert set(stubs) == public
-    assert set(cotransport.__all__) == public
+    assert set(stubs) == public | {"__all__"}
+    assert set(cotransport.__all__) == public == set(ext.__all__)
 
 
 def test_signatures_and_docstrings_match() -> None:
@@ -62,7 +65,7 @@ def test_signatures_and_docstrings_match() -> None:
             assert runtime == stubbed, (name, runtime ^ stubbed)
             for m, fn in stub.items():
                 attr = inspect.getattr_static(obj, m)
-                if m == "__init__":
+                if m == "__new__":
                     got = runtime_params(obj)
                     if got is not None:
                         assert got == params(fn), (name, got)
