@@ -260,8 +260,8 @@ fn allocation(c: &mut Criterion) {
 
 /// The 10,000-wrench batch of `crates/cotransport-py/python/bench.py`, by the same formula
 /// (row `i`, `t = i`): `[20 sin 0.37t, 20 sin(0.59t + 1), 120 + 80 sin 0.11t, 45 sin 0.23t,
-/// 45 cos 0.31t, 25 sin 0.47t]` (N, N m); about half of the rows are out of the hexarotor's
-/// reach (its roll / pitch authority is 30–50 N m).
+/// 45 cos 0.31t, 25 sin 0.47t]` (N, N m); 8,191 of the rows are out of the hexarotor's
+/// reach (its roll / pitch authority is 30–50 N m), so most solves run the active set.
 fn batch_wrenches() -> Vec<Vector6<f64>> {
     (0..10_000)
         .map(|i| {
