@@ -127,8 +127,8 @@ fn median_mismatch(dir: &std::path::Path, own_point: bool) -> (f64, usize) {
     (errors[errors.len() / 2], errors.len())
 }
 
-#[test]
-fn v_dot_from_the_files_matches_the_v_column() {
+/// The default mission's files in a temporary folder (kept while the guard lives).
+fn default_run() -> (tempfile::TempDir, std::path::PathBuf) {
     let tmp = tempfile::tempdir().unwrap();
     let dir = tmp.path().join("run");
     let out = common::cotransport(
@@ -146,6 +146,12 @@ fn v_dot_from_the_files_matches_the_v_column() {
         "{}",
         String::from_utf8_lossy(&out.stderr)
     );
+    (tmp, dir)
+}
+
+#[test]
+fn v_dot_from_the_files_matches_the_v_column() {
+    let (_tmp, dir) = default_run();
     let (scenario, _) = read(&dir);
     assert_eq!(
         scenario["controller"]["feedback"].as_str(),
@@ -212,23 +218,7 @@ fn rows_of(value: &serde_json::Value) -> Vec<Vec<f64>> {
 /// are told apart.
 #[test]
 fn s_and_v_recomputed_from_the_files_alone() {
-    let tmp = tempfile::tempdir().unwrap();
-    let dir = tmp.path().join("run");
-    let out = common::cotransport(
-        &[
-            "run",
-            "paper-hexarotor",
-            "--quiet",
-            "--out",
-            dir.to_str().unwrap(),
-        ],
-        None,
-    );
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
+    let (_tmp, dir) = default_run();
     let (scenario, t) = read(&dir);
     let summary: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(dir.join("summary.json")).unwrap()).unwrap();
