@@ -1,6 +1,6 @@
 //! The Python extension module `cotransport._cotransport` (re-exported as `cotransport`): the
-//! allocators, vehicles and their analyses, scenarios, missions and the proof-property checks a
-//! function call away, numpy arrays in and out.
+//! allocators, vehicles and their analyses, scenarios, missions, Monte-Carlo sweeps and the
+//! proof-property checks a function call away, numpy arrays in and out.
 //!
 //! Built by maturin (`crates/cotransport-py/pyproject.toml`; `scripts/setup-python.sh`), abi3
 //! for CPython ≥ 3.9. A workspace member that builds without a Python interpreter (see
@@ -14,6 +14,7 @@ mod convert;
 pub mod guard;
 mod mission;
 mod scenario;
+mod sweep;
 mod vehicle;
 mod verify;
 
@@ -28,10 +29,12 @@ fn _cotransport(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<allocator::PyAllocationBatch>()?;
     m.add_class::<scenario::PyScenario>()?;
     m.add_class::<mission::PyRun>()?;
+    m.add_class::<sweep::PySweep>()?;
     m.add_function(wrap_pyfunction!(mission::run, m)?)?;
     m.add_function(wrap_pyfunction!(verify::verify, m)?)?;
     m.add("PRESETS", cotransport_alloc::presets::NAMES.to_vec())?;
     m.add("SCENARIOS", scenario::names())?;
+    m.add("SWEEPS", cotransport_sweep::builtin::NAMES.to_vec())?;
     m.add(
         "METHODS",
         cotransport_alloc::Method::ALL

@@ -18,10 +18,12 @@ __all__ = [
     "AllocationBatch",
     "Scenario",
     "Run",
+    "Sweep",
     "run",
     "verify",
     "PRESETS",
     "SCENARIOS",
+    "SWEEPS",
     "METHODS",
     "STATUS_NAMES",
     "__version__",
@@ -29,6 +31,7 @@ __all__ = [
 __version__: str
 PRESETS: list[str]
 SCENARIOS: list[str]
+SWEEPS: list[str]
 METHODS: list[str]
 STATUS_NAMES: list[str]
 
@@ -173,6 +176,44 @@ class Run:
     def timing(self) -> dict[str, float]: ...
     @property
     def files(self) -> list[pathlib.Path]: ...
+
+@final
+class Sweep:
+    """A sweep, validated: its file, its base scenario, canonical text and hash."""
+
+    def __new__(cls, spec: Union[str, os.PathLike[str], Sweep]) -> Sweep: ...
+    @staticmethod
+    def builtin(name: str) -> Sweep: ...
+    @staticmethod
+    def from_file(path: _Path) -> Sweep: ...
+    @staticmethod
+    def from_toml(text: str, dir: Optional[_Path] = None) -> Sweep: ...
+    @staticmethod
+    def from_canonical(text: str) -> Sweep: ...
+    @property
+    def name(self) -> str: ...
+    @property
+    def hash(self) -> str: ...
+    @property
+    def canonical(self) -> str: ...
+    @property
+    def parameters(self) -> list[str]: ...
+    def __len__(self) -> int: ...
+    def scenario(self, index: int) -> Scenario: ...
+    def run_one(self, index: int) -> dict[str, Any]: ...
+    def run(
+        self,
+        out: Optional[_Path] = None,
+        jobs: Optional[int] = None,
+        shard: Optional[str] = None,
+    ) -> list[dict[str, Any]]: ...
+    def write(
+        self, out: _Path, rows: list[dict[str, Any]], shard: Optional[str] = None
+    ) -> list[pathlib.Path]: ...
+    def table(
+        self, rows: list[dict[str, Any]]
+    ) -> dict[str, Union[npt.NDArray[np.float64], list[Any]]]: ...
+    def columns(self) -> list[dict[str, Any]]: ...
 
 def run(
     scenario: Union[Scenario, str, os.PathLike[str], None] = None,
