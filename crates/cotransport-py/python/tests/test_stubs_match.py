@@ -1,7 +1,8 @@
 """The stubs (`_cotransport.pyi`) describe the module: every public name in the stubs exists in
 the module and every public name of the module is in the stubs, with the same parameters for
 functions and methods (from their text signatures), and every public function, class and
-method has a docstring. (`python -m mypy.stubtest cotransport._cotransport` agrees: run once by
+method has a docstring; the names the package adds in Python (`_PYTHON_NAMES`: the Dask path)
+have docstrings too. (`python -m mypy.stubtest cotransport._cotransport` agrees: run once by
 hand, mypy is not among the pinned test packages.)"""
 
 from __future__ import annotations
@@ -49,7 +50,19 @@ def test_every_name_is_in_both() -> None:
     stubs = stub_tree()
     public = {n for n in dir(ext) if not n.startswith("_")} | {"__version__"}
     assert set(stubs) == public | {"__all__"}
-    assert set(cotransport.__all__) == public == set(ext.__all__)
+    assert public == set(ext.__all__)
+    # The package adds what is written in Python around the module (the Dask path).
+    assert set(cotransport.__all__) == public | set(cotransport._PYTHON_NAMES)
+    assert not public & set(cotransport._PYTHON_NAMES)
+
+
+def test_python_names_have_docstrings() -> None:
+    for name in cotransport._PYTHON_NAMES:
+        obj = getattr(cotransport, name)
+        assert obj.__doc__, name
+        for m, attr in vars(obj).items() if isinstance(obj, type) else ():
+            if callable(attr) and not m.startswith("_"):
+                assert attr.__doc__, f"{name}.{m}"
 
 
 def test_signatures_and_docstrings_match() -> None:
