@@ -1,7 +1,8 @@
 #!/usr/bin/env bash
 # Builds the Python package `cotransport` (crates/cotransport-py) into a virtual environment:
 # third_party/python/venv (git-ignored), with the pinned maturin, numpy, scipy, pytest,
-# hypothesis and matplotlib of crates/cotransport-py/requirements-dev.txt from PyPI, then
+# hypothesis, matplotlib, dask and distributed (the sweeps' cluster path and its LocalCluster
+# test) of crates/cotransport-py/requirements-dev.txt from PyPI, then
 # `maturin develop --release` (the workspace's target/ folder, so cargo reuses what it built).
 # Idempotent: the packages are installed again only when the pins change, and cargo rebuilds
 # only what changed. Afterwards:

@@ -73,7 +73,7 @@
 //! transient (≤ 1 % short within 2 s of it). Otherwise `lost`, `diverged` or `refused`. Held
 //! rates are `held / (runs − refused)` with 95 % Wilson score intervals ([`stats::wilson`]).
 //!
-//! # The library API (what the Python package binds for Dask)
+//! # The library API (what the Python package binds, for Dask too)
 //!
 //! ```no_run
 //! use cotransport_sweep::{Sweep, Table, run_one};
@@ -96,6 +96,19 @@
 //!   [`output::write_all`] writes a folder;
 //! - [`execute()`] runs a sweep or shard on a rayon pool with a journal, [`merge`] joins shard
 //!   folders.
+//!
+//! # From Python, and over a Dask cluster
+//!
+//! The Python package (`crates/cotransport-py`) binds this API as `cotransport.Sweep`
+//! (`Sweep(name or path)`, `from_toml`, `from_canonical`, `len`, `hash`, `canonical`,
+//! `scenario(i)`, `run_one(i)` → the [`Row`] as a dict, `run(out, jobs, shard)` through
+//! [`execute()`], `table(rows)`, `write(out, rows)` through [`output::write_all`]), and
+//! `cotransport.sweep(spec, out=None, client=None, jobs=None)` runs a sweep on every core, or,
+//! given a `dask.distributed` client, maps the run indices over its workers — each worker
+//! process rebuilds the sweep once from [`Sweep::canonical`] and returns rows, which cross
+//! process boundaries as JSON — and writes the gathered rows as one folder. Its tables equal
+//! `cotransport sweep --jobs 1`'s byte for byte (`python/tests/test_sweep_dask.py`, with a
+//! two-process `LocalCluster`).
 //!
 //! # A sweep folder
 //!
