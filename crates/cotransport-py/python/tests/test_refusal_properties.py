@@ -1,6 +1,6 @@
 """Property tests of the refusal paths (hypothesis): whatever a caller passes — any Python
-value where a wrench, a batch, a vehicle, weights, an override, a name or a count is expected,
-mutated vehicle dicts, arbitrary override paths — the package either answers or raises
+value where a wrench, a batch, a vehicle, weights, an override, a name, a count, a sweep or a
+sweep's rows are expected, mutated vehicle dicts and sweep rows, arbitrary override paths — the package either answers or raises
 ValueError. Never another exception, never a crash, and never `pyo3_runtime.PanicException`
 (a BaseException: it would escape `except Exception`), nor the RuntimeError a caught panic
 becomes."""
@@ -152,3 +152,34 @@ HEXAROTOR = ct.Vehicle("hexarotor")
 def test_any_analysis_arguments(gravity, thrusts) -> None:
     answers_or_refuses(HEXAROTOR.analyse, gravity, thrusts)
     answers_or_refuses(HEXAROTOR.torque_svg, gravity)
+
+
+SWEEP = ct.Sweep("paper-hexarotor-losses")
+ROW = SWEEP.run_one(0)
+row_keys = st.sampled_from(sorted(ROW) + ["metrics.final_v_j", "metrics.ticks", "parameters.0", "other"])
+
+
+@SETTINGS
+@given(spec=anything, index=anything, edits=st.lists(st.tuples(row_keys, anything), max_size=3))
+def test_any_sweep_arguments(spec, index, edits) -> None:
+    # Sweeps from anything; runs only by index refusals (an accepted index would start a
+    # mission: scenario() is asked instead); rows mutated field by field into table().
+    answers_or_refuses(ct.Sweep, spec)
+    answers_or_refuses(ct.Sweep.from_toml, spec)
+    answers_or_refuses(ct.Sweep.from_canonical, spec)
+    answers_or_refuses(SWEEP.scenario, index)
+    if not (isinstance(index, (int, np.integer)) and 0 <= index < len(SWEEP)):
+        answers_or_refuses(SWEEP.run_one, index)
+    row = copy.deepcopy(ROW)
+    for key, value in edits:
+        head, _, tail = key.partition(".")
+        if not tail:
+            row[head] = value
+        elif isinstance(row.get(head), dict):
+            row[head][tail] = value
+        elif isinstance(row.get(head), list) and row[head]:
+            row[head][0] = value
+    table = answers_or_refuses(SWEEP.table, [row])
+    if table is not None:
+        assert list(table) == [c["name"] for c in SWEEP.columns()]
+    answers_or_refuses(SWEEP.table, spec)
