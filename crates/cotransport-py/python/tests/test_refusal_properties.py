@@ -1,9 +1,9 @@
 """Property tests of the refusal paths (hypothesis): whatever a caller passes — any Python
 value where a wrench, a batch, a vehicle, weights, an override, a name, a count, a sweep or a
 sweep's rows are expected, mutated vehicle dicts and sweep rows, arbitrary override paths — the
-package either answers or raises ValueError. Never another exception, never a crash, and never `pyo3_runtime.PanicException`
-(a BaseException: it would escape `except Exception`), nor the RuntimeError a caught panic
-becomes."""
+package either answers or raises ValueError. Never another exception, never a crash, and never
+`pyo3_runtime.PanicException` (a BaseException: it would escape `except Exception`), nor the
+RuntimeError a caught panic becomes."""
 
 from __future__ import annotations
 
