@@ -44,6 +44,16 @@ fn jobs(value: Option<&Bound<'_, PyAny>>) -> PyResult<Option<usize>> {
     })?))
 }
 
+/// A shard, `"K/N"` (1-based).
+fn shard(value: Option<&Bound<'_, PyAny>>) -> PyResult<Option<Shard>> {
+    given(value)
+        .map(|s| {
+            let s = convert::string(s, "shard")?;
+            Shard::parse(&s).map_err(|e| refused("", e))
+        })
+        .transpose()
+}
+
 /// A file read as a sweep file, its relative `base` resolved beside it (errors: `PATH: …`).
 fn from_file(path: &Path) -> Result<Sweep, cotransport_sweep::SweepError> {
     let text = std::fs::read_to_string(path)
@@ -309,13 +319,7 @@ impl PySweep {
     ) -> PyResult<Bound<'py, PyList>> {
         let out = given(out).map(|o| convert::path(o, "out")).transpose()?;
         let jobs = self::jobs(jobs)?;
-        let shard = match given(shard) {
-            Some(s) => {
-                let s = convert::string(s, "shard")?;
-                Some(Shard::parse(&s).map_err(|e| refused("", e))?)
-            }
-            None => None,
-        };
+        let shard = self::shard(shard)?;
         let sweep = &self.sweep;
         let rows = py.detach(|| {
             guarded(|| match &out {
@@ -364,21 +368,15 @@ impl PySweep {
         shard: Option<&Bound<'_, PyAny>>,
     ) -> PyResult<Vec<PathBuf>> {
         let out = convert::path(out, "out")?;
-        let shard = match given(shard) {
-            Some(s) => {
-                let s = convert::string(s, "shard")?;
-                Some(Shard::parse(&s).map_err(|e| refused("", e))?)
-            }
-            None => None,
-        };
+        let shard = self::shard(shard)?;
         let rows = self.rows(rows)?;
-        if let Some(s) = shard {
-            if let Some(r) = rows.iter().find(|r| !s.contains(r.run as usize)) {
-                return Err(refused(
-                    "rows",
-                    format!("run {} is not in shard {s}", r.run),
-                ));
-            }
+        if let Some(s) = shard
+            && let Some(r) = rows.iter().find(|r| !s.contains(r.run as usize))
+        {
+            return Err(refused(
+                "rows",
+                format!("run {} is not in shard {s}", r.run),
+            ));
         }
         let sweep = &self.sweep;
         py.detach(|| {
