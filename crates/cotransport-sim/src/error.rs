@@ -35,4 +35,9 @@ impl SimError {
             Self::Invalid { reason, .. } => reason,
         }
     }
+
+    /// An I/O failure on `path`: "`path`: cannot be `what`: `e`".
+    pub fn io(path: &std::path::Path, what: &str, e: impl std::fmt::Display) -> Self {
+        Self::invalid(path.display().to_string(), format!("cannot be {what}: {e}"))
+    }
 }
