@@ -8,6 +8,8 @@
 //! - [`problem`]: the allocation QP `min ‖W_w(Bu − w)‖² + ε‖W_u(u − u_pref)‖²`, `u_min ≤ u ≤ u_max`;
 //! - [`allocator`]: the [`Allocator`] trait and its result;
 //! - [`active_set`], [`clarabel_qp`], [`pseudo_inverse`]: three allocators;
+//! - [`joint`]: one allocation over the stacked actuators of a whole team (the team oracle's and
+//!   the centralized allocator's);
 //! - [`request`]: vehicles and allocation requests from names, files and JSON, refused in one
 //!   line naming the field (what the CLI and the Python package read);
 //! - [`saturation`]: per-actuator and per-axis saturation accounting, written as JSON and CSV;
@@ -37,6 +39,7 @@ pub mod actuator;
 pub mod allocator;
 pub mod analysis;
 pub mod clarabel_qp;
+pub mod joint;
 pub mod presets;
 pub mod problem;
 pub mod pseudo_inverse;

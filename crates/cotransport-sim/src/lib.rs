@@ -4,6 +4,8 @@
 //! - [`plant`]: the [`Plant`] trait and our rigid-body plant (RKMK4 on SO(3));
 //! - [`scenario`]: scenario files (TOML), the built-in missions, changes by field path;
 //! - [`mission`]: the closed loop, events and the per-tick record;
+//! - [`oracle`]: the team oracle: could any split over every living actuator have realised the
+//!   team's total demand, tick by tick and at hover;
 //! - [`report`]: a finished mission as data (summary, saturation verdict, trajectory columns
 //!   with their data dictionary, figures) and as files;
 //! - [`run`](mod@run): all of it in one call;
@@ -14,6 +16,7 @@ pub mod mission;
 pub mod mjcf;
 #[cfg(feature = "mujoco")]
 pub mod mujoco_plant;
+pub mod oracle;
 pub mod plant;
 pub mod report;
 pub mod run;

@@ -31,6 +31,7 @@ use rand_chacha::rand_core::SeedableRng;
 use rand_distr::{Distribution, StandardNormal};
 
 use crate::error::SimError;
+use crate::oracle::{TeamCheck, TeamOracle, TeamVehicle};
 use crate::plant::{Mount, Plant, RigidPlant};
 use crate::scenario::{EventKind, Scenario};
 
@@ -81,6 +82,9 @@ pub struct Tick {
     pub truth: ParamVector,
     /// Per agent.
     pub agents: Vec<AgentTick>,
+    /// The team oracle's answer for this tick's total demand (`None` when the scenario turns
+    /// the oracle off): the least shortfall any split over every living actuator could reach.
+    pub team: Option<TeamCheck>,
     /// The total realised actuator wrench on the body about `P_s`, payload frame, N and N m;
     /// mean over the tick. Without actuator lag it is constant over the tick (body-fixed
     /// actuators under a zero-order hold), so holding it replays the tick exactly. (A world-frame
@@ -139,6 +143,8 @@ pub struct Mission {
     tick: usize,
     lag_factor: f64,
     command_units: Vec<Vec<&'static str>>,
+    /// The team oracle of the current living set and actuator health, if the scenario asks.
+    oracle: Option<TeamOracle>,
 }
 
 /// What a finished mission gives back.
@@ -308,7 +314,45 @@ impl Mission {
                 1.0
             },
             command_units,
+            oracle: None,
         })
+        .and_then(|mut m| {
+            m.rebuild_oracle()?;
+            Ok(m)
+        })
+    }
+
+    /// The team oracle of the living set and actuator health as they are now (events change
+    /// both), if the scenario asks for it.
+    fn rebuild_oracle(&mut self) -> Result<(), SimError> {
+        if !self.scenario.analysis.oracle {
+            return Ok(());
+        }
+        let team: Vec<TeamVehicle<'_>> = self
+            .agents
+            .iter()
+            .map(|a| {
+                let e = &a.allocator.problem().effectiveness;
+                TeamVehicle {
+                    matrix: &a.matrix,
+                    mount: a.mount,
+                    lower: &e.lower,
+                    upper: &e.upper,
+                    fixed: a
+                        .health
+                        .iter()
+                        .map(|h| match *h {
+                            Health::Healthy => None,
+                            Health::Stuck(u) => Some(u),
+                            Health::Lost => Some(0.0),
+                        })
+                        .collect(),
+                    alive: a.alive,
+                }
+            })
+            .collect();
+        self.oracle = Some(TeamOracle::new(&team)?);
+        Ok(())
     }
 
     /// The scenario.
@@ -399,7 +443,8 @@ impl Mission {
         let body = self.plant.body();
         let v = self.lyapunov(&body, &truth, &reference)?;
         let tracking = TrackingError::new(&truth, &reference, self.scenario.controller.beta);
-        let mut records = self.control(t, &measured, &reference)?;
+        let (mut records, demand) = self.control(t, &measured, &reference)?;
+        let team = self.oracle.as_mut().map(|o| o.check(&demand));
         let sums = self.advance()?;
         let substeps = self.scenario.substeps() as f64;
         let mut total_body = Vector6::zeros();
@@ -418,18 +463,24 @@ impl Mission {
             lyapunov: v,
             truth: body.parameter_vector(),
             agents: records,
+            team,
             total_body,
         })
     }
 
     /// Step 1: the events due at this tick.
     fn apply_due_events(&mut self) -> Result<(), SimError> {
+        let mut any = false;
         while let Some(&(k, kind)) = self.events.get(self.next_event) {
             if k > self.tick {
                 break;
             }
             self.apply(kind)?;
             self.next_event += 1;
+            any = true;
+        }
+        if any {
+            self.rebuild_oracle()?;
         }
         Ok(())
     }
@@ -463,13 +514,16 @@ impl Mission {
     }
 
     /// Step 4: each living agent's wrench from the measurement, rotated into its vehicle frame
-    /// with the measured attitude and allocated; faults override the commands' targets.
+    /// with the measured attitude and allocated; faults override the commands' targets. Returns
+    /// the records and the team's total demand: each living agent's desired wrench (vehicle
+    /// frame) lifted to `P_s` in the payload frame, for the oracle.
     fn control(
         &mut self,
         t: f64,
         measured: &BodyState,
         reference: &Reference,
-    ) -> Result<Vec<AgentTick>, SimError> {
+    ) -> Result<(Vec<AgentTick>, Vector6<f64>), SimError> {
+        let mut demand = Vector6::zeros();
         let period = self.scenario.control_period;
         let first = self.tick == 0;
         let mut records = Vec::with_capacity(self.agents.len());
@@ -494,6 +548,7 @@ impl Mission {
                 .map_err(|e| SimError::invalid(at(), e.to_string()))?;
             let to_world = twist_rotation(&(measured.rotation * a.mount.rotation));
             let w_u = to_world.transpose() * out.applied;
+            demand += a.mount.lift(&w_u);
             let allocation = a
                 .allocator
                 .allocate(&w_u)
@@ -531,7 +586,7 @@ impl Mission {
                 status: allocation.status,
             });
         }
-        Ok(records)
+        Ok((records, demand))
     }
 
     /// Step 5: the plant over one control period at its own step, the actuator outputs

@@ -443,6 +443,34 @@ fn visit(tick: &Tick, command_units: &[Vec<&'static str>], sink: &mut dyn FnMut(
         },
         tick.total_body.as_slice(),
     );
+    if let Some(team) = &tick.team {
+        sink(
+            g(
+                "team_shortfall",
+                One,
+                "the team oracle: the least |W* − W(u)| / max(|W*|, 1) over every split u of \
+                 the living actuators, W* = Σ_alive G(R d_i) w_i the agents' desired wrenches \
+                 moved to P_s (N and N m together); above the saturation report's tolerance the \
+                 tick was short by physics, not by the split",
+                "1",
+                "-",
+                "P_s",
+            ),
+            &[team.shortfall],
+        );
+        sink(
+            g(
+                "team_short",
+                One,
+                "1 if no split of the living actuators could realise the team's total demand \
+                 (team_shortfall above the saturation report's tolerance), else 0",
+                "1",
+                "-",
+                "-",
+            ),
+            &[if team.short { 1.0 } else { 0.0 }],
+        );
+    }
 }
 
 /// The columns of ticks shaped like `tick`, with their descriptions.

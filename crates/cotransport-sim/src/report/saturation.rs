@@ -18,6 +18,55 @@ pub const EVENT_WINDOW: f64 = 2.0;
 /// mission still count as feasible.
 pub const EVENT_SHORTFALL: f64 = 0.01;
 
+/// After an event, s: ticks short because of the split within this window are counted apart
+/// ([`ShortCause::split_ticks_beyond_grace`] counts the others).
+pub const SPLIT_GRACE: f64 = 0.5;
+
+/// Why the short ticks were short, by the team oracle ([`crate::oracle`]).
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct ShortCause {
+    /// Ticks on which no split of the living actuators could have realised the team's total
+    /// demand (short by physics): all ticks, and after the first [`TRANSIENT`] seconds.
+    pub physics_ticks: [usize; 2],
+    /// Ticks on which some agent's wrench went unrealised though a split of the team's total
+    /// existed (short because of the split): all ticks, and after the first [`TRANSIENT`]
+    /// seconds.
+    pub split_ticks: [usize; 2],
+    /// Of the split's ticks after the first [`TRANSIENT`] seconds, those more than
+    /// [`SPLIT_GRACE`] after every event.
+    pub split_ticks_beyond_grace: usize,
+    /// Largest team shortfall (the least over every split, `|ΔW| / max(|W*|, 1)`) after the
+    /// first [`TRANSIENT`] seconds, and when (s).
+    pub worst_team_shortfall_after_transient: [f64; 2],
+}
+
+/// How a tick went, by its agents and the team oracle.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum TickCause {
+    /// Every living agent's wrench was realised.
+    Realised,
+    /// Some agent went short, and the oracle is off.
+    Short,
+    /// Some agent went short, though a split of the team's total existed.
+    Split,
+    /// No split of the living actuators could realise the team's total.
+    Physics,
+}
+
+/// The cause of `tick`'s shortfall, if any.
+pub fn cause(tick: &Tick) -> TickCause {
+    // Every agent realised: their own split realised the team's total, whatever round-off the
+    // oracle's relative test sees in a total much smaller than its parts.
+    if !tick.agents.iter().any(|a| a.alive && !a.exact()) {
+        return TickCause::Realised;
+    }
+    match &tick.team {
+        None => TickCause::Short,
+        Some(team) if team.short => TickCause::Physics,
+        Some(_) => TickCause::Split,
+    }
+}
+
 fn csv_error(e: impl std::fmt::Display) -> SimError {
     SimError::invalid("saturation.csv", e.to_string())
 }
@@ -45,6 +94,83 @@ pub struct SaturationSummary {
     pub worst_torque: [f64; 2],
     /// Tolerance: a residual within this fraction of the demand counts as realised.
     pub tolerance: f64,
+    /// Why the short ticks were short, by the team oracle (`None` when it was off).
+    pub cause: Option<ShortCause>,
+}
+
+fn short_cause(outcome: &Outcome) -> Option<ShortCause> {
+    if outcome.ticks.iter().any(|t| t.team.is_none()) {
+        return None;
+    }
+    let mut c = ShortCause {
+        physics_ticks: [0, 0],
+        split_ticks: [0, 0],
+        split_ticks_beyond_grace: 0,
+        worst_team_shortfall_after_transient: [0.0, 0.0],
+    };
+    for t in &outcome.ticks {
+        let late = t.t >= TRANSIENT;
+        let team = t.team.as_ref().map_or(0.0, |x| x.shortfall);
+        if late && team > c.worst_team_shortfall_after_transient[0] {
+            c.worst_team_shortfall_after_transient = [team, t.t];
+        }
+        let counts = match cause(t) {
+            TickCause::Physics => &mut c.physics_ticks,
+            TickCause::Split => {
+                let graced = outcome
+                    .events
+                    .iter()
+                    .any(|(at, _)| t.t >= *at - 1e-9 && t.t < *at + SPLIT_GRACE - 1e-9);
+                if late && !graced {
+                    c.split_ticks_beyond_grace += 1;
+                }
+                &mut c.split_ticks
+            }
+            TickCause::Realised | TickCause::Short => continue,
+        };
+        counts[0] += 1;
+        if late {
+            counts[1] += 1;
+        }
+    }
+    Some(c)
+}
+
+/// The oracle's sentence for the verdict: how many of the short ticks physics forced.
+fn cause_sentence(c: &ShortCause) -> String {
+    let [physics, split] = [c.physics_ticks[0], c.split_ticks[0]];
+    if physics + split == 0 {
+        return String::new();
+    }
+    let physics_part = if physics == 0 {
+        "none was short by physics (a split of the team's total existed on every one)".to_owned()
+    } else {
+        format!(
+            "{physics} {} short by physics (no split of the living actuators could realise the \
+             team's total; {} after the first {TRANSIENT} s, worst team shortfall {:.2} % at \
+             t = {:.2} s)",
+            if physics == 1 { "was" } else { "were" },
+            c.physics_ticks[1],
+            100.0 * c.worst_team_shortfall_after_transient[0],
+            c.worst_team_shortfall_after_transient[1]
+        )
+    };
+    let split_part = if split == 0 {
+        String::new()
+    } else {
+        format!(
+            "; {split} {} short because of the split (the team could have realised its total, \
+             an agent could not; {} after the first {TRANSIENT} s, {} of them more than \
+             {SPLIT_GRACE} s after an event)",
+            if split == 1 { "was" } else { "were" },
+            c.split_ticks[1],
+            c.split_ticks_beyond_grace
+        )
+    };
+    format!(
+        ". Of the {} short ticks, {physics_part}{split_part}",
+        physics + split
+    )
 }
 
 pub(crate) fn saturation(outcome: &Outcome) -> SaturationSummary {
@@ -133,9 +259,15 @@ pub(crate) fn saturation(outcome: &Outcome) -> SaturationSummary {
             worst_torque[1]
         )
     };
+    let cause = short_cause(outcome);
+    let verdict = match &cause {
+        Some(c) => verdict + &cause_sentence(c),
+        None => verdict,
+    };
     SaturationSummary {
         feasible: beyond == 0,
         verdict,
+        cause,
         unrealised_ticks: [total, n],
         unrealised_ticks_after_transient: late.len(),
         event_transient_ticks: event_ticks,

@@ -7,14 +7,17 @@ use nalgebra::{UnitQuaternion, Vector3};
 use serde::Serialize;
 
 use super::columns::PARAMETERS;
-use super::saturation::{SaturationSummary, saturation};
+use super::saturation::{SaturationSummary, TickCause, cause, saturation};
 use crate::mission::{Outcome, Tick};
+use crate::oracle::{HoverCheck, hover};
 use crate::scenario::Scenario;
 
 /// Settled: `|p − p_d|` within this, m, ...
 pub const SETTLE_POSITION: f64 = 0.01;
 /// ... and `|e_R|` within this, rad, from then to the end of the phase.
 pub const SETTLE_ATTITUDE: f64 = 0.01;
+/// Seconds into a phase after which [`Phase::position_max_after_recovery`] is taken.
+pub const RECOVERY: f64 = 2.0;
 
 /// Tracking over one stretch between events.
 #[derive(Debug, Clone, PartialEq, Serialize)]
@@ -31,6 +34,11 @@ pub struct Phase {
     pub position_final: f64,
     /// Largest `|p − p_d|` over the second half of the phase, m.
     pub position_max_late: f64,
+    /// Largest `|p − p_d|` over the phase, m.
+    pub position_max: f64,
+    /// Largest `|p − p_d|` from [`RECOVERY`] seconds into the phase to its end, m (0 for a
+    /// shorter phase).
+    pub position_max_after_recovery: f64,
     /// RMS of `|e_R|`, rad.
     pub attitude_rms: f64,
     /// `|e_R|` at the end, rad.
@@ -44,6 +52,15 @@ pub struct Phase {
     /// Largest relative shortfall `|Δw| / max(|w|, 1)` of any living agent in the phase, and
     /// when (s).
     pub worst_shortfall: [f64; 2],
+    /// Of the unrealised ticks, those the team oracle says no split of the living actuators
+    /// could have realised (short by physics); `None` when the oracle was off.
+    pub physics_short_ticks: Option<usize>,
+    /// Of the unrealised ticks, those on which a split of the team's total existed (short
+    /// because of the split); `None` when the oracle was off.
+    pub split_short_ticks: Option<usize>,
+    /// Largest team shortfall in the phase (the least over every split), and when (s); `None`
+    /// when the oracle was off.
+    pub worst_team_shortfall: Option<[f64; 2]>,
     /// Per agent, the largest local torque it asked for about its own centre of mass in the
     /// phase, `max |τ_i|`, N m (0 once dead).
     pub local_torque_max: Vec<f64>,
@@ -180,6 +197,9 @@ pub struct Summary {
     pub team_estimate: Vec<(String, f64, f64)>,
     /// Saturation.
     pub saturation: SaturationSummary,
+    /// The team oracle's hover test: whether every actuator of the team together can hold the
+    /// composite still at the reference's first attitude (`None` when the oracle is off).
+    pub hover: Option<HoverCheck>,
     /// Smallest headroom below an upper bound.
     pub upper_margin: Option<Margin>,
     /// Smallest distance above a lower bound.
@@ -243,6 +263,13 @@ fn phases(outcome: &Outcome, duration: f64) -> Vec<Phase> {
             None => Some(0.0),
             Some(i) => ticks.get(i + 1).map(|t| t.t - from),
         };
+        let oracle = ticks.iter().all(|t| t.team.is_some());
+        let count = |c: TickCause| ticks.iter().filter(|t| cause(t) == c).count();
+        let worst_team = ticks
+            .iter()
+            .filter_map(|t| t.team.as_ref().map(|x| [x.shortfall, t.t]))
+            .fold([0.0, *from], |a, b| if b[0] > a[0] { b } else { a });
+        let errors = || ticks.iter().map(|t| t.tracking.position_error.norm());
         out.push(Phase {
             label: label.clone(),
             from: *from,
@@ -254,6 +281,12 @@ fn phases(outcome: &Outcome, duration: f64) -> Vec<Phase> {
                 .filter(|t| t.t >= mid)
                 .map(|t| t.tracking.position_error.norm())
                 .fold(0.0, f64::max),
+            position_max: errors().fold(0.0, f64::max),
+            position_max_after_recovery: ticks
+                .iter()
+                .filter(|t| t.t >= from + RECOVERY - 1e-9)
+                .map(|t| t.tracking.position_error.norm())
+                .fold(0.0, f64::max),
             attitude_rms: rms(ticks.iter().map(|t| t.tracking.attitude_error.norm())),
             attitude_final: last.tracking.attitude_error.norm(),
             rotation_metric_final: last.tracking.rotation_metric,
@@ -263,6 +296,9 @@ fn phases(outcome: &Outcome, duration: f64) -> Vec<Phase> {
                 .filter(|t| t.agents.iter().any(|a| a.alive && !a.exact()))
                 .count(),
             worst_shortfall,
+            physics_short_ticks: oracle.then(|| count(TickCause::Physics)),
+            split_short_ticks: oracle.then(|| count(TickCause::Split)),
+            worst_team_shortfall: oracle.then_some(worst_team),
             local_torque_max,
             settle_time,
         });
@@ -454,6 +490,11 @@ pub fn summarise(scenario: &Scenario, plant: &str, outcome: &Outcome) -> Summary
         estimates,
         team_estimate,
         saturation: saturation(outcome),
+        hover: if scenario.analysis.oracle {
+            hover(scenario).ok()
+        } else {
+            None
+        },
         upper_margin,
         lower_margin,
         excitation: excitation(outcome),

@@ -95,6 +95,9 @@ pub struct Scenario {
     /// Scheduled events.
     #[serde(default)]
     pub events: Vec<Event>,
+    /// Analyses computed beside the mission (they never change what the agents do).
+    #[serde(default)]
+    pub analysis: AnalysisSpec,
 }
 
 fn gravity<'de, D: Deserializer<'de>>(d: D) -> Result<Gravity, D::Error> {
@@ -176,6 +179,22 @@ pub struct AllocationSpec {
 pub struct ActuatorSpec {
     /// First-order lag time constant, s (0: outputs follow commands at once).
     pub lag: f64,
+}
+
+/// Analyses computed beside the mission, off the control path.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct AnalysisSpec {
+    /// The team oracle ([`crate::oracle`]): on every tick, whether any split of the team's total
+    /// demand over every living actuator could have realised it. On by default; sweeps turn it
+    /// off unless their file asks for it.
+    pub oracle: bool,
+}
+
+impl Default for AnalysisSpec {
+    fn default() -> Self {
+        Self { oracle: true }
+    }
 }
 
 /// The desired motion of `P_s`. Attitudes are rotation vectors (axis × angle, rad).

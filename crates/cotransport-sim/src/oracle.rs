@@ -1,0 +1,220 @@
+//! The team oracle (MODEL.md §8): could *any* split of the team's total demand over every living
+//! actuator have realised it? It tells a shortfall forced by physics from one caused by the
+//! decentralized split.
+//!
+//! In the payload frame, about `P_s`, vehicle `i`'s commands put `G(d_i) diag(R_Ui, R_Ui) B_i u_i`
+//! on the body ([`Mount::lift`] of `B_i u_i`); stacked over the living vehicles that is one 6×N
+//! matrix `A`, constant while the living set and the actuators' health do not change (a stuck
+//! actuator's output and a lost one's zero move to a fixed wrench `w_fixed`). The team's demand
+//! at a tick is `W* = Σ_i lift_i(w_i*)`, each agent's desired wrench in its vehicle frame lifted
+//! to `P_s`. The oracle solves
+//!
+//! ```text
+//! min ‖A u + w_fixed − W*‖      over  u_min ≤ u ≤ u_max
+//! ```
+//!
+//! with [`JointAllocator`] (unit axis weights, `ε` = [`ORACLE_REGULARIZATION`] on normalised
+//! commands, preferred commands mid-range), and reports the least relative shortfall
+//! `‖r‖ / max(‖W*‖, 1)` — the same measure, with the same tolerance
+//! ([`REALISED_RTOL`]), as an agent's own shortfall. The payload frame is used because `A` is
+//! constant there; the norm is the world frame's too (a rotation of both halves of a wrench keeps
+//! its norm).
+//!
+//! The same test at hover (the composite's weight, `s = 0`) says whether a team can carry a load
+//! at all: [`hover`].
+
+use cotransport_alloc::joint::{JointAllocator, JointSolution};
+use cotransport_alloc::saturation::REALISED_RTOL;
+use cotransport_model::dynamics::{angular, linear, stack};
+use nalgebra::{DMatrix, DVector, Matrix6xX, Vector3, Vector6};
+use serde::Serialize;
+
+use crate::error::SimError;
+use crate::plant::Mount;
+use crate::scenario::Scenario;
+
+/// `ε` of the oracle's joint problem, on commands normalised to `[0, 1]`. It biases the least
+/// residual by about `ε` over the smallest wrench a full actuator range makes (a few 1e-11 N
+/// here), six orders below [`REALISED_RTOL`].
+pub const ORACLE_REGULARIZATION: f64 = 1e-9;
+
+/// One vehicle as the oracle sees it.
+#[derive(Debug, Clone)]
+pub struct TeamVehicle<'a> {
+    /// Its effectiveness `B_i` (vehicle frame, about its centre of mass; N and N m per command
+    /// unit).
+    pub matrix: &'a Matrix6xX<f64>,
+    /// Where it sits on the payload.
+    pub mount: Mount,
+    /// Its command bounds.
+    pub lower: &'a DVector<f64>,
+    /// Its command bounds.
+    pub upper: &'a DVector<f64>,
+    /// Per actuator: `None` if it follows its command, `Some(u)` if its output is fixed at `u`
+    /// (stuck there, or 0 when lost).
+    pub fixed: Vec<Option<f64>>,
+    /// Whether the vehicle is alive (a dead one gives nothing).
+    pub alive: bool,
+}
+
+/// The team's joint attainable set about `P_s`, ready to test demands against.
+#[derive(Debug, Clone)]
+pub struct TeamOracle {
+    joint: Option<JointAllocator>,
+    fixed: Vector6<f64>,
+}
+
+/// The oracle's answer for one demand.
+#[derive(Debug, Clone, PartialEq)]
+pub struct TeamCheck {
+    /// The least relative shortfall `‖r‖ / max(‖W*‖, 1)` over every split.
+    pub shortfall: f64,
+    /// The least residual `W* − A u − w_fixed`, payload frame, about `P_s`, N and N m.
+    pub residual: Vector6<f64>,
+    /// Whether the demand was out of every split's reach: `shortfall` beyond [`REALISED_RTOL`].
+    pub short: bool,
+}
+
+/// `|r| / max(|w|, 1)`, scaled first so that a huge demand gives a finite ratio rather than ∞/∞.
+pub fn relative_shortfall(residual: &Vector6<f64>, w: &Vector6<f64>) -> f64 {
+    let scale = w.amax().max(residual.amax()).max(1.0);
+    (residual / scale).norm() / (w / scale).norm().max(1.0 / scale)
+}
+
+impl TeamOracle {
+    /// The oracle of `team`. Refuses non-finite or empty bounds, naming the vehicle.
+    pub fn new(team: &[TeamVehicle<'_>]) -> Result<Self, SimError> {
+        let mut columns: Vec<Vector6<f64>> = Vec::new();
+        let (mut lower, mut upper) = (Vec::new(), Vec::new());
+        let mut fixed = Vector6::zeros();
+        for (i, v) in team.iter().enumerate() {
+            if !v.alive {
+                continue;
+            }
+            for (j, column) in v.matrix.column_iter().enumerate() {
+                let lifted = v.mount.lift(&column.into_owned());
+                match v.fixed.get(j).copied().flatten() {
+                    Some(u) => fixed += lifted * u,
+                    None => {
+                        let (lo, hi) = (v.lower[j], v.upper[j]);
+                        if !(lo.is_finite() && hi.is_finite() && lo < hi) {
+                            return Err(SimError::invalid(
+                                format!("agents[{i}].vehicle.actuators[{j}]"),
+                                format!("bounds need finite min < max, got [{lo}, {hi}]"),
+                            ));
+                        }
+                        columns.push(lifted);
+                        lower.push(lo);
+                        upper.push(hi);
+                    }
+                }
+            }
+        }
+        if columns.is_empty() {
+            return Ok(Self { joint: None, fixed });
+        }
+        let n = columns.len();
+        let matrix = DMatrix::from_fn(6, n, |r, c| columns[c][r]);
+        let joint = JointAllocator::new(
+            matrix,
+            DVector::from_vec(lower),
+            DVector::from_vec(upper),
+            [1.0; 6],
+            ORACLE_REGULARIZATION,
+            DVector::repeat(n, 0.5),
+        )
+        .map_err(|e| SimError::invalid("team oracle", e.to_string()))?;
+        Ok(Self {
+            joint: Some(joint),
+            fixed,
+        })
+    }
+
+    /// Tests `demand` (payload frame, about `P_s`, N and N m).
+    pub fn check(&mut self, demand: &Vector6<f64>) -> TeamCheck {
+        let residual = match self.joint.as_mut() {
+            Some(j) => j.solve(&(demand - self.fixed)).residual,
+            None => demand - self.fixed,
+        };
+        let shortfall = relative_shortfall(&residual, demand);
+        TeamCheck {
+            shortfall,
+            residual,
+            short: shortfall > REALISED_RTOL,
+        }
+    }
+
+    /// The joint solve behind [`Self::check`], for callers that want the split too (`None`
+    /// when no actuator is free).
+    pub fn solve(&mut self, demand: &Vector6<f64>) -> Option<JointSolution> {
+        let fixed = self.fixed;
+        self.joint.as_mut().map(|j| j.solve(&(demand - fixed)))
+    }
+}
+
+/// Whether a team can hold its composite still: the oracle's test at hover.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct HoverCheck {
+    /// The wrench that holds the composite against gravity at the reference's first attitude,
+    /// payload frame, about `P_s`, N and N m: `[m g Rᵀe_z; (m c) × (g Rᵀe_z)]`.
+    pub demand: [f64; 6],
+    /// The team's least relative shortfall at hover (0 in zero gravity).
+    pub shortfall: f64,
+    /// Whether every living actuator together can hold it: `shortfall` within
+    /// [`REALISED_RTOL`].
+    pub carriable: bool,
+}
+
+/// The hover test of `scenario`'s whole team: can its vehicles together hold the composite
+/// (payload and vehicles) still at the attitude the reference starts at?
+pub fn hover(scenario: &Scenario) -> Result<HoverCheck, SimError> {
+    let team = scenario.team()?;
+    let mut vehicles = Vec::with_capacity(team.len());
+    let mut matrices = Vec::with_capacity(team.len());
+    let mut composite = cotransport_model::Composite::new(scenario.payload);
+    for (i, (vehicle, mount)) in team.iter().enumerate() {
+        let e = vehicle
+            .effectiveness()
+            .map_err(|e| SimError::invalid(format!("agents[{i}].vehicle"), e.to_string()))?;
+        matrices.push(e);
+        composite.attach(cotransport_model::Part {
+            name: format!("agent {i}"),
+            params: vehicle.body,
+            placement: cotransport_model::Placement {
+                position: mount.centre,
+                rotation: mount.rotation,
+            },
+        });
+    }
+    for (e, (_, mount)) in matrices.iter().zip(&team) {
+        vehicles.push(TeamVehicle {
+            matrix: &e.matrix,
+            mount: *mount,
+            lower: &e.lower,
+            upper: &e.upper,
+            fixed: vec![None; e.len()],
+            alive: true,
+        });
+    }
+    let params = composite
+        .params()
+        .map_err(|e| SimError::invalid("composite", e.to_string()))?;
+    let attitude = scenario.trajectory()?.reference(0.0).rotation;
+    let up = attitude.inverse() * Vector3::new(0.0, 0.0, scenario.gravity.0);
+    let force = up * params.mass();
+    let torque = (params.com() * params.mass()).cross(&up);
+    let demand = stack(&force, &torque);
+    let check = TeamOracle::new(&vehicles)?.check(&demand);
+    Ok(HoverCheck {
+        demand: [
+            linear(&demand)[0],
+            linear(&demand)[1],
+            linear(&demand)[2],
+            angular(&demand)[0],
+            angular(&demand)[1],
+            angular(&demand)[2],
+        ],
+        shortfall: check.shortfall,
+        carriable: !check.short,
+    })
+}
