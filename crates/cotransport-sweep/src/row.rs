@@ -55,6 +55,17 @@ pub struct Metrics {
     pub worst_force_n: f64,
     /// Largest unrealised torque of any agent, N m.
     pub worst_torque_nm: f64,
+    /// Ticks after the first second on which no split of the living actuators could realise
+    /// the team's total demand (short by physics); `None` without the oracle.
+    pub ticks_short_physics: Option<u64>,
+    /// Ticks after the first second on which some agent went short though a split of the
+    /// team's total existed (short because of the split); `None` without the oracle.
+    pub ticks_short_split: Option<u64>,
+    /// Of those, the ticks more than 0.5 s after every event; `None` without the oracle.
+    pub ticks_short_split_late: Option<u64>,
+    /// Largest team shortfall (the least over every split) after the first second; `None`
+    /// without the oracle.
+    pub worst_team_shortfall: Option<f64>,
     /// RMS `|p − p_d|` over the start phase, m.
     pub start_position_rms_m: f64,
     /// `|p − p_d|` at the end of the start phase, m.
@@ -75,6 +86,10 @@ pub struct Metrics {
     pub end_attitude_final_rad: f64,
     /// Largest `|p − p_d|` over the second half of the end phase, m.
     pub end_position_max_late_m: f64,
+    /// Largest `|p − p_d|` over the end phase, m (after a loss: the peak error it caused).
+    pub end_position_max_m: f64,
+    /// Largest `|p − p_d|` from 2 s into the end phase to its end, m.
+    pub end_position_max_after_2s_m: f64,
     /// Seconds into the end phase after which `|p − p_d| ≤ 1 cm` and `|e_R| ≤ 10 mrad` hold to
     /// the end; `None` if they never do.
     pub end_settle_s: Option<f64>,
@@ -104,6 +119,16 @@ impl Metrics {
             worst_shortfall: sat.worst_shortfall_after_transient[0],
             worst_force_n: sat.worst_force[0],
             worst_torque_nm: sat.worst_torque[0],
+            ticks_short_physics: sat.cause.as_ref().map(|c| c.physics_ticks[1] as u64),
+            ticks_short_split: sat.cause.as_ref().map(|c| c.split_ticks[1] as u64),
+            ticks_short_split_late: sat
+                .cause
+                .as_ref()
+                .map(|c| c.split_ticks_beyond_grace as u64),
+            worst_team_shortfall: sat
+                .cause
+                .as_ref()
+                .map(|c| c.worst_team_shortfall_after_transient[0]),
             start_position_rms_m: start.position_rms,
             start_position_final_m: start.position_final,
             start_attitude_rms_rad: start.attitude_rms,
@@ -114,6 +139,8 @@ impl Metrics {
             end_attitude_rms_rad: end.attitude_rms,
             end_attitude_final_rad: end.attitude_final,
             end_position_max_late_m: end.position_max_late,
+            end_position_max_m: end.position_max,
+            end_position_max_after_2s_m: end.position_max_after_recovery,
             end_settle_s: end.settle_time,
             mass_sum_kg: mass_sum,
             mass_error_kg: mass_sum - mass_truth,
@@ -155,7 +182,7 @@ impl Row {
 }
 
 /// Columns every table has besides the parameters; a `vary` entry cannot take these names.
-pub const FIXED_COLUMNS: [&str; 28] = [
+pub const FIXED_COLUMNS: [&str; 34] = [
     "run",
     "status",
     "held",
@@ -168,6 +195,10 @@ pub const FIXED_COLUMNS: [&str; 28] = [
     "worst_shortfall",
     "worst_force_n",
     "worst_torque_nm",
+    "ticks_short_physics",
+    "ticks_short_split",
+    "ticks_short_split_late",
+    "worst_team_shortfall",
     "start_position_rms_m",
     "start_position_final_m",
     "start_attitude_rms_rad",
@@ -178,6 +209,8 @@ pub const FIXED_COLUMNS: [&str; 28] = [
     "end_attitude_rms_rad",
     "end_attitude_final_rad",
     "end_position_max_late_m",
+    "end_position_max_m",
+    "end_position_max_after_2s_m",
     "end_settle_s",
     "mass_sum_kg",
     "mass_error_kg",

@@ -40,6 +40,12 @@ pub struct SweepFile {
     /// What varies, applied to the base scenario in this order.
     #[serde(default)]
     pub vary: Vec<Vary>,
+    /// Whether each run computes the team oracle (the scenario's `analysis.oracle`, MODEL.md
+    /// §8) and so the table's columns of ticks short by physics and by the split. Default
+    /// false: the oracle costs a joint solve per tick. A `vary` entry may still set
+    /// `analysis.oracle`.
+    #[serde(default)]
+    pub oracle: bool,
 }
 
 fn one() -> usize {
@@ -595,9 +601,10 @@ impl Sweep {
     /// validated as a scenario file would be. Its name is `<sweep name>#<index>`.
     pub fn scenario(&self, index: usize) -> Result<Scenario, SweepError> {
         let (_, overrides) = self.overrides(index)?;
-        let mut s = self
-            .base
-            .with_overrides(overrides.iter().map(|(p, v)| (p.as_str(), v.clone())))?;
+        let mut base = self.base.clone();
+        base.analysis.oracle = self.file.oracle;
+        let mut s =
+            base.with_overrides(overrides.iter().map(|(p, v)| (p.as_str(), v.clone())))?;
         s.name = format!("{}#{index}", self.file.name);
         Ok(s)
     }

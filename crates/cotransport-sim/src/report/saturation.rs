@@ -142,17 +142,30 @@ fn cause_sentence(c: &ShortCause) -> String {
     if physics + split == 0 {
         return String::new();
     }
+    let after = |late: usize| {
+        if late == 0 {
+            format!("all within the first {TRANSIENT} s")
+        } else {
+            format!("{late} after the first {TRANSIENT} s")
+        }
+    };
     let physics_part = if physics == 0 {
         "none was short by physics (a split of the team's total existed on every one)".to_owned()
     } else {
+        let worst = if c.physics_ticks[1] == 0 {
+            String::new()
+        } else {
+            format!(
+                ", worst team shortfall {:.2} % at t = {:.2} s",
+                100.0 * c.worst_team_shortfall_after_transient[0],
+                c.worst_team_shortfall_after_transient[1]
+            )
+        };
         format!(
             "{physics} {} short by physics (no split of the living actuators could realise the \
-             team's total; {} after the first {TRANSIENT} s, worst team shortfall {:.2} % at \
-             t = {:.2} s)",
+             team's total; {}{worst})",
             if physics == 1 { "was" } else { "were" },
-            c.physics_ticks[1],
-            100.0 * c.worst_team_shortfall_after_transient[0],
-            c.worst_team_shortfall_after_transient[1]
+            after(c.physics_ticks[1]),
         )
     };
     let split_part = if split == 0 {
@@ -160,10 +173,9 @@ fn cause_sentence(c: &ShortCause) -> String {
     } else {
         format!(
             "; {split} {} short because of the split (the team could have realised its total, \
-             an agent could not; {} after the first {TRANSIENT} s, {} of them more than \
-             {SPLIT_GRACE} s after an event)",
+             an agent could not; {}, {} of them more than {SPLIT_GRACE} s after an event)",
             if split == 1 { "was" } else { "were" },
-            c.split_ticks[1],
+            after(c.split_ticks[1]),
             c.split_ticks_beyond_grace
         )
     };

@@ -288,6 +288,56 @@ impl Table {
             true,
             floats(|m| m.worst_torque_nm),
         );
+        let opt_ints = |f: fn(&Metrics) -> Option<u64>| {
+            Data::Int(
+                rows.iter()
+                    .map(|r| r.metrics.as_ref().and_then(f).map(|x| x as i64))
+                    .collect(),
+            )
+        };
+        push(
+            "ticks_short_physics",
+            "",
+            d(
+                "team oracle: ticks after the first 1 s on which no split of the living actuators \
+                 could realise the team's total demand (short by physics); empty without the \
+                 oracle",
+            ),
+            true,
+            opt_ints(|m| m.ticks_short_physics),
+        );
+        push(
+            "ticks_short_split",
+            "",
+            d(
+                "team oracle: ticks after the first 1 s on which some agent went short though a \
+                 split of the team's total existed (short because of the split); empty without \
+                 the oracle",
+            ),
+            true,
+            opt_ints(|m| m.ticks_short_split),
+        );
+        push(
+            "ticks_short_split_late",
+            "",
+            d("of those, the ticks more than 0.5 s after every event; empty without the oracle"),
+            true,
+            opt_ints(|m| m.ticks_short_split_late),
+        );
+        push(
+            "worst_team_shortfall",
+            "1",
+            d(
+                "team oracle: largest least-over-every-split |dW| / max(|W|, 1) after the first \
+                 1 s; empty without the oracle",
+            ),
+            true,
+            Data::Float(
+                rows.iter()
+                    .map(|r| r.metrics.as_ref().and_then(|m| m.worst_team_shortfall))
+                    .collect(),
+            ),
+        );
         let phase = [
             ("start", "the start phase (up to the first event)"),
             ("end", "the end phase (from the last event to the end)"),
@@ -351,6 +401,20 @@ impl Table {
             d("largest |p - p_d| over the second half of the end phase"),
             true,
             floats(|m| m.end_position_max_late_m),
+        );
+        push(
+            "end_position_max_m",
+            "m",
+            d("largest |p - p_d| over the end phase (after a loss: the peak error it caused)"),
+            true,
+            floats(|m| m.end_position_max_m),
+        );
+        push(
+            "end_position_max_after_2s_m",
+            "m",
+            d("largest |p - p_d| from 2 s into the end phase to its end"),
+            true,
+            floats(|m| m.end_position_max_after_2s_m),
         );
         push(
             "end_settle_s",
