@@ -131,7 +131,11 @@ fn table(s: &Summary, timing: &sim::Timing) -> String {
         s.scenario,
         s.plant,
         s.allocator,
-        s.sharing,
+        if s.needs_communication {
+            format!("{} (needs communication)", s.sharing)
+        } else {
+            s.sharing.clone()
+        },
         s.feedback,
         s.duration,
         timing.wall,

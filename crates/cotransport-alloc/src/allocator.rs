@@ -144,20 +144,8 @@ pub trait Allocator {
         }
         let (commands, status, iterations) = self.solve(desired);
         let p = self.problem();
-        let e = &p.effectiveness;
-        let bounds = (0..commands.len())
-            .map(|i| {
-                let tol = ON_BOUND_RTOL * (e.upper[i] - e.lower[i]);
-                if commands[i] <= e.lower[i] + tol {
-                    BoundState::Lower
-                } else if commands[i] >= e.upper[i] - tol {
-                    BoundState::Upper
-                } else {
-                    BoundState::Free
-                }
-            })
-            .collect();
-        let realised = e.wrench(&commands);
+        let bounds = p.bound_states(&commands);
+        let realised = p.effectiveness.wrench(&commands);
         let objective = p.objective(&commands, desired);
         Ok(Allocation {
             residual: desired - realised,

@@ -218,6 +218,24 @@ impl AllocationProblem {
         self.axis_weight_sq[i].sqrt()
     }
 
+    /// Which commands sit on a bound (within [`crate::allocator::ON_BOUND_RTOL`] of the range),
+    /// as [`crate::Allocator::allocate`] reports them.
+    pub fn bound_states(&self, commands: &DVector<f64>) -> Vec<crate::BoundState> {
+        let e = &self.effectiveness;
+        (0..commands.len())
+            .map(|i| {
+                let tol = crate::allocator::ON_BOUND_RTOL * (e.upper[i] - e.lower[i]);
+                if commands[i] <= e.lower[i] + tol {
+                    crate::BoundState::Lower
+                } else if commands[i] >= e.upper[i] - tol {
+                    crate::BoundState::Upper
+                } else {
+                    crate::BoundState::Free
+                }
+            })
+            .collect()
+    }
+
     /// Number of actuators.
     pub fn len(&self) -> usize {
         self.effectiveness.len()

@@ -7,9 +7,11 @@
 //! - [`sharing`]: how the team's parameters are split among the agents ([`Sharing`]);
 //! - [`agent`]: the stateless law ([`control_law`]), the adaptation rates
 //!   ([`adaptation_rates`]) and the [`Agent`] that holds and integrates its estimates;
+//! - [`centralized`]: the centralized baseline that needs communication ([`Centralized`]);
 //! - [`mod@lyapunov`]: `V` and `V̇` along the true dynamics, for reports and tests.
 
 pub mod agent;
+pub mod centralized;
 pub mod gains;
 pub mod lyapunov;
 pub mod reference;
@@ -19,6 +21,7 @@ pub use agent::{
     Agent, AgentOptions, EstimateBounds, EstimateRates, Estimates, LawOutput, adaptation_rates,
     control_law, damping_matrix, damping_wrench, point_to_reference,
 };
+pub use centralized::Centralized;
 pub use gains::{Feedback, Gains, Matrix10};
 pub use lyapunov::{Lyapunov, LyapunovRate, TeamMember, lyapunov, lyapunov_rate, wrench_on_body};
 pub use reference::{Hold, Lissajous, SwingingLissajous, Trajectory};

@@ -27,21 +27,34 @@ pub enum Sharing {
     Equal,
     /// The estimate and gain about each agent's own nominal point (MODEL.md §7b).
     OwnPoint,
+    /// **Needs communication**: one estimate of the whole composite (the sum of the agents'
+    /// own-point starts, with the sum of their gains) and the team's total wrench allocated
+    /// jointly over every living actuator ([`crate::Centralized`], MODEL.md §8). The upper bound
+    /// a decentralized split is measured against; never a default.
+    Centralized,
 }
 
 impl Sharing {
-    /// The name used in scenario files (`"equal"`, `"own-point"`).
+    /// The name used in scenario files (`"equal"`, `"own-point"`, `"centralized"`).
     pub fn name(&self) -> &'static str {
         match self {
             Self::Equal => "equal",
             Self::OwnPoint => "own-point",
+            Self::Centralized => "centralized",
         }
+    }
+
+    /// Whether the agents must communicate ([`Sharing::Centralized`]): a baseline, not a
+    /// decentralized law.
+    pub fn needs_communication(&self) -> bool {
+        matches!(self, Self::Centralized)
     }
 
     /// One agent's adaptation gain `Γ_{a,i}` and first estimate `â_i(0)`, both about `P_s`, from
     /// the team's `gamma` and `first` and the agent's nominal point `d0` (payload frame, m).
     /// [`Sharing::Equal`] takes `gamma` and `first` as given about `P_s`; [`Sharing::OwnPoint`]
-    /// reads them about `d0` and moves them: `(T Γ Tᵀ, T θ)` with `T = T(d0)`. The gain is formed
+    /// reads them about `d0` and moves them: `(T Γ Tᵀ, T θ)` with `T = T(d0)`;
+    /// [`Sharing::Centralized`] does the same (its one estimate and gain are the team's sums). The gain is formed
     /// once, here; it stays symmetric positive definite because `T` is invertible.
     pub fn agent_start(
         &self,
@@ -51,7 +64,7 @@ impl Sharing {
     ) -> (Matrix10, ParamVector) {
         match self {
             Self::Equal => (*gamma, *first),
-            Self::OwnPoint => {
+            Self::OwnPoint | Self::Centralized => {
                 let t = point_shift(d0);
                 let g = t * gamma * t.transpose();
                 ((g + g.transpose()) * 0.5, t * first)

@@ -18,7 +18,8 @@
 use cotransport_alloc::saturation::SaturationReport;
 use cotransport_alloc::{Allocation, AllocationProblem, Allocator, SaturationLog, Status};
 use cotransport_control::{
-    Agent, AgentOptions, Estimates, Gains, Lyapunov, TeamMember, Trajectory, lyapunov,
+    Agent, AgentOptions, Centralized, Estimates, Gains, Lyapunov, Matrix10, Sharing, TeamMember,
+    Trajectory, lyapunov,
 };
 use cotransport_model::dynamics::{stack, twist_rotation};
 use cotransport_model::so3::exp;
@@ -31,7 +32,7 @@ use rand_chacha::rand_core::SeedableRng;
 use rand_distr::{Distribution, StandardNormal};
 
 use crate::error::SimError;
-use crate::oracle::{TeamCheck, TeamOracle, TeamVehicle};
+use crate::oracle::{TeamAllocation, TeamCheck, TeamOracle, TeamVehicle};
 use crate::plant::{Mount, Plant, RigidPlant};
 use crate::scenario::{EventKind, Scenario};
 
@@ -145,6 +146,16 @@ pub struct Mission {
     command_units: Vec<Vec<&'static str>>,
     /// The team oracle of the current living set and actuator health, if the scenario asks.
     oracle: Option<TeamOracle>,
+    /// Under centralized sharing (which needs communication): the one controller and the joint
+    /// allocation over every living actuator.
+    central: Option<Central>,
+}
+
+/// The centralized baseline's state ([`Sharing::Centralized`]).
+struct Central {
+    controller: Centralized,
+    /// Rebuilt whenever an event changes the living set or an actuator's health.
+    allocation: TeamAllocation,
 }
 
 /// What a finished mission gives back.
@@ -228,6 +239,7 @@ impl Mission {
             bounds: None,
             deadband: c.deadband,
         };
+        let (mut team_gamma, mut team_first) = (Matrix10::zeros(), ParamVector::zeros());
         let mut agents = Vec::with_capacity(scenario.agents.len());
         let mut vehicles = Vec::with_capacity(scenario.agents.len());
         let mut command_units = Vec::with_capacity(scenario.agents.len());
@@ -249,6 +261,8 @@ impl Mission {
                 .map_err(|e| SimError::invalid("allocation.method", e.to_string()))?;
             let d0 = Vector3::from(spec.initial_d);
             let (gamma_a, a0) = c.sharing.agent_start(&gamma_a, &initial_a, &d0);
+            team_gamma += gamma_a;
+            team_first += a0;
             let gains = Gains {
                 beta: c.beta,
                 k: diag(&c.k),
@@ -315,21 +329,34 @@ impl Mission {
             },
             command_units,
             oracle: None,
+            central: None,
         })
         .and_then(|mut m| {
+            if c.sharing == Sharing::Centralized {
+                let gains = Gains {
+                    beta: c.beta,
+                    k: diag(&c.k),
+                    feedback: c.feedback,
+                    gamma_a: (team_gamma + team_gamma.transpose()) * 0.5,
+                    gamma_d: diag(&c.gamma_d),
+                };
+                let controller =
+                    Centralized::new(gains, scenario.gravity, m.points(), team_first)
+                        .map_err(|e| SimError::invalid("controller", e.to_string()))?;
+                let allocation = m.team_allocation()?;
+                m.central = Some(Central {
+                    controller,
+                    allocation,
+                });
+            }
             m.rebuild_oracle()?;
             Ok(m)
         })
     }
 
-    /// The team oracle of the living set and actuator health as they are now (events change
-    /// both), if the scenario asks for it.
-    fn rebuild_oracle(&mut self) -> Result<(), SimError> {
-        if !self.scenario.analysis.oracle {
-            return Ok(());
-        }
-        let team: Vec<TeamVehicle<'_>> = self
-            .agents
+    /// The living vehicles and their actuators' health, as the team allocations see them.
+    fn team_vehicles(&self) -> Vec<TeamVehicle<'_>> {
+        self.agents
             .iter()
             .map(|a| {
                 let e = &a.allocator.problem().effectiveness;
@@ -350,8 +377,27 @@ impl Mission {
                     alive: a.alive,
                 }
             })
-            .collect();
-        self.oracle = Some(TeamOracle::new(&team)?);
+            .collect()
+    }
+
+    /// The centralized joint allocation with the scenario's axis weights and regularization.
+    fn team_allocation(&self) -> Result<TeamAllocation, SimError> {
+        let w = &self.scenario.allocation.weights;
+        TeamAllocation::new(&self.team_vehicles(), w.axis, w.regularization)
+    }
+
+    /// The team oracle of the living set and actuator health as they are now (events change
+    /// both), if the scenario asks for it.
+    fn rebuild_oracle(&mut self) -> Result<(), SimError> {
+        if self.central.is_some() {
+            let allocation = self.team_allocation()?;
+            if let Some(c) = self.central.as_mut() {
+                c.allocation = allocation;
+            }
+        }
+        if self.scenario.analysis.oracle {
+            self.oracle = Some(TeamOracle::oracle(&self.team_vehicles())?);
+        }
         Ok(())
     }
 
@@ -493,6 +539,12 @@ impl Mission {
         truth: &BodyState,
         reference: &Reference,
     ) -> Result<Lyapunov, SimError> {
+        if let Some(c) = &self.central {
+            return c
+                .controller
+                .lyapunov(body, truth, reference)
+                .map_err(|e| SimError::invalid("lyapunov", e.to_string()));
+        }
         let team: Vec<TeamMember<'_>> = self
             .agents
             .iter()
@@ -523,6 +575,9 @@ impl Mission {
         measured: &BodyState,
         reference: &Reference,
     ) -> Result<(Vec<AgentTick>, Vector6<f64>), SimError> {
+        if self.central.is_some() {
+            return self.control_centralized(t, measured, reference);
+        }
         let mut demand = Vector6::zeros();
         let period = self.scenario.control_period;
         let first = self.tick == 0;
@@ -584,6 +639,91 @@ impl Mission {
                 commands: allocation.commands,
                 shortfall: shortfall(&residual, &w_u),
                 status: allocation.status,
+            });
+        }
+        Ok((records, demand))
+    }
+
+    /// Step 4 under centralized sharing: the one controller's total wrench about `P_s`, turned
+    /// into the payload frame with the measured attitude and allocated jointly over every
+    /// living actuator; each vehicle's record holds what it was assigned, the team's shortfall
+    /// and, as its estimate, the central one shared equally among the living.
+    fn control_centralized(
+        &mut self,
+        t: f64,
+        measured: &BodyState,
+        reference: &Reference,
+    ) -> Result<(Vec<AgentTick>, Vector6<f64>), SimError> {
+        let period = self.scenario.control_period;
+        let first = self.tick == 0;
+        let Some(central) = self.central.as_mut() else {
+            return Ok((Vec::new(), Vector6::zeros()));
+        };
+        let estimate = *central.controller.estimate();
+        let out = central
+            .controller
+            .step(measured, reference, period)
+            .map_err(|e| SimError::invalid(format!("controller at t = {} s", seconds(t)), e.to_string()))?;
+        let demand = twist_rotation(&measured.rotation).transpose() * out.wrench;
+        let (solution, check) = central.allocation.allocate(&demand);
+        let status = solution.as_ref().map_or(Status::Solved, |s| s.status.clone());
+        let mut assigned: Vec<DVector<f64>> =
+            self.agents.iter().map(|a| DVector::zeros(a.target.len())).collect();
+        if let Some(sol) = &solution {
+            for (k, &(i, j)) in central.allocation.columns().iter().enumerate() {
+                assigned[i][j] = sol.commands[k];
+            }
+        }
+        let living = self.agents.iter().filter(|a| a.alive).count().max(1) as f64;
+        let mut records = Vec::with_capacity(self.agents.len());
+        for (a, commands) in self.agents.iter_mut().zip(assigned) {
+            let estimates = Estimates {
+                a: estimate / living,
+                d: a.mount.centre,
+            };
+            if !a.alive {
+                records.push(AgentTick {
+                    alive: false,
+                    estimates,
+                    desired: Vector6::zeros(),
+                    realised: Vector6::zeros(),
+                    commands: DVector::zeros(a.target.len()),
+                    shortfall: 0.0,
+                    status: Status::Solved,
+                });
+                continue;
+            }
+            for (j, h) in a.health.iter().enumerate() {
+                a.target[j] = match *h {
+                    Health::Healthy => commands[j],
+                    Health::Stuck(u) => u,
+                    Health::Lost => 0.0,
+                };
+            }
+            if first {
+                a.output.copy_from(&a.target);
+            }
+            let w_u = a.wrench(&a.target);
+            let to_world = twist_rotation(&(measured.rotation * a.mount.rotation));
+            let allocation = Allocation {
+                commands: commands.clone(),
+                realised: w_u,
+                residual: Vector6::zeros(),
+                bounds: a.allocator.problem().bound_states(&commands),
+                status: status.clone(),
+                iterations: 0,
+                objective: 0.0,
+            };
+            let demand_u = a.allocator.problem().unconstrained(&w_u);
+            a.log.record(t, period, &allocation, &demand_u);
+            records.push(AgentTick {
+                alive: true,
+                estimates,
+                desired: to_world * w_u,
+                realised: Vector6::zeros(),
+                commands,
+                shortfall: check.shortfall,
+                status: status.clone(),
             });
         }
         Ok((records, demand))

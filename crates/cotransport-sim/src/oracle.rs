@@ -57,12 +57,20 @@ pub struct TeamVehicle<'a> {
     pub alive: bool,
 }
 
-/// The team's joint attainable set about `P_s`, ready to test demands against.
+/// The team's joint attainable set about `P_s`: a [`JointAllocator`] over the free actuators of
+/// the living vehicles, the fixed actuators' wrench, and which vehicle and actuator each column
+/// is. The oracle ([`Self::oracle`]) and the centralized allocator ([`Self::new`]) are the same
+/// problem with other weights.
 #[derive(Debug, Clone)]
-pub struct TeamOracle {
+pub struct TeamAllocation {
     joint: Option<JointAllocator>,
     fixed: Vector6<f64>,
+    columns: Vec<(usize, usize)>,
 }
+
+/// The oracle: the team's allocation with unit axis weights (N and N m together, as an agent's
+/// shortfall), `ε` = [`ORACLE_REGULARIZATION`] and preferred commands mid-range.
+pub type TeamOracle = TeamAllocation;
 
 /// The oracle's answer for one demand.
 #[derive(Debug, Clone, PartialEq)]
@@ -81,20 +89,33 @@ pub fn relative_shortfall(residual: &Vector6<f64>, w: &Vector6<f64>) -> f64 {
     (residual / scale).norm() / (w / scale).norm().max(1.0 / scale)
 }
 
-impl TeamOracle {
-    /// The oracle of `team`. Refuses non-finite or empty bounds, naming the vehicle.
-    pub fn new(team: &[TeamVehicle<'_>]) -> Result<Self, SimError> {
-        let mut columns: Vec<Vector6<f64>> = Vec::new();
+impl TeamAllocation {
+    /// The team oracle of `team`.
+    pub fn oracle(team: &[TeamVehicle<'_>]) -> Result<Self, SimError> {
+        Self::new(team, [1.0; 6], ORACLE_REGULARIZATION)
+    }
+
+    /// The joint allocation of `team` with axis weights `axis` (`W_w` diagonal, 1/N and
+    /// 1/(N m)) and regularization `regularization` (`ε` on commands normalised to `[0, 1]`,
+    /// toward mid-range: of the exact splits, the one farthest from the bounds in the
+    /// least-squares sense). Refuses non-finite or empty bounds, naming the vehicle.
+    pub fn new(
+        team: &[TeamVehicle<'_>],
+        axis: [f64; 6],
+        regularization: f64,
+    ) -> Result<Self, SimError> {
+        let mut lifted: Vec<Vector6<f64>> = Vec::new();
         let (mut lower, mut upper) = (Vec::new(), Vec::new());
+        let mut columns = Vec::new();
         let mut fixed = Vector6::zeros();
         for (i, v) in team.iter().enumerate() {
             if !v.alive {
                 continue;
             }
             for (j, column) in v.matrix.column_iter().enumerate() {
-                let lifted = v.mount.lift(&column.into_owned());
+                let l = v.mount.lift(&column.into_owned());
                 match v.fixed.get(j).copied().flatten() {
-                    Some(u) => fixed += lifted * u,
+                    Some(u) => fixed += l * u,
                     None => {
                         let (lo, hi) = (v.lower[j], v.upper[j]);
                         if !(lo.is_finite() && hi.is_finite() && lo < hi) {
@@ -103,34 +124,40 @@ impl TeamOracle {
                                 format!("bounds need finite min < max, got [{lo}, {hi}]"),
                             ));
                         }
-                        columns.push(lifted);
+                        lifted.push(l);
                         lower.push(lo);
                         upper.push(hi);
+                        columns.push((i, j));
                     }
                 }
             }
         }
-        if columns.is_empty() {
-            return Ok(Self { joint: None, fixed });
+        if lifted.is_empty() {
+            return Ok(Self {
+                joint: None,
+                fixed,
+                columns,
+            });
         }
-        let n = columns.len();
-        let matrix = DMatrix::from_fn(6, n, |r, c| columns[c][r]);
+        let n = lifted.len();
+        let matrix = DMatrix::from_fn(6, n, |r, c| lifted[c][r]);
         let joint = JointAllocator::new(
             matrix,
             DVector::from_vec(lower),
             DVector::from_vec(upper),
-            [1.0; 6],
-            ORACLE_REGULARIZATION,
+            axis,
+            regularization,
             DVector::repeat(n, 0.5),
         )
-        .map_err(|e| SimError::invalid("team oracle", e.to_string()))?;
+        .map_err(|e| SimError::invalid("team allocation", e.to_string()))?;
         Ok(Self {
             joint: Some(joint),
             fixed,
+            columns,
         })
     }
 
-    /// Tests `demand` (payload frame, about `P_s`, N and N m).
+    /// Tests `demand` (payload frame, about `P_s`, N and N m): the least shortfall.
     pub fn check(&mut self, demand: &Vector6<f64>) -> TeamCheck {
         let residual = match self.joint.as_mut() {
             Some(j) => j.solve(&(demand - self.fixed)).residual,
@@ -144,11 +171,26 @@ impl TeamOracle {
         }
     }
 
-    /// The joint solve behind [`Self::check`], for callers that want the split too (`None`
-    /// when no actuator is free).
-    pub fn solve(&mut self, demand: &Vector6<f64>) -> Option<JointSolution> {
+    /// Allocates `demand` (payload frame, about `P_s`) jointly: the free actuators' commands in
+    /// the order of [`Self::columns`] (`None` when no actuator is free) and the answer's check.
+    pub fn allocate(&mut self, demand: &Vector6<f64>) -> (Option<JointSolution>, TeamCheck) {
         let fixed = self.fixed;
-        self.joint.as_mut().map(|j| j.solve(&(demand - fixed)))
+        let solution = self.joint.as_mut().map(|j| j.solve(&(demand - fixed)));
+        let residual = solution
+            .as_ref()
+            .map_or(demand - fixed, |s| s.residual);
+        let shortfall = relative_shortfall(&residual, demand);
+        let check = TeamCheck {
+            shortfall,
+            residual,
+            short: shortfall > REALISED_RTOL,
+        };
+        (solution, check)
+    }
+
+    /// Which vehicle and actuator each free column is.
+    pub fn columns(&self) -> &[(usize, usize)] {
+        &self.columns
     }
 }
 
@@ -204,7 +246,7 @@ pub fn hover(scenario: &Scenario) -> Result<HoverCheck, SimError> {
     let force = up * params.mass();
     let torque = (params.com() * params.mass()).cross(&up);
     let demand = stack(&force, &torque);
-    let check = TeamOracle::new(&vehicles)?.check(&demand);
+    let check = TeamAllocation::oracle(&vehicles)?.check(&demand);
     Ok(HoverCheck {
         demand: [
             linear(&demand)[0],

@@ -179,8 +179,11 @@ pub struct Summary {
     pub plant: String,
     /// The allocation method.
     pub allocator: String,
-    /// How the parameters are shared (`"equal"`, `"own-point"`).
+    /// How the parameters are shared (`"equal"`, `"own-point"`, `"centralized"`).
     pub sharing: String,
+    /// Whether that law needs communication between the agents (`"centralized"`: one
+    /// controller for the whole team, a baseline, not a decentralized law).
+    pub needs_communication: bool,
     /// Where the damping acts (`"p_s"`, `"own-point"`).
     pub feedback: String,
     /// Simulated time, s.
@@ -482,6 +485,7 @@ pub fn summarise(scenario: &Scenario, plant: &str, outcome: &Outcome) -> Summary
         plant: plant.to_owned(),
         allocator: scenario.allocation.method.name().to_owned(),
         sharing: scenario.controller.sharing.name().to_owned(),
+        needs_communication: scenario.controller.sharing.needs_communication(),
         feedback: scenario.controller.feedback.name().to_owned(),
         duration: scenario.duration,
         ticks: outcome.ticks.len(),

@@ -136,9 +136,11 @@ pub struct AgentSpec {
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct ControllerSpec {
-    /// How the team's parameters are split: `"equal"` (the paper's; default) or `"own-point"`
+    /// How the team's parameters are split: `"equal"` (the paper's; default), `"own-point"`
     /// (each agent's `gamma_a` and `initial_a` are read about its own `initial_d` and moved to
-    /// `P_s` once, MODEL.md §7b).
+    /// `P_s` once, MODEL.md §7b), or `"centralized"` — a baseline that **needs communication**:
+    /// one estimate (the sum of the own-point starts, with the sum of their gains) and the
+    /// team's total wrench allocated jointly over every living actuator (MODEL.md §8).
     #[serde(default)]
     pub sharing: Sharing,
     /// Where `K` acts: `"p_s"` (the paper's `−K s`; default) or `"own-point"`
