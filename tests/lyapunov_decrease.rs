@@ -10,9 +10,14 @@
 //! T(d_i⁰)ᵀ`) and own-point feedback (`−G_i K G_iᵀ s`, then `V̇ = −Σ (G_iᵀ s)ᵀ K_i (G_iᵀ s)`) —
 //! with the prediction formed here from `G_i` built from each agent's `d̂_i`, not by the library.
 //!
+//! Margin-aware feedback (each agent's torque damping `K_τ` scaled by its own `κ_i ∈ [κ_min, 1]`,
+//! `S_i K_i S_i` with `S_i = diag(I, √κ_i I)`) keeps `V̇ = −Σ (G_iᵀ s)ᵀ S_i K_i S_i (G_iᵀ s) ≤ 0`
+//! at any `κ_i`: `K` does not enter `V`.
+//!
 //! Each property is also run with a deliberately broken input and must then fail: a sign flipped
 //! in the adaptation law, an agent adapting with a sign flipped in `T` while its declared gain
-//! is right, and a prediction whose `G_i` uses the true `d_i` where the law uses `d̂_i`.
+//! is right, a prediction whose `G_i` uses the true `d_i` where the law uses `d̂_i`, and a
+//! margin-aware prediction formed without `κ`.
 
 mod common;
 
@@ -121,8 +126,9 @@ fn g_matrix(r: &Vector3<f64>) -> Matrix6<f64> {
 }
 
 /// The proof's `V̇` for exact realisation, formed here: `−Σ_alive (G_iᵀ s)ᵀ K_i (G_iᵀ s)` with
-/// `G_i` built from `points[i]` for own-point feedback, `−Σ_alive sᵀ K_i s` about `P_s`.
-fn proof_rate(case: &TeamCase, points: &[Vector3<f64>]) -> f64 {
+/// `G_i` built from `points[i]` for own-point feedback (`S_i K_i S_i` in place of `K_i` under
+/// margin-aware feedback when `scaled`), `−Σ_alive sᵀ K_i s` about `P_s`.
+fn proof_rate(case: &TeamCase, points: &[Vector3<f64>], scaled: bool) -> f64 {
     let beta = case.agents[0].gains().beta;
     let s = TrackingError::new(&case.state, &case.reference, beta).s;
     let mut total = 0.0;
@@ -130,10 +136,20 @@ fn proof_rate(case: &TeamCase, points: &[Vector3<f64>]) -> f64 {
         if !alive {
             continue;
         }
-        let k = agent.gains().k;
+        let k = match case.mode.feedback {
+            // S K S, S = diag(I, √κ I): the torque block scaled by κ, formed here.
+            Feedback::MarginAware if scaled => {
+                let root = agent.kappa().sqrt();
+                let sv = Vector6::new(1.0, 1.0, 1.0, root, root, root);
+                Matrix6::from_fn(|i, j| sv[i] * agent.gains().k[(i, j)] * sv[j])
+            }
+            _ => agent.gains().k,
+        };
         let at_point = match case.mode.feedback {
             Feedback::MeasurementPoint => s,
-            Feedback::OwnPoint => g_matrix(&(case.state.rotation * d)).transpose() * s,
+            Feedback::OwnPoint | Feedback::MarginAware => {
+                g_matrix(&(case.state.rotation * d)).transpose() * s
+            }
         };
         total -= at_point.dot(&(k * at_point));
     }
@@ -150,6 +166,7 @@ fn check_mode(
     case: &TeamCase,
     rates: &dyn Fn(&Agent, &BodyState, &LawOutput) -> EstimateRates,
     points: &[Vector3<f64>],
+    scaled: bool,
 ) -> Result<(), TestCaseError> {
     let v = lyapunov_rate(
         &case.body,
@@ -160,7 +177,7 @@ fn check_mode(
         rates,
     )
     .map_err(|e| TestCaseError::fail(e.to_string()))?;
-    let expected = proof_rate(case, points);
+    let expected = proof_rate(case, points, scaled);
     let tol = MODE_RTOL * (v.scale + expected.abs());
     prop_assert!(
         (v.actual - expected).abs() <= tol,
@@ -185,25 +202,33 @@ proptest! {
     /// Equal shares, own-point feedback: `V̇ = −Σ (G_iᵀ s)ᵀ K_i (G_iᵀ s) ≤ 0`.
     #[test]
     fn own_point_feedback_gives_minus_sum_g_s_k_g_s(case in team_in(Mode::ALL[1], false, true)) {
-        check_mode(&case, &real_law, &estimated_points(&case))?;
+        check_mode(&case, &real_law, &estimated_points(&case), true)?;
     }
 
     /// Own-point shares (`Γ_{a,i} = T Γ_θ Tᵀ`), `−K s` about `P_s`: `V̇ = −Σ sᵀ K_i s ≤ 0`.
     #[test]
     fn own_point_sharing_gives_minus_sum_s_k_s(case in team_in(Mode::ALL[2], false, true)) {
-        check_mode(&case, &real_law, &estimated_points(&case))?;
+        check_mode(&case, &real_law, &estimated_points(&case), true)?;
     }
 
     /// Own-point shares and own-point feedback (the default hexarotor mission's law).
     #[test]
     fn own_point_sharing_and_feedback_decrease_v(case in team_in(Mode::ALL[3], false, true)) {
-        check_mode(&case, &real_law, &estimated_points(&case))?;
+        check_mode(&case, &real_law, &estimated_points(&case), true)?;
+    }
+
+    /// Own-point shares with margin-aware feedback: each agent's torque damping scaled by its
+    /// own `κ_i ∈ [κ_min, 1]` (drawn per agent), `V̇ = −Σ (G_iᵀ s)ᵀ S_i K_i S_i (G_iᵀ s) ≤ 0`
+    /// with `S_i = diag(I, √κ_i I)` formed here.
+    #[test]
+    fn margin_aware_feedback_decreases_v_at_any_kappa(case in team_in(Mode::MARGIN_AWARE, false, true)) {
+        check_mode(&case, &real_law, &estimated_points(&case), true)?;
     }
 
     /// The paper's law through the same check (identical gains: `−n sᵀKs`).
     #[test]
     fn paper_law_gives_minus_n_s_k_s_to_the_same_bar(case in team_in(Mode::PAPER, true, false)) {
-        check_mode(&case, &real_law, &estimated_points(&case))?;
+        check_mode(&case, &real_law, &estimated_points(&case), true)?;
     }
 }
 
@@ -251,21 +276,29 @@ fn must_fail_in(mode: Mode, property: &dyn Fn(&TeamCase) -> Result<(), TestCaseE
 #[test]
 fn a_sign_flipped_in_t_is_caught() {
     must_fail_in(Mode::ALL[3], &|case| {
-        check_mode(case, &flipped_t_rates(case), &estimated_points(case))
+        check_mode(case, &flipped_t_rates(case), &estimated_points(case), true)
     });
 }
 
 #[test]
 fn g_built_from_the_true_points_is_caught() {
     must_fail_in(Mode::ALL[1], &|case| {
-        check_mode(case, &real_law, &case.points)
+        check_mode(case, &real_law, &case.points, true)
+    });
+}
+
+/// The margin-aware check sees `κ`: a prediction formed with the unscaled `K` must fail.
+#[test]
+fn margin_aware_damping_formed_without_kappa_is_caught() {
+    must_fail_in(Mode::MARGIN_AWARE, &|case| {
+        check_mode(case, &real_law, &estimated_points(case), false)
     });
 }
 
 #[test]
 fn a_flipped_grasp_adaptation_sign_is_caught_under_own_point_modes() {
     must_fail_in(Mode::ALL[3], &|case| {
-        check_mode(case, &flipped_d, &estimated_points(case))
+        check_mode(case, &flipped_d, &estimated_points(case), true)
     });
 }
 

@@ -29,6 +29,7 @@ pub fn gains(beta: f64, feedback: Feedback) -> impl Strategy<Value = Gains> {
         feedback,
         gamma_a: Matrix10::from(gamma_a),
         gamma_d,
+        kappa_min: 0.05,
     })
 }
 
@@ -45,7 +46,13 @@ impl Mode {
         sharing: Sharing::Equal,
         feedback: Feedback::MeasurementPoint,
     };
-    /// Every combination.
+    /// Own-point shares with margin-aware feedback (each agent's torque damping scaled by its
+    /// own `κ_i`, drawn in `[0, 1]` and clamped to `[κ_min, 1]`).
+    pub const MARGIN_AWARE: Self = Self {
+        sharing: Sharing::OwnPoint,
+        feedback: Feedback::MarginAware,
+    };
+    /// Every combination of MODEL.md §7.
     pub const ALL: [Self; 4] = [
         Self::PAPER,
         Self {
@@ -133,9 +140,10 @@ pub fn team_in(mode: Mode, same_gains: bool, losses: bool) -> impl Strategy<Valu
             reference(),
             proptest::collection::vec(twist(50.0, 50.0), n),
             alive,
+            proptest::collection::vec(0.0..=1.0f64, n),
         )
             .prop_map(
-                move |(payload, vehicles, gains, estimates, state, reference, errors, alive)| {
+                move |(payload, vehicles, gains, estimates, state, reference, errors, alive, kappas)| {
                     let mut composite = Composite::new(payload);
                     let mut points = Vec::with_capacity(n);
                     for (i, (params, placement)) in vehicles.into_iter().enumerate() {
@@ -152,10 +160,14 @@ pub fn team_in(mode: Mode, same_gains: bool, losses: bool) -> impl Strategy<Valu
                     let agents = gains
                         .into_iter()
                         .zip(estimates)
-                        .map(|(mut k, (a, d, d0))| {
+                        .zip(kappas)
+                        .map(|((mut k, (a, d, d0)), kappa)| {
                             k.gamma_a = mode.sharing.agent_start(&k.gamma_a, &a, &d0).0;
-                            Agent::new(k, g, Estimates { a, d }, AgentOptions::default())
-                                .expect("valid")
+                            let mut agent =
+                                Agent::new(k, g, Estimates { a, d }, AgentOptions::default())
+                                    .expect("valid");
+                            agent.set_kappa(kappa);
+                            agent
                         })
                         .collect();
                     TeamCase {

@@ -198,7 +198,7 @@ impl ClosedLoop<'_> {
             .agents
             .iter()
             .zip(&self.points)
-            .map(|(a, d)| damping_matrix(a.gains(), &self.hold.rotation, d))
+            .map(|(a, d)| damping_matrix(a.gains(), &self.hold.rotation, d, a.kappa()))
             .sum();
         let l = m.cholesky().ok_or(LinearizationError::MassMatrix)?.l();
         let l_inv = l.try_inverse().ok_or(LinearizationError::MassMatrix)?;

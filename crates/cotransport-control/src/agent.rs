@@ -56,26 +56,44 @@ pub struct LawOutput {
     pub wrench: Vector6<f64>,
     /// `[f_i; τ_i]`: the wrench to apply about the agent's own point, world frame, N and N·m.
     pub applied: Vector6<f64>,
+    /// The fraction `κ` of `K`'s torque block the damping used (1 but under
+    /// [`Feedback::MarginAware`]).
+    pub kappa: f64,
 }
 
 /// The damping term `D_i s` of the law, about `P_s`, world frame (N, N·m): `K s` for
 /// [`Feedback::MeasurementPoint`]; for [`Feedback::OwnPoint`], with `r = R d̂_i`,
 /// `G_iᵀ s = [s_v + s_ω × r; s_ω]` (the error twist at the agent's point) and
-/// `G_i w = [w_f; w_τ + r × w_f]` (a wrench at the agent's point, moved to `P_s`).
+/// `G_i w = [w_f; w_τ + r × w_f]` (a wrench at the agent's point, moved to `P_s`); for
+/// [`Feedback::MarginAware`], the same with `K` replaced by `S K S`, `S = diag(I, √κ I)`: the
+/// torque block scaled by `κ` (`kappa`, in `[0, 1]`; ignored by the other two).
 pub fn damping_wrench(
     gains: &Gains,
     rotation: &Rotation3<f64>,
     d_hat: &Vector3<f64>,
     s: &Vector6<f64>,
+    kappa: f64,
 ) -> Vector6<f64> {
     match gains.feedback {
         Feedback::MeasurementPoint => gains.k * s,
-        Feedback::OwnPoint => {
+        Feedback::OwnPoint | Feedback::MarginAware => {
             let r = rotation * d_hat;
             let at_point = stack(&(linear(s) + angular(s).cross(&r)), &angular(s));
-            let w = gains.k * at_point;
+            let w = scaled_k(gains, kappa) * at_point;
             stack(&linear(&w), &(angular(&w) + r.cross(&linear(&w))))
         }
+    }
+}
+
+/// `K`, or `S K S` with `S = diag(I, √κ I)` under [`Feedback::MarginAware`].
+fn scaled_k(gains: &Gains, kappa: f64) -> Matrix6<f64> {
+    match gains.feedback {
+        Feedback::MarginAware if kappa != 1.0 => {
+            let root = kappa.sqrt();
+            let s = Vector6::new(1.0, 1.0, 1.0, root, root, root);
+            Matrix6::from_fn(|i, j| s[i] * gains.k[(i, j)] * s[j])
+        }
+        _ => gains.k,
     }
 }
 
@@ -90,29 +108,34 @@ pub fn point_to_reference(r: &Vector3<f64>) -> Matrix6<f64> {
 }
 
 /// The damping matrix `D_i` of [`damping_wrench`] as a 6×6 matrix, built from `G` explicitly:
-/// `K`, or `G_i K G_iᵀ` with `G_i` = [`point_to_reference`]`(R d̂_i)`. Symmetric positive definite
-/// whenever `K` is. For the proof's prediction `V̇ = −Σ sᵀ D_i s` and for linearizations.
+/// `K`, or `G_i K G_iᵀ` with `G_i` = [`point_to_reference`]`(R d̂_i)` (`S K S` in place of `K`
+/// under [`Feedback::MarginAware`]). Symmetric positive semi-definite whenever `K` is positive
+/// definite and `κ ≥ 0` (definite for `κ > 0`). For the proof's prediction `V̇ = −Σ sᵀ D_i s`
+/// and for linearizations.
 pub fn damping_matrix(
     gains: &Gains,
     rotation: &Rotation3<f64>,
     d_hat: &Vector3<f64>,
+    kappa: f64,
 ) -> Matrix6<f64> {
     match gains.feedback {
         Feedback::MeasurementPoint => gains.k,
-        Feedback::OwnPoint => {
+        Feedback::OwnPoint | Feedback::MarginAware => {
             let g = point_to_reference(&(rotation * d_hat));
-            g * gains.k * g.transpose()
+            g * scaled_k(gains, kappa) * g.transpose()
         }
     }
 }
 
-/// The stateless law: measurement, reference and estimates to wrench.
+/// The stateless law: measurement, reference and estimates to wrench, with the torque damping
+/// scaled by `kappa` under [`Feedback::MarginAware`] (pass 1 otherwise).
 pub fn control_law(
     gains: &Gains,
     gravity: Gravity,
     state: &BodyState,
     reference: &Reference,
     estimates: &Estimates,
+    kappa: f64,
 ) -> LawOutput {
     let tracking = TrackingError::new(state, reference, gains.beta);
     let y = regressor(
@@ -123,7 +146,7 @@ pub fn control_law(
         gravity,
     );
     let wrench =
-        y * estimates.a - damping_wrench(gains, &state.rotation, &estimates.d, &tracking.s);
+        y * estimates.a - damping_wrench(gains, &state.rotation, &estimates.d, &tracking.s, kappa);
     let f = linear(&wrench);
     let arm = state.rotation * estimates.d;
     let applied = stack(&f, &(angular(&wrench) - arm.cross(&f)));
@@ -132,6 +155,7 @@ pub fn control_law(
         regressor: y,
         wrench,
         applied,
+        kappa,
     }
 }
 
@@ -142,6 +166,9 @@ pub fn adaptation_rates(gains: &Gains, state: &BodyState, out: &LawOutput) -> Es
     let d = gains.gamma_d * (state.rotation.inverse() * linear(&out.wrench).cross(&angular(s)));
     EstimateRates { a, d }
 }
+
+/// Halvings of `[κ_min, 1]` in [`Agent::step_with`]: `κ` to within `2⁻⁶` of the interval.
+pub const MARGIN_BISECTIONS: usize = 6;
 
 /// Box bounds on the estimates: an option, off by default, and a departure from the proof (the
 /// clipped estimates no longer follow the adaptation law, so `V̇ ≤ 0` is not guaranteed while a
@@ -176,6 +203,9 @@ pub struct Agent {
     gravity: Gravity,
     options: AgentOptions,
     estimates: Estimates,
+    /// The torque damping's fraction in use (1 but under [`Feedback::MarginAware`], where
+    /// [`Agent::step_with`] sets it each tick).
+    kappa: f64,
 }
 
 impl Agent {
@@ -217,6 +247,7 @@ impl Agent {
             gravity,
             options,
             estimates: initial,
+            kappa: 1.0,
         })
     }
 
@@ -239,9 +270,22 @@ impl Agent {
         Ok(())
     }
 
-    /// `D_i` at the attitude `rotation` and the current `d̂_i` ([`damping_matrix`]).
+    /// `D_i` at the attitude `rotation`, the current `d̂_i` and `κ` ([`damping_matrix`]).
     pub fn damping(&self, rotation: &Rotation3<f64>) -> Matrix6<f64> {
-        damping_matrix(&self.gains, rotation, &self.estimates.d)
+        damping_matrix(&self.gains, rotation, &self.estimates.d, self.kappa)
+    }
+
+    /// The torque damping's fraction `κ` in use (1 but under [`Feedback::MarginAware`]).
+    pub fn kappa(&self) -> f64 {
+        self.kappa
+    }
+
+    /// Sets `κ` (clamped to `[κ_min, 1]`; ignored but under [`Feedback::MarginAware`]), as
+    /// [`Self::step_with`] does each tick.
+    pub fn set_kappa(&mut self, kappa: f64) {
+        if self.gains.feedback == Feedback::MarginAware && kappa.is_finite() {
+            self.kappa = kappa.clamp(self.gains.kappa_min, 1.0);
+        }
     }
 
     /// The law at the current estimates, without changing them. Refuses non-finite inputs.
@@ -261,7 +305,14 @@ impl Agent {
             "reference.angular_acceleration",
             reference.angular_acceleration.as_slice(),
         )?;
-        let out = control_law(&self.gains, self.gravity, state, reference, &self.estimates);
+        let out = control_law(
+            &self.gains,
+            self.gravity,
+            state,
+            reference,
+            &self.estimates,
+            self.kappa,
+        );
         // Finite inputs can still overflow (a measurement of 1e308 m/s, say): never pass on a
         // non-finite wrench.
         check_finite("wrench", out.wrench.as_slice())?;
@@ -298,6 +349,43 @@ impl Agent {
         let rates = self.rates(state, &out);
         self.integrate(&rates, dt);
         Ok(out)
+    }
+
+    /// One control tick under [`Feedback::MarginAware`]: the largest `κ ∈ [κ_min, 1]` whose
+    /// wrench `realisable` accepts (the agent's own allocator: no communication), found by
+    /// bisection (`κ = 1` first: one call when the full damping is realisable;
+    /// [`MARGIN_BISECTIONS`] halvings of the interval otherwise), then the law at that `κ` and
+    /// a forward-Euler step of the estimates. If not even `κ_min` is realisable, `κ_min`. Under
+    /// the other feedbacks it is [`Self::step`] and `realisable` is not called.
+    pub fn step_with(
+        &mut self,
+        state: &BodyState,
+        reference: &Reference,
+        dt: f64,
+        realisable: &mut dyn FnMut(&LawOutput) -> bool,
+    ) -> Result<LawOutput, ControlError> {
+        if self.gains.feedback == Feedback::MarginAware {
+            self.kappa = 1.0;
+            let full = self.law(state, reference)?;
+            if !realisable(&full) {
+                let (mut lo, mut hi) = (self.gains.kappa_min, 1.0);
+                self.kappa = lo;
+                let floor = self.law(state, reference)?;
+                if realisable(&floor) {
+                    for _ in 0..MARGIN_BISECTIONS {
+                        self.kappa = 0.5 * (lo + hi);
+                        let out = self.law(state, reference)?;
+                        if realisable(&out) {
+                            lo = self.kappa;
+                        } else {
+                            hi = self.kappa;
+                        }
+                    }
+                }
+                self.kappa = lo;
+            }
+        }
+        self.step(state, reference, dt)
     }
 
     /// Advances the estimates by `rates · dt` and applies the bounds, if set.
@@ -366,11 +454,11 @@ mod tests {
         let rotation = Rotation3::from_scaled_axis(Vector3::new(0.3, -0.5, 0.2));
         let d = Vector3::new(-0.8, 1.2, 0.1);
         let s = Vector6::new(0.1, -0.2, 0.3, 0.05, 0.4, -0.1);
-        let fast = damping_wrench(&gains, &rotation, &d, &s);
+        let fast = damping_wrench(&gains, &rotation, &d, &s, 1.0);
         let g = point_to_reference(&(rotation * d));
         let slow = g * gains.k * g.transpose() * s;
         assert!((fast - slow).norm() <= 1e-13 * slow.norm(), "{fast} {slow}");
-        assert!((damping_matrix(&gains, &rotation, &d) * s - slow).norm() <= 1e-13 * slow.norm());
+        assert!((damping_matrix(&gains, &rotation, &d, 1.0) * s - slow).norm() <= 1e-13 * slow.norm());
         let local = g.try_inverse().unwrap() * fast;
         assert!((local - gains.k * g.transpose() * s).norm() <= 1e-13 * slow.norm());
         // `G` moves a wrench at r to P_s: τ_P = τ + r × f.
@@ -379,7 +467,64 @@ mod tests {
         let moved = g * w;
         assert!((angular(&moved) - r.cross(&linear(&w))).norm() <= 1e-14);
         let paper = Gains::default();
-        assert_eq!(damping_wrench(&paper, &rotation, &d, &s), paper.k * s);
+        assert_eq!(damping_wrench(&paper, &rotation, &d, &s, 0.3), paper.k * s);
+    }
+
+    /// Margin-aware damping is `G S K S Gᵀ s` with `S = diag(I, √κ I)`; at `κ = 1` it is the
+    /// own-point damping, and `step_with` settles on the largest realisable `κ`.
+    #[test]
+    fn margin_aware_damping_scales_the_torque_block() {
+        let k = Matrix6::from_fn(|i, j| if i == j { 10.0 + i as f64 } else { 0.3 });
+        let gains = Gains {
+            feedback: Feedback::MarginAware,
+            k,
+            ..Gains::default()
+        };
+        let own = Gains {
+            feedback: Feedback::OwnPoint,
+            ..gains
+        };
+        let rotation = Rotation3::from_scaled_axis(Vector3::new(0.3, -0.5, 0.2));
+        let d = Vector3::new(-0.8, 1.2, 0.1);
+        let s = Vector6::new(0.1, -0.2, 0.3, 0.05, 0.4, -0.1);
+        let kappa: f64 = 0.2;
+        let root = kappa.sqrt();
+        let sv = Matrix6::from_diagonal(&Vector6::new(1.0, 1.0, 1.0, root, root, root));
+        let g = point_to_reference(&(rotation * d));
+        let slow = g * sv * k * sv * g.transpose() * s;
+        let fast = damping_wrench(&gains, &rotation, &d, &s, kappa);
+        assert!((fast - slow).norm() <= 1e-13 * slow.norm(), "{fast} {slow}");
+        assert_eq!(
+            damping_wrench(&gains, &rotation, &d, &s, 1.0),
+            damping_wrench(&own, &rotation, &d, &s, 1.0)
+        );
+
+        let mut agent = Agent::new(
+            gains,
+            Gravity::EARTH,
+            Estimates {
+                a: ParamVector::repeat(0.1),
+                d,
+            },
+            AgentOptions::default(),
+        )
+        .unwrap();
+        agent.set_kappa(-3.0);
+        assert_eq!(agent.kappa(), gains.kappa_min);
+        agent.set_kappa(7.0);
+        assert_eq!(agent.kappa(), 1.0);
+        let r = Reference::hold(Vector3::zeros(), Rotation3::identity());
+        let mut calls = 0;
+        let out = agent
+            .step_with(&state(), &r, 0.01, &mut |o| {
+                calls += 1;
+                o.kappa <= 0.3
+            })
+            .unwrap();
+        assert!(out.kappa <= 0.3 && out.kappa > 0.3 - (1.0 - gains.kappa_min) / 64.0);
+        assert_eq!(calls, 2 + MARGIN_BISECTIONS);
+        let out = agent.step_with(&state(), &r, 0.01, &mut |_| true).unwrap();
+        assert_eq!(out.kappa, 1.0);
     }
 
     #[test]

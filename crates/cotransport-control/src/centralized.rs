@@ -75,7 +75,7 @@ impl Centralized {
     pub fn damping(&self, rotation: &Rotation3<f64>) -> Matrix6<f64> {
         self.points
             .iter()
-            .map(|d| damping_matrix(&self.gains, rotation, d))
+            .map(|d| damping_matrix(&self.gains, rotation, d, 1.0))
             .sum()
     }
 
@@ -92,7 +92,7 @@ impl Centralized {
         );
         let mut wrench = y * self.estimate;
         for d in &self.points {
-            wrench -= damping_wrench(&self.gains, &state.rotation, d, &tracking.s);
+            wrench -= damping_wrench(&self.gains, &state.rotation, d, &tracking.s, 1.0);
         }
         if let Some(v) = wrench.iter().find(|v| !v.is_finite()) {
             return Err(ControlError::NonFinite {
@@ -105,6 +105,7 @@ impl Centralized {
             regressor: y,
             wrench,
             applied: wrench,
+            kappa: 1.0,
         })
     }
 

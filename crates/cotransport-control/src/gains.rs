@@ -24,14 +24,24 @@ pub enum Feedback {
     /// `−G_i K G_iᵀ s`: the damping acts at the agent's own (estimated) point.
     #[serde(rename = "own-point")]
     OwnPoint,
+    /// Own-point feedback whose rotational damping each agent weighs by its own actuators'
+    /// margin: `−G_i S_i K S_i G_iᵀ s`, `S_i = diag(I, √κ_i I)`, with `κ_i ∈ [κ_min, 1]` the
+    /// largest fraction of `K`'s torque block whose wrench its own allocator realises this tick
+    /// ([`crate::Agent::step_with`]). `V̇ = −Σ (G_iᵀ s)ᵀ S_i K S_i (G_iᵀ s) ≤ 0` whatever the
+    /// `κ_i`: `K` does not enter `V`. An agent near its idle thrust has little roll and pitch
+    /// authority; it then damps rotation through its force (the lever arm to `P_s`), which
+    /// costs thrust it has, instead of through local torque it lacks.
+    #[serde(rename = "margin-aware")]
+    MarginAware,
 }
 
 impl Feedback {
-    /// The name used in scenario files (`"p_s"`, `"own-point"`).
+    /// The name used in scenario files (`"p_s"`, `"own-point"`, `"margin-aware"`).
     pub fn name(&self) -> &'static str {
         match self {
             Self::MeasurementPoint => "p_s",
             Self::OwnPoint => "own-point",
+            Self::MarginAware => "margin-aware",
         }
     }
 }
@@ -62,6 +72,10 @@ pub struct Gains {
     /// `Γ_d`, symmetric positive definite, 3×3, m²/J: adaptation gain of the grasp-point estimate
     /// `d̂_i`. Typical 1e-3–0.1.
     pub gamma_d: Matrix3<f64>,
+    /// `κ_min` ∈ (0, 1], dimensionless: under [`Feedback::MarginAware`], the smallest fraction
+    /// of `K`'s torque block an agent keeps when its actuators cannot realise more (it bounds
+    /// the team's damping below, so `s → 0` as with fixed gains). Typical 0.02–0.2.
+    pub kappa_min: f64,
 }
 
 impl Default for Gains {
@@ -77,9 +91,13 @@ impl Default for Gains {
             feedback: Feedback::MeasurementPoint,
             gamma_a: Matrix10::from_diagonal(&SMatrix::<f64, 10, 1>::from_column_slice(&ga)),
             gamma_d: Matrix3::from_diagonal(&Vector3::repeat(0.01)),
+            kappa_min: DEFAULT_KAPPA_MIN,
         }
     }
 }
+
+/// The default [`Gains::kappa_min`].
+pub const DEFAULT_KAPPA_MIN: f64 = 0.05;
 
 /// Relative tolerance on the symmetry of a gain matrix.
 const SYMMETRY_RTOL: f64 = 1e-12;
@@ -115,6 +133,13 @@ impl Gains {
             });
         }
         check_spd("k", &self.k)?;
+        if !(self.kappa_min.is_finite() && self.kappa_min > 0.0 && self.kappa_min <= 1.0) {
+            return Err(ControlError::OutOfRange {
+                field: "kappa_min",
+                range: "(0, 1]",
+                value: self.kappa_min,
+            });
+        }
         check_spd("gamma_a", &self.gamma_a)?;
         check_spd("gamma_d", &self.gamma_d)?;
         Ok(())

@@ -46,6 +46,16 @@ pub enum ControlError {
         /// The value found.
         value: f64,
     },
+    /// A quantity outside its range.
+    #[error("{field} must be in {range}, got {value}")]
+    OutOfRange {
+        /// Which setting.
+        field: &'static str,
+        /// The range, in interval notation.
+        range: &'static str,
+        /// The value found.
+        value: f64,
+    },
     /// A quantity that must be non-negative is not.
     #[error("{field} must be finite and >= 0, got {value}")]
     Negative {

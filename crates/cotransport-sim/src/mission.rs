@@ -269,6 +269,7 @@ impl Mission {
                 feedback: c.feedback,
                 gamma_a,
                 gamma_d: diag(&c.gamma_d),
+                kappa_min: c.kappa_min,
             };
             let agent = Agent::new(gains, scenario.gravity, Estimates { a: a0, d: d0 }, options)
                 .map_err(|e| SimError::invalid("controller", e.to_string()))?;
@@ -339,6 +340,7 @@ impl Mission {
                     feedback: c.feedback,
                     gamma_a: (team_gamma + team_gamma.transpose()) * 0.5,
                     gamma_d: diag(&c.gamma_d),
+                    kappa_min: c.kappa_min,
                 };
                 let controller =
                     Centralized::new(gains, scenario.gravity, m.points(), team_first)
@@ -597,11 +599,20 @@ impl Mission {
                 continue;
             }
             let at = || format!("agents[{i}] at t = {} s", seconds(t));
+            let to_world = twist_rotation(&(measured.rotation * a.mount.rotation));
+            // Margin-aware feedback asks the agent's own allocator (its own actuators, no
+            // communication) whether a candidate wrench is realised.
+            let allocator = &mut a.allocator;
+            let mut realisable = |out: &cotransport_control::LawOutput| {
+                let w = to_world.transpose() * out.applied;
+                allocator
+                    .allocate(&w)
+                    .is_ok_and(|x| cotransport_alloc::saturation::realised(&x.residual, &w))
+            };
             let out = a
                 .agent
-                .step(measured, reference, period)
+                .step_with(measured, reference, period, &mut realisable)
                 .map_err(|e| SimError::invalid(at(), e.to_string()))?;
-            let to_world = twist_rotation(&(measured.rotation * a.mount.rotation));
             let w_u = to_world.transpose() * out.applied;
             demand += a.mount.lift(&w_u);
             let allocation = a

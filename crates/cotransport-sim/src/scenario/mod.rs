@@ -100,6 +100,10 @@ pub struct Scenario {
     pub analysis: AnalysisSpec,
 }
 
+fn kappa_min() -> f64 {
+    cotransport_control::gains::DEFAULT_KAPPA_MIN
+}
+
 fn gravity<'de, D: Deserializer<'de>>(d: D) -> Result<Gravity, D::Error> {
     #[derive(Deserialize)]
     #[serde(untagged)]
@@ -143,10 +147,16 @@ pub struct ControllerSpec {
     /// team's total wrench allocated jointly over every living actuator (MODEL.md §8).
     #[serde(default)]
     pub sharing: Sharing,
-    /// Where `K` acts: `"p_s"` (the paper's `−K s`; default) or `"own-point"`
-    /// (`−G_i K G_iᵀ s`, MODEL.md §7a).
+    /// Where `K` acts: `"p_s"` (the paper's `−K s`; default), `"own-point"`
+    /// (`−G_i K G_iᵀ s`, MODEL.md §7a), or `"margin-aware"` (own-point, with each agent's
+    /// torque damping weighed each tick by what its own actuators can realise, down to
+    /// `kappa_min` of it; docs/load-sharing.md).
     #[serde(default)]
     pub feedback: Feedback,
+    /// `κ_min` ∈ (0, 1] under `feedback = "margin-aware"`: the smallest fraction of `k`'s torque
+    /// entries an agent keeps (default 0.05).
+    #[serde(default = "kappa_min")]
+    pub kappa_min: f64,
     /// `β`, 1/s.
     pub beta: f64,
     /// Diagonal of `K`: N s/m (first three), N m s/rad (last three).
