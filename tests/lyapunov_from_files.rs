@@ -1,9 +1,10 @@
 //! An outside check needs only a run's files. `s` and every term of `V` are recomputed from
 //! `trajectory.csv`, `scenario.toml` and `summary.json` (truth points, each agent's gains) with
 //! MODEL.md's formulas to round-off; and for `V̇`: `scenario.toml` states the law (sharing, feedback,
-//! `K`) and `trajectory.csv` carries `s`, the attitude and each agent's `d̂_i`, so the proof's
-//! `V̇ = −Σ_alive (G_iᵀ s)ᵀ K (G_iᵀ s)` (`G_i = [I 0; (R d̂_i)× I]`, or `−n sᵀKs` for feedback
-//! about `P_s`) can be formed from them and set against the slope of the file's own `V` column.
+//! `K`) and `trajectory.csv` carries `s`, the attitude, each agent's `d̂_i` and its `κ_i`, so the
+//! proof's `V̇ = −Σ_alive (G_iᵀ s)ᵀ S_i K S_i (G_iᵀ s)` (`G_i = [I 0; (R d̂_i)× I]`,
+//! `S_i = diag(I, √κ_i I)`, or `−n sᵀKs` for feedback about `P_s`) can be formed from them and
+//! set against the slope of the file's own `V` column.
 //!
 //! On a tick where every wrench was realised and no event fell, the continuous-time identity
 //! holds up to the zero-order hold of the control over `T_c` (and the Euler step of the
@@ -82,6 +83,10 @@ fn proof_rate(t: &Table, row: &[f64], k: &Matrix6<f64>, agents: usize, own_point
             let hat = Matrix3::new(0.0, -r.z, r.y, r.z, 0.0, -r.x, -r.y, r.x, 0.0);
             g.fixed_view_mut::<3, 3>(3, 0).copy_from(&hat);
         }
+        // Margin-aware feedback: S K S with S = diag(I, √κ_i I), κ_i from the file.
+        let root = t.get(row, &format!("a{i}_kappa")).sqrt();
+        let sv = Vector6::new(1.0, 1.0, 1.0, root, root, root);
+        let k = Matrix6::from_fn(|a, b| sv[a] * k[(a, b)] * sv[b]);
         let x = g.transpose() * s;
         total -= x.dot(&(k * x));
     }
@@ -155,7 +160,7 @@ fn v_dot_from_the_files_matches_the_v_column() {
     let (scenario, _) = read(&dir);
     assert_eq!(
         scenario["controller"]["feedback"].as_str(),
-        Some("own-point")
+        Some("margin-aware")
     );
     assert_eq!(
         scenario["controller"]["sharing"].as_str(),

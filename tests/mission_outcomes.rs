@@ -190,7 +190,7 @@ fn paper_hexarotor_meets_its_targets() {
     );
     assert_eq!(
         (summary.sharing.as_str(), summary.feedback.as_str()),
-        ("own-point", "own-point")
+        ("own-point", "margin-aware")
     );
 }
 
@@ -218,10 +218,52 @@ fn paper_hexarotor_holds_whichever_agent_is_lost() {
             100.0 * summary.saturation.worst_shortfall_after_transient[0]
         );
         assert!(worst <= 0.1, "lost {lost:?}: {worst} m");
+        // Margin-aware damping: every loss is feasible, and no tick after the start's second
+        // goes short while the team as a whole could have realised its total.
+        assert!(summary.saturation.feasible, "lost {lost:?}: {}", summary.saturation.verdict);
+        let cause = summary.saturation.cause.as_ref().expect("the oracle is on");
+        assert_eq!(cause.split_ticks_beyond_grace, 0, "lost {lost:?}: {cause:?}");
         if lost.is_none() {
             assert_eq!(summary.saturation.unrealised_ticks_after_transient, 0);
         }
     }
+}
+
+/// The centralized baseline (which needs communication) realises the team's total wherever the
+/// oracle says some split could, and where it cannot, the verdict names physics. Run on the
+/// default mission with agent 1 lost early, where the decentralized own-point law goes short.
+#[test]
+fn the_centralized_baseline_is_short_only_where_physics_is() {
+    let mut s = Scenario::builtin("paper-hexarotor").unwrap();
+    s.controller.sharing = Sharing::Centralized;
+    s.controller.feedback = Feedback::OwnPoint;
+    s.duration = 6.0;
+    s.events = vec![cotransport::sim::Event {
+        at: 3.0,
+        kind: EventKind::AgentLoss { agent: 1 },
+    }];
+    let (outcome, summary) = run(&s);
+    assert!(summary.needs_communication);
+    let mut physics = 0;
+    for tick in &outcome.ticks {
+        let team = tick.team.as_ref().expect("the oracle is on");
+        let short = tick.agents.iter().any(|a| a.alive && !a.exact());
+        if team.short {
+            physics += 1;
+        } else {
+            assert!(!short, "t = {}: the team could, the centralized allocation did not", tick.t);
+        }
+    }
+    let cause = summary.saturation.cause.as_ref().unwrap();
+    assert_eq!(cause.split_ticks, [0, 0], "{cause:?}");
+    assert_eq!(cause.physics_ticks[0], physics);
+    assert!(physics > 0, "the start's transient is short by physics");
+    assert!(summary.saturation.verdict.contains("short by physics"), "{}", summary.saturation.verdict);
+    // The same mission flown decentralized under full own-point damping goes short by the split.
+    s.controller.sharing = Sharing::OwnPoint;
+    let (_, decentralized) = run(&s);
+    let cause = decentralized.saturation.cause.unwrap();
+    assert!(cause.split_ticks[1] > 0, "{cause:?}");
 }
 
 /// The paper's law on the same airframe: every agent holds `1/n` of the payload through a lever

@@ -55,6 +55,9 @@ pub struct AgentTick {
     pub shortfall: f64,
     /// The allocator's status.
     pub status: Status,
+    /// The fraction `κ_i` of `K`'s torque block its damping used (1 but under margin-aware
+    /// feedback; 1 for a dead agent).
+    pub kappa: f64,
 }
 
 impl AgentTick {
@@ -595,6 +598,7 @@ impl Mission {
                     commands: DVector::zeros(a.target.len()),
                     shortfall: 0.0,
                     status: Status::Solved,
+                    kappa: 1.0,
                 });
                 continue;
             }
@@ -650,6 +654,7 @@ impl Mission {
                 commands: allocation.commands,
                 shortfall: shortfall(&residual, &w_u),
                 status: allocation.status,
+                kappa: out.kappa,
             });
         }
         Ok((records, demand))
@@ -701,6 +706,7 @@ impl Mission {
                     commands: DVector::zeros(a.target.len()),
                     shortfall: 0.0,
                     status: Status::Solved,
+                    kappa: 1.0,
                 });
                 continue;
             }
@@ -735,6 +741,7 @@ impl Mission {
                 commands,
                 shortfall: check.shortfall,
                 status: status.clone(),
+                kappa: 1.0,
             });
         }
         Ok((records, demand))

@@ -5,7 +5,7 @@
 
 use serde::Serialize;
 
-use crate::row::{Row, Status};
+use crate::row::{Metrics, Row, Status};
 use crate::spec::{Kind, Param, Sweep};
 
 /// The normal quantile of a two-sided 95 % interval, `Φ⁻¹(0.975)`.
@@ -47,6 +47,21 @@ pub struct Group {
     pub feasible: u64,
     /// `held / (runs − refused)`; `None` if every run was refused.
     pub rate: Option<f64>,
+    /// Finished runs in which an event happened (an agent lost, say), and of those the ones
+    /// with a feasible verdict.
+    pub with_event: [u64; 2],
+    /// Ticks after the first second, summed over the finished runs, short by physics (the
+    /// team oracle: no split could realise the team's total); `None` without the oracle.
+    pub ticks_short_physics: Option<u64>,
+    /// Ticks after the first second, summed over the finished runs, short because of the split
+    /// (a split existed, an agent went short), and of those the ones more than 0.5 s after
+    /// every event; `None` without the oracle.
+    pub ticks_short_split: Option<[u64; 2]>,
+    /// Largest relative shortfall of any agent after the first second, over the finished runs.
+    pub worst_shortfall: f64,
+    /// Largest `|p − p_d|` over the end phase of the runs with an event (the peak error after
+    /// it), m; `None` if no run had one.
+    pub peak_after_event_m: Option<f64>,
     /// 95 % Wilson interval of the rate.
     pub wilson95: [f64; 2],
 }
@@ -75,7 +90,23 @@ fn group(value: String, bin: Option<[f64; 2]>, rows: &[&Row]) -> Group {
         .iter()
         .filter(|r| r.metrics.as_ref().is_some_and(|m| m.feasible))
         .count() as u64;
+    let metrics: Vec<&Metrics> = rows.iter().filter_map(|r| r.metrics.as_ref()).collect();
+    let evented: Vec<&&Metrics> = metrics.iter().filter(|m| m.phases > 1).collect();
+    let oracle = !metrics.is_empty() && metrics.iter().all(|m| m.ticks_short_split.is_some());
+    let sum = |f: fn(&Metrics) -> Option<u64>| metrics.iter().filter_map(|m| f(m)).sum::<u64>();
     Group {
+        with_event: [
+            evented.len() as u64,
+            evented.iter().filter(|m| m.feasible).count() as u64,
+        ],
+        ticks_short_physics: oracle.then(|| sum(|m| m.ticks_short_physics)),
+        ticks_short_split: oracle
+            .then(|| [sum(|m| m.ticks_short_split), sum(|m| m.ticks_short_split_late)]),
+        worst_shortfall: metrics.iter().map(|m| m.worst_shortfall).fold(0.0, f64::max),
+        peak_after_event_m: evented
+            .iter()
+            .map(|m| m.end_position_max_m)
+            .reduce(f64::max),
         value,
         bin,
         runs: rows.len() as u64,
@@ -226,6 +257,9 @@ pub fn markdown(sweep: &Sweep, total: &Group, breakdowns: &[Breakdown]) -> Strin
         pct(total)
     );
     for b in breakdowns {
+        s.push_str(&causes_markdown(b));
+    }
+    for b in breakdowns {
         s.push_str(&format!(
             "\n| {} | runs | held | lost | diverged | refused | feasible | held rate [95 % CI] |\n|---|---|---|---|---|---|---|---|\n",
             b.parameter
@@ -243,6 +277,34 @@ pub fn markdown(sweep: &Sweep, total: &Group, breakdowns: &[Breakdown]) -> Strin
                 pct(g)
             ));
         }
+    }
+    s
+}
+
+/// Why runs with an event went short, per value of one entry, as Markdown (empty without the
+/// team oracle): feasible runs of those with an event, ticks after the first second short by
+/// physics and because of the split (and of those, more than 0.5 s after every event), the
+/// worst shortfall, and the peak `|p − p_d|` after the event.
+fn causes_markdown(b: &Breakdown) -> String {
+    if b.groups.iter().any(|g| g.ticks_short_split.is_none() && g.runs > g.refused) {
+        return String::new();
+    }
+    let mut s = format!(
+        "\n| {} | runs with an event | feasible | ticks short by physics | ticks short by the split (> 0.5 s after the event) | worst shortfall | peak \\|p − p_d\\| after the event [m] |\n|---|---|---|---|---|---|---|\n",
+        b.parameter
+    );
+    for g in &b.groups {
+        let [split, late] = g.ticks_short_split.unwrap_or([0, 0]);
+        s.push_str(&format!(
+            "| {} | {} | {} | {} | {split} ({late}) | {:.2} % | {} |\n",
+            g.value,
+            g.with_event[0],
+            g.with_event[1],
+            g.ticks_short_physics.unwrap_or(0),
+            100.0 * g.worst_shortfall,
+            g.peak_after_event_m
+                .map_or("–".to_owned(), |p| format!("{p:.4}")),
+        ));
     }
     s
 }

@@ -397,6 +397,19 @@ fn visit(tick: &Tick, command_units: &[Vec<&'static str>], sink: &mut dyn FnMut(
             ),
             &[a.shortfall],
         );
+        sink(
+            g(
+                "kappa",
+                One,
+                "the fraction κ_i of K's torque block agent {i}'s damping used, S K S with \
+                 S = diag(I, √κ_i I) (1 but under margin-aware feedback, where its own \
+                 allocator chose it)",
+                Units::All("1"),
+                "-",
+                "-",
+            ),
+            &[a.kappa],
+        );
         let realised = if a.alive && a.shortfall <= REALISED_RTOL {
             1.0
         } else {

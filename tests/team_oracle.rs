@@ -1,0 +1,262 @@
+//! The team oracle (MODEL.md §8) says a total wrench is out of the team's reach exactly when no
+//! split over the living actuators realises it, checked against an exact reference independent
+//! of its solver: the facets of the team's attainable set.
+//!
+//! The attainable set about `P_s` is the zonotope `Z = c + Σ_j [−1, 1] g_j` of the lifted
+//! actuator columns (`g_j` = half a column's range). Every facet is spanned by five generators;
+//! its unit normal `n` is the generalized cross product of the five, and `w ∈ Z` iff
+//! `|nᵀ(w − c)| ≤ Σ_j |nᵀ g_j|` for every such `n`. The largest violation over the facets is a
+//! lower bound on the distance from `w` to `Z` (and the distance itself when the nearest point
+//! lies inside a facet); inside, the smallest slack is the distance to the boundary. Teams of
+//! two real vehicles (12–18 columns, up to 8568 facets) with random mounts are drawn, with
+//! demands on a facet (moved out by a known distance, or in), inside, and far out.
+
+use cotransport::alloc::presets;
+use cotransport::alloc::saturation::REALISED_RTOL;
+use cotransport::model::strategies::{cases, rotation, vector3};
+use cotransport::sim::oracle::{ORACLE_REGULARIZATION, TeamAllocation, TeamVehicle, hover};
+use cotransport::sim::{Mount, Scenario};
+use nalgebra::{DMatrix, DVector, Matrix5, Matrix6xX, Vector6};
+use proptest::prelude::*;
+
+/// A team's lifted columns and bounds, as the oracle sees them.
+#[derive(Debug, Clone)]
+struct Team {
+    matrices: Vec<Matrix6xX<f64>>,
+    bounds: Vec<(DVector<f64>, DVector<f64>)>,
+    mounts: Vec<Mount>,
+}
+
+impl Team {
+    fn vehicles(&self) -> Vec<TeamVehicle<'_>> {
+        self.matrices
+            .iter()
+            .zip(&self.bounds)
+            .zip(&self.mounts)
+            .map(|((m, (lo, hi)), mount)| TeamVehicle {
+                matrix: m,
+                mount: *mount,
+                lower: lo,
+                upper: hi,
+                fixed: vec![None; m.ncols()],
+                alive: true,
+            })
+            .collect()
+    }
+
+    /// The lifted 6×N matrix and the stacked bounds.
+    fn stacked(&self) -> (DMatrix<f64>, DVector<f64>, DVector<f64>) {
+        let mut cols = Vec::new();
+        let (mut lo, mut hi) = (Vec::new(), Vec::new());
+        for ((m, (l, h)), mount) in self.matrices.iter().zip(&self.bounds).zip(&self.mounts) {
+            for (j, c) in m.column_iter().enumerate() {
+                cols.push(mount.lift(&c.into_owned()));
+                lo.push(l[j]);
+                hi.push(h[j]);
+            }
+        }
+        let a = DMatrix::from_fn(6, cols.len(), |r, c| cols[c][r]);
+        (a, DVector::from_vec(lo), DVector::from_vec(hi))
+    }
+}
+
+fn team() -> impl Strategy<Value = Team> {
+    let names = prop_oneof![
+        Just("hexarotor"),
+        Just("hexarotor-wide"),
+        Just("space-tug"),
+        Just("space-tug-12")
+    ];
+    proptest::collection::vec((names, vector3(1.5), rotation()), 2).prop_map(|picks| {
+        let mut t = Team {
+            matrices: Vec::new(),
+            bounds: Vec::new(),
+            mounts: Vec::new(),
+        };
+        for (name, centre, r) in picks {
+            let e = presets::by_name(name)
+                .and_then(|v| v.effectiveness())
+                .expect("a preset");
+            t.matrices.push(e.matrix.clone());
+            t.bounds.push((e.lower.clone(), e.upper.clone()));
+            t.mounts.push(Mount {
+                centre,
+                rotation: r,
+            });
+        }
+        t
+    })
+}
+
+/// The unit normal of the hyperplane spanned by five columns, or `None` if they are dependent.
+fn normal(g: &DMatrix<f64>, cols: &[usize]) -> Option<Vector6<f64>> {
+    let mut n = Vector6::zeros();
+    for r in 0..6 {
+        let minor = Matrix5::from_fn(|i, j| g[(if i < r { i } else { i + 1 }, cols[j])]);
+        n[r] = if r % 2 == 0 { 1.0 } else { -1.0 } * minor.determinant();
+    }
+    let scale: f64 = cols.iter().map(|&j| g.column(j).norm()).product();
+    (n.norm() > 1e-9 * scale).then(|| n / n.norm())
+}
+
+/// Every 5-subset of `0..n`.
+fn subsets(n: usize) -> Vec<[usize; 5]> {
+    let mut out = Vec::new();
+    for a in 0..n {
+        for b in a + 1..n {
+            for c in b + 1..n {
+                for d in c + 1..n {
+                    for e in d + 1..n {
+                        out.push([a, b, c, d, e]);
+                    }
+                }
+            }
+        }
+    }
+    out
+}
+
+/// The largest facet violation `max_n |nᵀ(w − c)| − Σ_j |nᵀ g_j|` (N and N m): > 0 outside
+/// (a lower bound on the distance to the set), ≤ 0 inside (minus the distance to the boundary).
+fn facet_violation(a: &DMatrix<f64>, lo: &DVector<f64>, hi: &DVector<f64>, w: &Vector6<f64>) -> f64 {
+    let n = a.ncols();
+    let g = DMatrix::from_fn(6, n, |r, c| a[(r, c)] * 0.5 * (hi[c] - lo[c]));
+    let centre = a * ((lo + hi) * 0.5);
+    let d = w - Vector6::from_column_slice(centre.as_slice());
+    subsets(n)
+        .iter()
+        .filter_map(|s| normal(&g, s))
+        .map(|nrm| {
+            let support: f64 = (0..n).map(|j| nrm.dot(&g.column(j).into_owned()).abs()).sum();
+            nrm.dot(&d).abs() - support
+        })
+        .fold(f64::NEG_INFINITY, f64::max)
+}
+
+#[derive(Debug, Clone, Copy)]
+enum Spot {
+    /// On the facet of generators `cols` (chosen by index into the subsets), moved by `δ` of
+    /// the set's size along its outward normal.
+    Facet(usize, f64),
+    /// `A u` for `u` drawn in the box.
+    Inside,
+    /// Far out along a random direction.
+    Far,
+}
+
+fn spot() -> impl Strategy<Value = Spot> {
+    prop_oneof![
+        3 => (any::<usize>(), prop_oneof![Just(1e-2), Just(1e-3), Just(-1e-3), Just(-1e-2), Just(0.0)])
+            .prop_map(|(k, d)| Spot::Facet(k, d)),
+        1 => Just(Spot::Inside),
+        1 => Just(Spot::Far),
+    ]
+}
+
+proptest! {
+    #![proptest_config(cases(300))]
+
+    /// The oracle's verdict and least residual agree with the facets of the attainable set.
+    #[test]
+    fn oracle_agrees_with_the_attainable_sets_facets(
+        t in team(), where_ in spot(), u in proptest::collection::vec(0.0..=1.0f64, 24),
+        dir in proptest::collection::vec(-1.0..1.0f64, 6),
+    ) {
+        let (a, lo, hi) = t.stacked();
+        let n = a.ncols();
+        let size: f64 = (0..n).map(|j| a.column(j).norm() * (hi[j] - lo[j])).sum();
+        let inside = DVector::from_fn(n, |j, _| lo[j] + (hi[j] - lo[j]) * u[j % u.len()]);
+        let (w, known) = match where_ {
+            Spot::Facet(k, delta) => {
+                let all = subsets(n);
+                let cols = all[k % all.len()];
+                let Some(nrm) = normal(&a, &cols) else { return Ok(()) };
+                let mut v = inside.clone();
+                for j in 0..n {
+                    if !cols.contains(&j) {
+                        v[j] = if nrm.dot(&a.column(j).into_owned()) > 0.0 { hi[j] } else { lo[j] };
+                    }
+                }
+                let w = Vector6::from_column_slice((&a * &v).as_slice()) + nrm * (delta * size);
+                (w, (delta >= 0.0).then_some(delta * size))
+            }
+            Spot::Inside => (Vector6::from_column_slice((&a * &inside).as_slice()), Some(0.0)),
+            Spot::Far => {
+                let d = Vector6::from_column_slice(&dir);
+                (d * (5.0 * size / d.norm().max(1e-3)), None)
+            }
+        };
+        let mut oracle = TeamAllocation::oracle(&t.vehicles()).unwrap();
+        let check = oracle.check(&w);
+        let residual = check.residual.norm();
+        let violation = facet_violation(&a, &lo, &hi, &w);
+        let scale = w.norm().max(1.0);
+        // The least residual is at least the facets' lower bound, and equals a known distance.
+        prop_assert!(residual >= violation - 1e-9 * size, "residual {residual} below the facet bound {violation}");
+        if let Some(d) = known {
+            prop_assert!((residual - d).abs() <= 1e-6 * size + 1e-9 * scale,
+                "residual {residual} against the known distance {d}");
+        }
+        // Clear cases: the verdict follows the facets.
+        if violation > 2.0 * REALISED_RTOL * scale {
+            prop_assert!(check.short, "outside by {violation} N but not short (shortfall {})", check.shortfall);
+        }
+        if violation < -1e-6 * size {
+            prop_assert!(!check.short, "inside by {} N but short (shortfall {})", -violation, check.shortfall);
+            // The regularization's bound: ‖r‖² + ε‖t − ½‖² ≤ 0 + ε N / 4 (t normalised).
+            let bound = 0.5 * (ORACLE_REGULARIZATION * n as f64).sqrt() + 1e-9 * size;
+            prop_assert!(residual <= bound, "inside, yet residual {residual} > {bound}");
+        }
+    }
+}
+
+/// The facet reference can fail: an oracle that lost one vehicle's columns says a demand on the
+/// whole team's facet is short where the facets say it is inside.
+#[test]
+fn a_team_missing_a_vehicle_is_caught_by_the_facets() {
+    let t = {
+        let e = presets::by_name("hexarotor")
+            .and_then(|v| v.effectiveness())
+            .unwrap();
+        Team {
+            matrices: vec![e.matrix.clone(), e.matrix.clone()],
+            bounds: vec![(e.lower.clone(), e.upper.clone()); 2],
+            mounts: vec![
+                Mount {
+                    centre: nalgebra::Vector3::new(1.0, 0.0, 0.0),
+                    rotation: nalgebra::Rotation3::identity(),
+                },
+                Mount {
+                    centre: nalgebra::Vector3::new(-1.0, 0.0, 0.0),
+                    rotation: nalgebra::Rotation3::identity(),
+                },
+            ],
+        }
+    };
+    let (a, lo, hi) = t.stacked();
+    // Hover of a load both must lift: inside the pair's set, beyond either one's.
+    let w = Vector6::from_column_slice((&a * ((&lo + &hi) * 0.5)).as_slice());
+    assert!(facet_violation(&a, &lo, &hi, &w) < 0.0);
+    let mut vehicles = t.vehicles();
+    vehicles[1].alive = false;
+    let mut broken = TeamAllocation::oracle(&vehicles).unwrap();
+    assert!(broken.check(&w).short, "one vehicle cannot give the pair's mid-range wrench");
+    assert!(!TeamAllocation::oracle(&t.vehicles()).unwrap().check(&w).short);
+}
+
+/// The hover test: the default mission's team can carry its panel; the same team cannot carry
+/// a 500 kg one, and the test says by how much.
+#[test]
+fn the_hover_test_tells_a_carriable_payload_from_one_that_is_not() {
+    let s = Scenario::builtin("paper-hexarotor").unwrap();
+    let h = hover(&s).unwrap();
+    assert!(h.carriable, "{h:?}");
+    let weight = 9.81 * 37.0;
+    assert!((h.demand[2] - weight).abs() <= 1e-9 * weight, "{h:?}");
+    let mut heavy = s.clone();
+    heavy.payload =
+        cotransport::model::InertialParams::new(500.0, heavy.payload.com(), heavy.payload.inertia_com() * 100.0)
+            .unwrap();
+    let h = hover(&heavy).unwrap();
+    assert!(!h.carriable && h.shortfall > 0.1, "{h:?}");
+}
