@@ -6,6 +6,13 @@
 //! - `closed_loop/<n>`: 2 s of a team of `n` space tugs around the paper's payload (grasp points
 //!   on a 1.2 m circle), no outputs: the cost per simulated second should grow linearly in `n`.
 //! - `plant/<rigid|mujoco>` (feature `mujoco`): the `paper-tug` closed loop on each plant.
+//! - `decentralization/<law>/<oracle>`: the default mission's 30 s closed loop (no files) under
+//!   own-point feedback and margin-aware damping, each with the team oracle off and on; agent 1
+//!   lost at 10 s (the loss the full damping goes short on), and agent 0 (the default's). The
+//!   oracle is an analysis: the target is ≤ 2× the wall time without it.
+//! - `team_oracle/<inside|outside>`: one oracle check of the default team (24 rotors) at a
+//!   demand inside its attainable set (the closed form) and out of reach (the active set, warm
+//!   from the last one), seeded, setup out of the timed loop.
 //!
 //! Run: `cargo bench --bench mission` (add `--features mujoco` for the plants).
 
@@ -98,5 +105,99 @@ fn plants(c: &mut Criterion) {
 #[cfg(not(feature = "mujoco"))]
 fn plants(_: &mut Criterion) {}
 
-criterion_group!(benches, end_to_end, closed_loop, plants);
+fn decentralization(c: &mut Criterion) {
+    use cotransport::control::Feedback;
+    let mut group = c.benchmark_group("decentralization");
+    group.sample_size(10);
+    for lost in [0, 1] {
+        for (law, feedback) in [
+            ("own-point", Feedback::OwnPoint),
+            ("margin-aware", Feedback::MarginAware),
+        ] {
+            for oracle in [false, true] {
+                let mut s = Scenario::builtin("paper-hexarotor").expect("built-in");
+                s.controller.feedback = feedback;
+                s.analysis.oracle = oracle;
+                if let Some(sim::EventKind::AgentLoss { agent }) =
+                    s.events.first_mut().map(|e| &mut e.kind)
+                {
+                    *agent = lost;
+                }
+                let name = format!(
+                    "{law}/oracle-{}/agent-{lost}-lost",
+                    if oracle { "on" } else { "off" }
+                );
+                group.bench_function(name, |b| {
+                    b.iter(|| {
+                        let o = Mission::new(black_box(&s))
+                            .expect("valid")
+                            .run(&mut |_, _| {});
+                        black_box(o.expect("runs").ticks.len())
+                    })
+                });
+            }
+        }
+    }
+    group.finish();
+}
+
+fn team_oracle(c: &mut Criterion) {
+    use cotransport::sim::oracle::{TeamAllocation, TeamVehicle};
+    use nalgebra::Vector6;
+    let s = Scenario::builtin("paper-hexarotor").expect("built-in");
+    let team = s.team().expect("a team");
+    let effectiveness: Vec<_> = team
+        .iter()
+        .map(|(v, _)| v.effectiveness().expect("full rank"))
+        .collect();
+    let vehicles: Vec<TeamVehicle<'_>> = effectiveness
+        .iter()
+        .zip(&team)
+        .map(|(e, (_, mount))| TeamVehicle {
+            matrix: &e.matrix,
+            mount: *mount,
+            lower: &e.lower,
+            upper: &e.upper,
+            fixed: vec![None; e.len()],
+            alive: true,
+        })
+        .collect();
+    let mut oracle = TeamAllocation::oracle(&vehicles).expect("an oracle");
+    let mut group = c.benchmark_group("team_oracle");
+    // Hover of the composite plus a small torque: inside; ten times the weight: out of reach.
+    let inside = Vector6::new(0.0, 0.0, 363.0, 20.0, -30.0, 5.0);
+    let outside: Vec<Vector6<f64>> = (0..64)
+        .map(|k| {
+            let a = k as f64 * 0.1;
+            Vector6::new(
+                400.0 * a.cos(),
+                400.0 * a.sin(),
+                3000.0,
+                300.0,
+                -200.0,
+                50.0 * a.sin(),
+            )
+        })
+        .collect();
+    group.bench_function("inside", |b| {
+        b.iter(|| black_box(oracle.check(black_box(&inside))))
+    });
+    let mut k = 0;
+    group.bench_function("outside", |b| {
+        b.iter(|| {
+            k = (k + 1) % outside.len();
+            black_box(oracle.check(black_box(&outside[k])))
+        })
+    });
+    group.finish();
+}
+
+criterion_group!(
+    benches,
+    end_to_end,
+    closed_loop,
+    plants,
+    decentralization,
+    team_oracle
+);
 criterion_main!(benches);

@@ -220,9 +220,16 @@ fn paper_hexarotor_holds_whichever_agent_is_lost() {
         assert!(worst <= 0.1, "lost {lost:?}: {worst} m");
         // Margin-aware damping: every loss is feasible, and no tick after the start's second
         // goes short while the team as a whole could have realised its total.
-        assert!(summary.saturation.feasible, "lost {lost:?}: {}", summary.saturation.verdict);
+        assert!(
+            summary.saturation.feasible,
+            "lost {lost:?}: {}",
+            summary.saturation.verdict
+        );
         let cause = summary.saturation.cause.as_ref().expect("the oracle is on");
-        assert_eq!(cause.split_ticks_beyond_grace, 0, "lost {lost:?}: {cause:?}");
+        assert_eq!(
+            cause.split_ticks_beyond_grace, 0,
+            "lost {lost:?}: {cause:?}"
+        );
         if lost.is_none() {
             assert_eq!(summary.saturation.unrealised_ticks_after_transient, 0);
         }
@@ -251,14 +258,22 @@ fn the_centralized_baseline_is_short_only_where_physics_is() {
         if team.short {
             physics += 1;
         } else {
-            assert!(!short, "t = {}: the team could, the centralized allocation did not", tick.t);
+            assert!(
+                !short,
+                "t = {}: the team could, the centralized allocation did not",
+                tick.t
+            );
         }
     }
     let cause = summary.saturation.cause.as_ref().unwrap();
     assert_eq!(cause.split_ticks, [0, 0], "{cause:?}");
     assert_eq!(cause.physics_ticks[0], physics);
     assert!(physics > 0, "the start's transient is short by physics");
-    assert!(summary.saturation.verdict.contains("short by physics"), "{}", summary.saturation.verdict);
+    assert!(
+        summary.saturation.verdict.contains("short by physics"),
+        "{}",
+        summary.saturation.verdict
+    );
     // The same mission flown decentralized under full own-point damping goes short by the split.
     s.controller.sharing = Sharing::OwnPoint;
     let (_, decentralized) = run(&s);

@@ -118,7 +118,12 @@ fn subsets(n: usize) -> Vec<[usize; 5]> {
 
 /// The largest facet violation `max_n |nᵀ(w − c)| − Σ_j |nᵀ g_j|` (N and N m): > 0 outside
 /// (a lower bound on the distance to the set), ≤ 0 inside (minus the distance to the boundary).
-fn facet_violation(a: &DMatrix<f64>, lo: &DVector<f64>, hi: &DVector<f64>, w: &Vector6<f64>) -> f64 {
+fn facet_violation(
+    a: &DMatrix<f64>,
+    lo: &DVector<f64>,
+    hi: &DVector<f64>,
+    w: &Vector6<f64>,
+) -> f64 {
     let n = a.ncols();
     let g = DMatrix::from_fn(6, n, |r, c| a[(r, c)] * 0.5 * (hi[c] - lo[c]));
     let centre = a * ((lo + hi) * 0.5);
@@ -127,7 +132,9 @@ fn facet_violation(a: &DMatrix<f64>, lo: &DVector<f64>, hi: &DVector<f64>, w: &V
         .iter()
         .filter_map(|s| normal(&g, s))
         .map(|nrm| {
-            let support: f64 = (0..n).map(|j| nrm.dot(&g.column(j).into_owned()).abs()).sum();
+            let support: f64 = (0..n)
+                .map(|j| nrm.dot(&g.column(j).into_owned()).abs())
+                .sum();
             nrm.dot(&d).abs() - support
         })
         .fold(f64::NEG_INFINITY, f64::max)
@@ -240,8 +247,16 @@ fn a_team_missing_a_vehicle_is_caught_by_the_facets() {
     let mut vehicles = t.vehicles();
     vehicles[1].alive = false;
     let mut broken = TeamAllocation::oracle(&vehicles).unwrap();
-    assert!(broken.check(&w).short, "one vehicle cannot give the pair's mid-range wrench");
-    assert!(!TeamAllocation::oracle(&t.vehicles()).unwrap().check(&w).short);
+    assert!(
+        broken.check(&w).short,
+        "one vehicle cannot give the pair's mid-range wrench"
+    );
+    assert!(
+        !TeamAllocation::oracle(&t.vehicles())
+            .unwrap()
+            .check(&w)
+            .short
+    );
 }
 
 /// The hover test: the default mission's team can carry its panel; the same team cannot carry
@@ -254,9 +269,12 @@ fn the_hover_test_tells_a_carriable_payload_from_one_that_is_not() {
     let weight = 9.81 * 37.0;
     assert!((h.demand[2] - weight).abs() <= 1e-9 * weight, "{h:?}");
     let mut heavy = s.clone();
-    heavy.payload =
-        cotransport::model::InertialParams::new(500.0, heavy.payload.com(), heavy.payload.inertia_com() * 100.0)
-            .unwrap();
+    heavy.payload = cotransport::model::InertialParams::new(
+        500.0,
+        heavy.payload.com(),
+        heavy.payload.inertia_com() * 100.0,
+    )
+    .unwrap();
     let h = hover(&heavy).unwrap();
     assert!(!h.carriable && h.shortfall > 0.1, "{h:?}");
 }

@@ -143,7 +143,17 @@ pub fn team_in(mode: Mode, same_gains: bool, losses: bool) -> impl Strategy<Valu
             proptest::collection::vec(0.0..=1.0f64, n),
         )
             .prop_map(
-                move |(payload, vehicles, gains, estimates, state, reference, errors, alive, kappas)| {
+                move |(
+                    payload,
+                    vehicles,
+                    gains,
+                    estimates,
+                    state,
+                    reference,
+                    errors,
+                    alive,
+                    kappas,
+                )| {
                     let mut composite = Composite::new(payload);
                     let mut points = Vec::with_capacity(n);
                     for (i, (params, placement)) in vehicles.into_iter().enumerate() {

@@ -149,7 +149,9 @@ impl JointAllocator {
         let axis = Vector6::from_column_slice(&axis);
         let m = DMatrix::from_fn(6, n, |i, j| axis[i] * matrix[(i, j)] * range[j]);
         // Norms of the stacked least-squares matrix [M; √ε I], the scale of the round-off.
-        let col_norm = DVector::from_fn(n, |j, _| (m.column(j).norm_squared() + regularization).sqrt());
+        let col_norm = DVector::from_fn(n, |j, _| {
+            (m.column(j).norm_squared() + regularization).sqrt()
+        });
         let m_norm = (m.norm_squared() + n as f64 * regularization).sqrt();
         let offset = Vector6::from_column_slice((&matrix * &lower).as_slice());
         let mut s = Self {
@@ -401,4 +403,3 @@ impl JointAllocator {
         }
     }
 }
-

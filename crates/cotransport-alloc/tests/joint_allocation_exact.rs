@@ -142,7 +142,10 @@ fn case() -> impl Strategy<Value = Case> {
                             .sum::<f64>();
                         let w = Vector6::from_column_slice((&weighted * &u).as_slice())
                             + nrm * (delta * scale);
-                        (w.component_div(&w_w), (delta >= 0.0).then_some(delta * scale))
+                        (
+                            w.component_div(&w_w),
+                            (delta >= 0.0).then_some(delta * scale),
+                        )
                     }
                     Spot::Inside => (
                         Vector6::from_column_slice((&matrix * &inside).as_slice()),
@@ -151,9 +154,7 @@ fn case() -> impl Strategy<Value = Case> {
                     Spot::Far => {
                         let d = Vector6::from_column_slice(&direction);
                         let scale = (0..n)
-                            .map(|j| {
-                                matrix.column(j).norm() * upper[j].abs().max(lower[j].abs())
-                            })
+                            .map(|j| matrix.column(j).norm() * upper[j].abs().max(lower[j].abs()))
                             .sum::<f64>();
                         (d * (10.0 * scale / d.norm().max(1e-3)), None)
                     }
@@ -191,7 +192,9 @@ fn kkt_scale(c: &Case, w: &Vector6<f64>) -> f64 {
     let b = (w - Vector6::from_column_slice((&c.matrix * &c.lower).as_slice())).component_mul(&w_w);
     let stacked = (m.norm_squared() + n as f64 * c.eps).sqrt();
     let rhs = (b.norm_squared() + c.eps * c.preferred.norm_squared()).sqrt();
-    let aj = (0..n).map(|j| (m.column(j).norm_squared() + c.eps).sqrt()).fold(0.0, f64::max);
+    let aj = (0..n)
+        .map(|j| (m.column(j).norm_squared() + c.eps).sqrt())
+        .fold(0.0, f64::max);
     f64::EPSILON * (6 + n) as f64 * 64.0 * aj * (stacked * (n as f64).sqrt() + rhs)
 }
 
@@ -242,11 +245,24 @@ fn check(c: &Case, tolerance: f64) -> Result<(), TestCaseError> {
         let at_lower = u[j] == c.lower[j];
         let at_upper = u[j] == c.upper[j];
         if at_lower {
-            prop_assert!(g[j] >= -tol, "lower bound {j}: multiplier {} < −{tol}", g[j]);
+            prop_assert!(
+                g[j] >= -tol,
+                "lower bound {j}: multiplier {} < −{tol}",
+                g[j]
+            );
         } else if at_upper {
             prop_assert!(g[j] <= tol, "upper bound {j}: multiplier {} > {tol}", g[j]);
         } else {
-            prop_assert!(g[j].abs() <= tol, "free {j}: gradient {} beyond {tol} ({:?}, {} iterations, n {}, eps {}, t {})", g[j], sol.status, sol.iterations, n, c.eps, t[j]);
+            prop_assert!(
+                g[j].abs() <= tol,
+                "free {j}: gradient {} beyond {tol} ({:?}, {} iterations, n {}, eps {}, t {})",
+                g[j],
+                sol.status,
+                sol.iterations,
+                n,
+                c.eps,
+                t[j]
+            );
         }
     }
     // The least residual d. The regularized minimizer has ‖r‖² + ε‖t − t_pref‖² ≤ d² + ε‖t_d −

@@ -458,7 +458,9 @@ mod tests {
         let g = point_to_reference(&(rotation * d));
         let slow = g * gains.k * g.transpose() * s;
         assert!((fast - slow).norm() <= 1e-13 * slow.norm(), "{fast} {slow}");
-        assert!((damping_matrix(&gains, &rotation, &d, 1.0) * s - slow).norm() <= 1e-13 * slow.norm());
+        assert!(
+            (damping_matrix(&gains, &rotation, &d, 1.0) * s - slow).norm() <= 1e-13 * slow.norm()
+        );
         let local = g.try_inverse().unwrap() * fast;
         assert!((local - gains.k * g.transpose() * s).norm() <= 1e-13 * slow.norm());
         // `G` moves a wrench at r to P_s: τ_P = τ + r × f.

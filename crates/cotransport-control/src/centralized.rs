@@ -47,7 +47,11 @@ impl Centralized {
         if points.is_empty() {
             return Err(ControlError::EmptyTeam);
         }
-        if let Some(v) = initial.iter().chain(points.iter().flat_map(|p| p.iter())).find(|v| !v.is_finite()) {
+        if let Some(v) = initial
+            .iter()
+            .chain(points.iter().flat_map(|p| p.iter()))
+            .find(|v| !v.is_finite())
+        {
             return Err(ControlError::NonFinite {
                 field: "centralized.initial".into(),
                 value: *v,

@@ -345,9 +345,8 @@ impl Mission {
                     gamma_d: diag(&c.gamma_d),
                     kappa_min: c.kappa_min,
                 };
-                let controller =
-                    Centralized::new(gains, scenario.gravity, m.points(), team_first)
-                        .map_err(|e| SimError::invalid("controller", e.to_string()))?;
+                let controller = Centralized::new(gains, scenario.gravity, m.points(), team_first)
+                    .map_err(|e| SimError::invalid("controller", e.to_string()))?;
                 let allocation = m.team_allocation()?;
                 m.central = Some(Central {
                     controller,
@@ -679,12 +678,19 @@ impl Mission {
         let out = central
             .controller
             .step(measured, reference, period)
-            .map_err(|e| SimError::invalid(format!("controller at t = {} s", seconds(t)), e.to_string()))?;
+            .map_err(|e| {
+                SimError::invalid(format!("controller at t = {} s", seconds(t)), e.to_string())
+            })?;
         let demand = twist_rotation(&measured.rotation).transpose() * out.wrench;
         let (solution, check) = central.allocation.allocate(&demand);
-        let status = solution.as_ref().map_or(Status::Solved, |s| s.status.clone());
-        let mut assigned: Vec<DVector<f64>> =
-            self.agents.iter().map(|a| DVector::zeros(a.target.len())).collect();
+        let status = solution
+            .as_ref()
+            .map_or(Status::Solved, |s| s.status.clone());
+        let mut assigned: Vec<DVector<f64>> = self
+            .agents
+            .iter()
+            .map(|a| DVector::zeros(a.target.len()))
+            .collect();
         if let Some(sol) = &solution {
             for (k, &(i, j)) in central.allocation.columns().iter().enumerate() {
                 assigned[i][j] = sol.commands[k];

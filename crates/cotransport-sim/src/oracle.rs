@@ -176,9 +176,7 @@ impl TeamAllocation {
     pub fn allocate(&mut self, demand: &Vector6<f64>) -> (Option<JointSolution>, TeamCheck) {
         let fixed = self.fixed;
         let solution = self.joint.as_mut().map(|j| j.solve(&(demand - fixed)));
-        let residual = solution
-            .as_ref()
-            .map_or(demand - fixed, |s| s.residual);
+        let residual = solution.as_ref().map_or(demand - fixed, |s| s.residual);
         let shortfall = relative_shortfall(&residual, demand);
         let check = TeamCheck {
             shortfall,

@@ -603,8 +603,7 @@ impl Sweep {
         let (_, overrides) = self.overrides(index)?;
         let mut base = self.base.clone();
         base.analysis.oracle = self.file.oracle;
-        let mut s =
-            base.with_overrides(overrides.iter().map(|(p, v)| (p.as_str(), v.clone())))?;
+        let mut s = base.with_overrides(overrides.iter().map(|(p, v)| (p.as_str(), v.clone())))?;
         s.name = format!("{}#{index}", self.file.name);
         Ok(s)
     }

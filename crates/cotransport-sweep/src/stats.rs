@@ -100,9 +100,16 @@ fn group(value: String, bin: Option<[f64; 2]>, rows: &[&Row]) -> Group {
             evented.iter().filter(|m| m.feasible).count() as u64,
         ],
         ticks_short_physics: oracle.then(|| sum(|m| m.ticks_short_physics)),
-        ticks_short_split: oracle
-            .then(|| [sum(|m| m.ticks_short_split), sum(|m| m.ticks_short_split_late)]),
-        worst_shortfall: metrics.iter().map(|m| m.worst_shortfall).fold(0.0, f64::max),
+        ticks_short_split: oracle.then(|| {
+            [
+                sum(|m| m.ticks_short_split),
+                sum(|m| m.ticks_short_split_late),
+            ]
+        }),
+        worst_shortfall: metrics
+            .iter()
+            .map(|m| m.worst_shortfall)
+            .fold(0.0, f64::max),
         peak_after_event_m: evented
             .iter()
             .map(|m| m.end_position_max_m)
@@ -286,7 +293,10 @@ pub fn markdown(sweep: &Sweep, total: &Group, breakdowns: &[Breakdown]) -> Strin
 /// physics and because of the split (and of those, more than 0.5 s after every event), the
 /// worst shortfall, and the peak `|p − p_d|` after the event.
 fn causes_markdown(b: &Breakdown) -> String {
-    if b.groups.iter().any(|g| g.ticks_short_split.is_none() && g.runs > g.refused) {
+    if b.groups
+        .iter()
+        .any(|g| g.ticks_short_split.is_none() && g.runs > g.refused)
+    {
         return String::new();
     }
     let mut s = format!(
