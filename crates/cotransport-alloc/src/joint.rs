@@ -226,10 +226,8 @@ impl JointAllocator {
             _ => 0.0,
         });
         let mut r = *b;
-        for j in 0..n {
-            if state[j] == BoundState::Upper {
-                r -= self.m.column(j);
-            }
+        for (j, _) in state.iter().enumerate().filter(|(_, s)| **s == BoundState::Upper) {
+            r -= self.m.column(j);
         }
         let nf = free.len();
         if nf == 0 {
