@@ -153,14 +153,7 @@ fn team_oracle(c: &mut Criterion) {
     let vehicles: Vec<TeamVehicle<'_>> = effectiveness
         .iter()
         .zip(&team)
-        .map(|(e, (_, mount))| TeamVehicle {
-            matrix: &e.matrix,
-            mount: *mount,
-            lower: &e.lower,
-            upper: &e.upper,
-            fixed: vec![None; e.len()],
-            alive: true,
-        })
+        .map(|(e, (_, mount))| TeamVehicle::healthy(e, *mount))
         .collect();
     let mut oracle = TeamAllocation::oracle(&vehicles).expect("an oracle");
     let mut group = c.benchmark_group("team_oracle");

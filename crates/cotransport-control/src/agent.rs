@@ -339,12 +339,7 @@ impl Agent {
         reference: &Reference,
         dt: f64,
     ) -> Result<LawOutput, ControlError> {
-        if !(dt.is_finite() && dt > 0.0) {
-            return Err(ControlError::NotPositive {
-                field: "dt",
-                value: dt,
-            });
-        }
+        check_period(dt)?;
         let out = self.law(state, reference)?;
         let rates = self.rates(state, &out);
         self.integrate(&rates, dt);
@@ -402,6 +397,18 @@ impl Agent {
                 self.estimates.d *= b.d_max / n;
             }
         }
+    }
+}
+
+/// A control period `dt` (s) must be finite and positive.
+pub(crate) fn check_period(dt: f64) -> Result<(), ControlError> {
+    if dt.is_finite() && dt > 0.0 {
+        Ok(())
+    } else {
+        Err(ControlError::NotPositive {
+            field: "dt",
+            value: dt,
+        })
     }
 }
 

@@ -20,7 +20,7 @@ use cotransport_model::{
 };
 use nalgebra::{Matrix6, Rotation3, Vector3};
 
-use crate::agent::{LawOutput, damping_matrix, damping_wrench};
+use crate::agent::{LawOutput, check_period, damping_matrix, damping_wrench};
 use crate::{ControlError, Gains, Lyapunov};
 
 /// The centralized controller: the team's gains, every vehicle's true point, one estimate.
@@ -125,12 +125,7 @@ impl Centralized {
         reference: &Reference,
         dt: f64,
     ) -> Result<LawOutput, ControlError> {
-        if !(dt.is_finite() && dt > 0.0) {
-            return Err(ControlError::NotPositive {
-                field: "dt",
-                value: dt,
-            });
-        }
+        check_period(dt)?;
         let out = self.law(state, reference)?;
         self.estimate += self.rate(&out) * dt;
         Ok(out)

@@ -61,6 +61,20 @@ pub struct AgentTick {
 }
 
 impl AgentTick {
+    /// The record of a dead agent with `k` actuators: it asks for and produces nothing.
+    fn dead(estimates: Estimates, k: usize) -> Self {
+        Self {
+            alive: false,
+            estimates,
+            desired: Vector6::zeros(),
+            realised: Vector6::zeros(),
+            commands: DVector::zeros(k),
+            shortfall: 0.0,
+            status: Status::Solved,
+            kappa: 1.0,
+        }
+    }
+
     /// Whether the desired wrench was realised, faults counted: the shortfall within
     /// [`cotransport_alloc::saturation::REALISED_RTOL`], the test
     /// [`cotransport_alloc::saturation::realised`] makes.
@@ -117,6 +131,22 @@ struct AgentRun {
 }
 
 impl AgentRun {
+    /// The actuators' targets from the allocated `commands`, faults overriding them (a stuck
+    /// actuator holds its output, a lost one gives nothing); on the first tick the outputs
+    /// start at their targets.
+    fn set_targets(&mut self, commands: &DVector<f64>, first: bool) {
+        for (j, h) in self.health.iter().enumerate() {
+            self.target[j] = match *h {
+                Health::Healthy => commands[j],
+                Health::Stuck(u) => u,
+                Health::Lost => 0.0,
+            };
+        }
+        if first {
+            self.output.copy_from(&self.target);
+        }
+    }
+
     /// The vehicle wrench `B u` (vehicle frame, about its centre of mass), without allocating.
     fn wrench(&self, u: &DVector<f64>) -> Vector6<f64> {
         let mut w = Vector6::zeros();
@@ -589,16 +619,7 @@ impl Mission {
         for (i, a) in self.agents.iter_mut().enumerate() {
             let estimates = *a.agent.estimates();
             if !a.alive {
-                records.push(AgentTick {
-                    alive: false,
-                    estimates,
-                    desired: Vector6::zeros(),
-                    realised: Vector6::zeros(),
-                    commands: DVector::zeros(a.target.len()),
-                    shortfall: 0.0,
-                    status: Status::Solved,
-                    kappa: 1.0,
-                });
+                records.push(AgentTick::dead(estimates, a.target.len()));
                 continue;
             }
             let at = || format!("agents[{i}] at t = {} s", seconds(t));
@@ -622,16 +643,7 @@ impl Mission {
                 .allocator
                 .allocate(&w_u)
                 .map_err(|e| SimError::invalid(at(), e.to_string()))?;
-            for (j, h) in a.health.iter().enumerate() {
-                a.target[j] = match *h {
-                    Health::Healthy => allocation.commands[j],
-                    Health::Stuck(u) => u,
-                    Health::Lost => 0.0,
-                };
-            }
-            if first {
-                a.output.copy_from(&a.target);
-            }
+            a.set_targets(&allocation.commands, first);
             let delivered = a.wrench(&a.target);
             let residual = w_u - delivered;
             let demand = a.allocator.problem().unconstrained(&w_u);
@@ -704,28 +716,10 @@ impl Mission {
                 d: a.mount.centre,
             };
             if !a.alive {
-                records.push(AgentTick {
-                    alive: false,
-                    estimates,
-                    desired: Vector6::zeros(),
-                    realised: Vector6::zeros(),
-                    commands: DVector::zeros(a.target.len()),
-                    shortfall: 0.0,
-                    status: Status::Solved,
-                    kappa: 1.0,
-                });
+                records.push(AgentTick::dead(estimates, a.target.len()));
                 continue;
             }
-            for (j, h) in a.health.iter().enumerate() {
-                a.target[j] = match *h {
-                    Health::Healthy => commands[j],
-                    Health::Stuck(u) => u,
-                    Health::Lost => 0.0,
-                };
-            }
-            if first {
-                a.output.copy_from(&a.target);
-            }
+            a.set_targets(&commands, first);
             let w_u = a.wrench(&a.target);
             let to_world = twist_rotation(&(measured.rotation * a.mount.rotation));
             let allocation = Allocation {

@@ -24,6 +24,7 @@
 //! at all: [`hover`].
 
 use cotransport_alloc::joint::{JointAllocator, JointSolution};
+use cotransport_alloc::Effectiveness;
 use cotransport_alloc::saturation::REALISED_RTOL;
 use cotransport_model::dynamics::{angular, linear, stack};
 use nalgebra::{DMatrix, DVector, Matrix6xX, Vector3, Vector6};
@@ -55,6 +56,20 @@ pub struct TeamVehicle<'a> {
     pub fixed: Vec<Option<f64>>,
     /// Whether the vehicle is alive (a dead one gives nothing).
     pub alive: bool,
+}
+
+impl<'a> TeamVehicle<'a> {
+    /// A living vehicle whose every actuator follows its command.
+    pub fn healthy(effectiveness: &'a Effectiveness, mount: Mount) -> Self {
+        Self {
+            matrix: &effectiveness.matrix,
+            mount,
+            lower: &effectiveness.lower,
+            upper: &effectiveness.upper,
+            fixed: vec![None; effectiveness.len()],
+            alive: true,
+        }
+    }
 }
 
 /// The team's joint attainable set about `P_s`: a [`JointAllocator`] over the free actuators of
@@ -227,14 +242,7 @@ pub fn hover(scenario: &Scenario) -> Result<HoverCheck, SimError> {
         });
     }
     for (e, (_, mount)) in matrices.iter().zip(&team) {
-        vehicles.push(TeamVehicle {
-            matrix: &e.matrix,
-            mount: *mount,
-            lower: &e.lower,
-            upper: &e.upper,
-            fixed: vec![None; e.len()],
-            alive: true,
-        });
+        vehicles.push(TeamVehicle::healthy(e, *mount));
     }
     let params = composite
         .params()
