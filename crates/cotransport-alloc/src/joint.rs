@@ -49,8 +49,12 @@ pub struct JointAllocator {
     range: DVector<f64>,
     eps: f64,
     preferred: DVector<f64>,
-    /// The QR factorization of `[M; √ε I]`, every command free: the closed form.
-    full: nalgebra::linalg::QR<f64, nalgebra::Dyn, nalgebra::Dyn>,
+    /// The closed form with every command free, from the QR `[M; √ε I] = Q₀ R₀`:
+    /// `R₀ t = G b + h` with `G = Q₀ᵀ[:, :6]` (N×6), `h = Q₀ᵀ[:, 6:] √ε t_pref` and `R₀` upper
+    /// triangular (N×N): one N×6 product and one triangular solve per tick, backward stable.
+    closed_g: DMatrix<f64>,
+    closed_h: DVector<f64>,
+    closed_r: DMatrix<f64>,
     col_norm: DVector<f64>,
     m_norm: f64,
     /// The working set and the normalised commands of the last solve (the warm start).
@@ -164,7 +168,9 @@ impl JointAllocator {
             range,
             eps: regularization,
             preferred,
-            full: DMatrix::<f64>::zeros(1, 1).qr(),
+            closed_g: DMatrix::zeros(n, 6),
+            closed_h: DVector::zeros(n),
+            closed_r: DMatrix::zeros(n, n),
             col_norm,
             m_norm,
             state: vec![BoundState::Free; n],
@@ -172,7 +178,12 @@ impl JointAllocator {
             max_iterations: 10 * n as u32 + 50,
             optimality_tolerance: OPTIMALITY_TOLERANCE,
         };
-        s.full = s.stacked(&(0..n).collect::<Vec<_>>()).qr();
+        let qr = s.stacked(&(0..n).collect::<Vec<_>>()).qr();
+        let q = qr.q();
+        s.closed_g = q.rows(0, 6).transpose();
+        let sq = regularization.sqrt();
+        s.closed_h = q.rows(6, n).transpose() * (&s.preferred * sq);
+        s.closed_r = qr.r();
         s.t = s.preferred.clone();
         Ok(s)
     }
@@ -234,7 +245,7 @@ impl JointAllocator {
             return t;
         }
         let x = if nf == n {
-            self.least_squares(&self.full, &r, free)
+            self.closed_form(&r)
         } else {
             self.least_squares(&self.stacked(free).qr(), &r, free)
         };
@@ -242,6 +253,14 @@ impl JointAllocator {
             t[j] = x[c];
         }
         t
+    }
+
+    /// The minimizer with every command free (bounds ignored): `R₀⁻¹ (G b + h)`.
+    fn closed_form(&self, b: &Vector6<f64>) -> DVector<f64> {
+        let rhs = &self.closed_g * b + &self.closed_h;
+        self.closed_r
+            .solve_upper_triangular(&rhs)
+            .unwrap_or_else(|| DVector::zeros(self.len()))
     }
 
     /// `[M_F; √ε I]` of the free columns `free`.
@@ -287,8 +306,7 @@ impl JointAllocator {
     pub fn solve(&mut self, w: &Vector6<f64>) -> JointSolution {
         let n = self.len();
         let b = (w - self.offset).component_mul(&self.axis);
-        let all: Vec<usize> = (0..n).collect();
-        let t0 = self.subspace(&b, &vec![BoundState::Free; n], &all);
+        let t0 = self.closed_form(&b);
         if t0.iter().all(|t| (0.0..=1.0).contains(t)) {
             self.state.fill(BoundState::Free);
             self.t = t0;

@@ -359,28 +359,33 @@ impl Agent {
         dt: f64,
         realisable: &mut dyn FnMut(&LawOutput) -> bool,
     ) -> Result<LawOutput, ControlError> {
-        if self.gains.feedback == Feedback::MarginAware {
-            self.kappa = 1.0;
-            let full = self.law(state, reference)?;
-            if !realisable(&full) {
-                let (mut lo, mut hi) = (self.gains.kappa_min, 1.0);
-                self.kappa = lo;
-                let floor = self.law(state, reference)?;
-                if realisable(&floor) {
-                    for _ in 0..MARGIN_BISECTIONS {
-                        self.kappa = 0.5 * (lo + hi);
-                        let out = self.law(state, reference)?;
-                        if realisable(&out) {
-                            lo = self.kappa;
-                        } else {
-                            hi = self.kappa;
-                        }
+        if self.gains.feedback != Feedback::MarginAware {
+            return self.step(state, reference, dt);
+        }
+        check_period(dt)?;
+        self.kappa = 1.0;
+        let mut out = self.law(state, reference)?;
+        if !realisable(&out) {
+            let (mut lo, mut hi) = (self.gains.kappa_min, 1.0);
+            self.kappa = lo;
+            out = self.law(state, reference)?;
+            if realisable(&out) {
+                for _ in 0..MARGIN_BISECTIONS {
+                    self.kappa = 0.5 * (lo + hi);
+                    let candidate = self.law(state, reference)?;
+                    if realisable(&candidate) {
+                        lo = self.kappa;
+                        out = candidate;
+                    } else {
+                        hi = self.kappa;
                     }
                 }
-                self.kappa = lo;
             }
+            self.kappa = lo;
         }
-        self.step(state, reference, dt)
+        let rates = self.rates(state, &out);
+        self.integrate(&rates, dt);
+        Ok(out)
     }
 
     /// Advances the estimates by `rates · dt` and applies the bounds, if set.

@@ -626,12 +626,18 @@ impl Mission {
             let to_world = twist_rotation(&(measured.rotation * a.mount.rotation));
             // Margin-aware feedback asks the agent's own allocator (its own actuators, no
             // communication) whether a candidate wrench is realised.
+            // The last allocation it accepted is the one of the κ it settles on.
             let allocator = &mut a.allocator;
+            let mut accepted: Option<Allocation> = None;
             let mut realisable = |out: &cotransport_control::LawOutput| {
                 let w = to_world.transpose() * out.applied;
-                allocator
-                    .allocate(&w)
-                    .is_ok_and(|x| cotransport_alloc::saturation::realised(&x.residual, &w))
+                match allocator.allocate(&w) {
+                    Ok(x) if cotransport_alloc::saturation::realised(&x.residual, &w) => {
+                        accepted = Some(x);
+                        true
+                    }
+                    _ => false,
+                }
             };
             let out = a
                 .agent
@@ -639,10 +645,13 @@ impl Mission {
                 .map_err(|e| SimError::invalid(at(), e.to_string()))?;
             let w_u = to_world.transpose() * out.applied;
             demand += a.mount.lift(&w_u);
-            let allocation = a
-                .allocator
-                .allocate(&w_u)
-                .map_err(|e| SimError::invalid(at(), e.to_string()))?;
+            let allocation = match accepted {
+                Some(x) => x,
+                None => a
+                    .allocator
+                    .allocate(&w_u)
+                    .map_err(|e| SimError::invalid(at(), e.to_string()))?,
+            };
             a.set_targets(&allocation.commands, first);
             let delivered = a.wrench(&a.target);
             let residual = w_u - delivered;
