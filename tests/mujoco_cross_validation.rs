@@ -217,11 +217,22 @@ fn the_cli_runs_a_mission_on_mujoco() {
     let file = tmp.path().join("short.toml");
     std::fs::write(&file, s.to_toml().unwrap()).unwrap();
     let out = std::process::Command::new(env!("CARGO_BIN_EXE_cotransport"))
-        .args(["run", file.to_str().unwrap(), "--plant", "mujoco", "--quiet", "--out"])
+        .args([
+            "run",
+            file.to_str().unwrap(),
+            "--plant",
+            "mujoco",
+            "--quiet",
+            "--out",
+        ])
         .arg(tmp.path().join("run"))
         .output()
         .unwrap();
-    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
     let summary: serde_json::Value =
         serde_json::from_slice(&std::fs::read(tmp.path().join("run/summary.json")).unwrap())
             .unwrap();

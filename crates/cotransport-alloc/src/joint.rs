@@ -60,12 +60,21 @@ pub struct JointAllocator {
     /// The working set and the normalised commands of the last solve (the warm start).
     state: Vec<BoundState>,
     t: DVector<f64>,
+    /// The QR of `[M_F; √ε I]` of the last subspace solve's free set `F`: the working set
+    /// changes rarely from tick to tick, so the next solve usually reuses it.
+    cached: Option<(Vec<usize>, Factor)>,
     /// Iteration cap of the active-set loop (bounds added plus bounds released).
     pub max_iterations: u32,
     /// `τ` of the multiplier test, in round-off units (see [`OPTIMALITY_TOLERANCE`]); larger
     /// values stop earlier with wrong-signed multipliers.
     pub optimality_tolerance: f64,
 }
+
+/// A QR factorization of a stacked `[M_F; √ε I]` and its `R`.
+type Factor = (
+    nalgebra::linalg::QR<f64, nalgebra::Dyn, nalgebra::Dyn>,
+    DMatrix<f64>,
+);
 
 /// What a joint solve gives back.
 #[derive(Debug, Clone, PartialEq)]
@@ -175,6 +184,7 @@ impl JointAllocator {
             m_norm,
             state: vec![BoundState::Free; n],
             t: DVector::zeros(n),
+            cached: None,
             max_iterations: 10 * n as u32 + 50,
             optimality_tolerance: OPTIMALITY_TOLERANCE,
         };
@@ -230,14 +240,18 @@ impl JointAllocator {
 
     /// The minimizer of the subspace problem with the commands of `state` that are not free on
     /// their bounds: full normalised commands, the free ones unconstrained by their bounds.
-    fn subspace(&self, b: &Vector6<f64>, state: &[BoundState], free: &[usize]) -> DVector<f64> {
+    fn subspace(&mut self, b: &Vector6<f64>, state: &[BoundState], free: &[usize]) -> DVector<f64> {
         let n = self.len();
         let mut t = DVector::from_fn(n, |j, _| match state[j] {
             BoundState::Upper => 1.0,
             _ => 0.0,
         });
         let mut r = *b;
-        for (j, _) in state.iter().enumerate().filter(|(_, s)| **s == BoundState::Upper) {
+        for (j, _) in state
+            .iter()
+            .enumerate()
+            .filter(|(_, s)| **s == BoundState::Upper)
+        {
             r -= self.m.column(j);
         }
         let nf = free.len();
@@ -247,7 +261,17 @@ impl JointAllocator {
         let x = if nf == n {
             self.closed_form(&r)
         } else {
-            self.least_squares(&self.stacked(free).qr(), &r, free)
+            let factor = match self.cached.take() {
+                Some((f, factor)) if f == free => factor,
+                _ => {
+                    let qr = self.stacked(free).qr();
+                    let r = qr.r();
+                    (qr, r)
+                }
+            };
+            let x = self.least_squares(&factor, &r, free);
+            self.cached = Some((free.to_vec(), factor));
+            x
         };
         for (c, &j) in free.iter().enumerate() {
             t[j] = x[c];
@@ -279,7 +303,7 @@ impl JointAllocator {
     /// matrix (backward stable; `MᵀM` is never formed).
     fn least_squares(
         &self,
-        qr: &nalgebra::linalg::QR<f64, nalgebra::Dyn, nalgebra::Dyn>,
+        (qr, upper): &Factor,
         r: &Vector6<f64>,
         free: &[usize],
     ) -> DVector<f64> {
@@ -291,7 +315,7 @@ impl JointAllocator {
             rhs[6 + c] = sq * self.preferred[j];
         }
         qr.q_tr_mul(&mut rhs);
-        qr.r()
+        upper
             .solve_upper_triangular(&rhs.rows(0, nf).into_owned())
             .unwrap_or_else(|| DVector::zeros(nf))
     }
@@ -341,7 +365,8 @@ impl JointAllocator {
             let free: Vec<usize> = (0..n)
                 .filter(|&j| self.state[j] == BoundState::Free)
                 .collect();
-            let target = self.subspace(&b, &self.state, &free);
+            let state = self.state.clone();
+            let target = self.subspace(&b, &state, &free);
             // A step toward the subspace minimizer that meets a bound stops there.
             let mut alpha = 1.0;
             let mut blocking = None;

@@ -23,8 +23,8 @@
 //! The same test at hover (the composite's weight, `s = 0`) says whether a team can carry a load
 //! at all: [`hover`].
 
-use cotransport_alloc::joint::{JointAllocator, JointSolution};
 use cotransport_alloc::Effectiveness;
+use cotransport_alloc::joint::{JointAllocator, JointSolution};
 use cotransport_alloc::saturation::REALISED_RTOL;
 use cotransport_model::dynamics::{angular, linear, stack};
 use nalgebra::{DMatrix, DVector, Matrix6xX, Vector3, Vector6};
