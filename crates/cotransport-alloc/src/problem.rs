@@ -74,6 +74,9 @@ pub struct AllocationProblem {
     pub stacked: DMatrix<f64>,
     /// `cond(A)`, the ratio of its extreme singular values.
     pub condition: f64,
+    /// The weights in use: the given ones with the defaults filled in (`W_u = 1/(u_max − u_min)`
+    /// and `u_pref` the command nearest zero in range where the given lists were empty).
+    pub weights: Weights,
     /// The unconstrained minimizer is `pinv_wrench · w + pinv_offset` (k×6 and k): `A⁺ b` from a
     /// QR of `A`, split into its parts in `w` and in `u_pref`.
     pinv_wrench: DMatrix<f64>,
@@ -162,19 +165,40 @@ impl AllocationProblem {
             }
         });
         let sv = stacked.singular_values();
-        let (smax, smin) = (sv.max(), sv.min());
+        // AᵀA ⪰ ε W_u², so σ_min ≥ √ε min W_u: a computed σ_min below that (0 in floating point
+        // for a tiny ε) is round-off, and the bound is what the regularization guarantees.
+        let floor = sqrt_eps * wu.min();
+        let (smax, smin) = (sv.max(), sv.min().max(floor));
         let condition = smax / smin;
         if !(condition.is_finite() && condition <= MAX_CONDITION) {
+            // In logarithms, so that neither the figure nor the suggestion overflows.
+            let log_condition = smax.ln() - smin.ln();
             // σ_min grows as √ε where the regularization sets it: the ε that brings the
             // condition number down to the bound.
-            let needed = eps * (condition / MAX_CONDITION).powi(2);
+            let log_needed = eps.ln() + 2.0 * (log_condition - MAX_CONDITION.ln());
+            let sci = |ln: f64| {
+                let e = ln / std::f64::consts::LN_10;
+                if e.abs() < 300.0 {
+                    format!("{:.1e}", 10f64.powf(e))
+                } else {
+                    format!("1e{}", e.round())
+                }
+            };
+            let suggestion = if log_needed < f64::MAX.ln() {
+                format!(
+                    "use at least about {} or smaller axis weights",
+                    sci(log_needed)
+                )
+            } else {
+                "no regularization makes it accurate: use smaller axis weights".to_owned()
+            };
             return Err(bad(
                 "regularization",
                 format!(
                     "{eps:e} is too small for these weights and this vehicle: the stacked matrix \
-                     [W_w B; √ε W_u] has condition number {condition:.1e} (at most \
-                     {MAX_CONDITION:e} is solved accurately); use at least about {needed:.0e} \
-                     or smaller axis weights"
+                     [W_w B; √ε W_u] has condition number {} (at most {MAX_CONDITION:e} is \
+                     solved accurately); {suggestion}",
+                    sci(log_condition)
                 ),
             ));
         }
@@ -188,6 +212,12 @@ impl AllocationProblem {
         let pinv_wrench = DMatrix::from_fn(k, 6, |i, j| pinv[(i, j)] * weights.axis[j]);
         let reg_rhs = DVector::from_fn(k, |i, _| sqrt_eps * wu[i] * preferred[i]);
         let pinv_offset = pinv.columns(6, k) * reg_rhs;
+        let in_use = Weights {
+            axis: weights.axis,
+            regularization: eps,
+            actuator: wu.iter().copied().collect(),
+            preferred: preferred.iter().copied().collect(),
+        };
         Ok(Self {
             effectiveness,
             axis_weight_sq,
@@ -196,6 +226,7 @@ impl AllocationProblem {
             hessian,
             stacked,
             condition,
+            weights: in_use,
             pinv_wrench,
             pinv_offset,
         })
@@ -296,6 +327,30 @@ mod tests {
             "{e}"
         );
         assert!(e.contains("condition number"), "{e}");
+        // On the 12-thruster tug σ_min is 0 in floating point at ε = 1e-30: the figure and the
+        // suggestion come from the bound σ_min ≥ √ε min W_u, finite, and the suggestion works.
+        let tug12 = |eps: f64| {
+            let weights = Weights {
+                regularization: eps,
+                ..Weights::default()
+            };
+            AllocationProblem::new(
+                presets::by_name("space-tug-12")
+                    .unwrap()
+                    .effectiveness()
+                    .unwrap(),
+                &weights,
+            )
+        };
+        let e = tug12(1e-30).unwrap_err().to_string();
+        assert!(!e.contains("inf") && !e.contains("NaN"), "{e}");
+        let suggested: f64 = e
+            .split("use at least about ")
+            .nth(1)
+            .and_then(|r| r.split(' ').next())
+            .and_then(|x| x.parse().ok())
+            .unwrap_or_else(|| panic!("no suggestion in {e}"));
+        assert!(tug12(suggested * 4.0).is_ok(), "{suggested}: {e}");
         let p = tug(1e-16).unwrap();
         assert!(p.condition <= MAX_CONDITION, "{}", p.condition);
         // cond(A) ≈ 2.3e8, so cond(H) ≈ 5e16: H does not even factor.

@@ -92,10 +92,11 @@ impl PyAllocator {
                 guarded(|| request::from_value(json, "weights").map_err(|e| refused("", e)))?
             }
         };
-        let allocator = guarded(|| {
+        let (allocator, weights) = guarded(|| {
             let problem = AllocationProblem::new(vehicle.effectiveness.clone(), &weights)
                 .map_err(|e| refused("", e))?;
-            method.build(problem).map_err(|e| refused("", e))
+            let in_use = problem.weights.clone();
+            Ok((method.build(problem).map_err(|e| refused("", e))?, in_use))
         })?;
         let shape = Shape {
             name: vehicle.vehicle.name.clone(),
@@ -126,7 +127,9 @@ impl PyAllocator {
         &self.shape.name
     }
 
-    /// The weights in use, as a dict.
+    /// The weights in use, as a dict: `axis` (W_w), `regularization` (ε), and the lists in use
+    /// even where the given weights left them empty: `actuator` (W_u, by default
+    /// 1/(u_max − u_min)) and `preferred` (u_pref, by default the command nearest zero in range).
     #[getter]
     fn weights<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
         convert::to_python(py, &self.weights)
