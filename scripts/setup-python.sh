@@ -28,8 +28,10 @@ if [ "$PROFILE" = test ]; then
     # not the extension. The extension is a plain cdylib: cargo builds it with the test profile
     # (reusing every dependency `cargo test --workspace` built), and it is laid out as
     # `maturin develop` lays it out: the module beside python/cotransport/__init__.py, and that
-    # folder on the venv's path.
-    cargo build --quiet -p cotransport-py --profile test
+    # folder on the venv's path. `cotransport-model/proptest` is the feature the workspace's
+    # tests turn on (a dev-dependency's): with it the features match `cargo test --workspace`'s,
+    # so the extension that build made is the one taken, and nothing compiles again.
+    cargo build --quiet -p cotransport-py --profile test --features cotransport-model/proptest
     cp "${CARGO_TARGET_DIR:-target}/debug/lib_cotransport.so" \
         crates/cotransport-py/python/cotransport/_cotransport.abi3.so
     SITE=$("$VENV/bin/python" -c "import sysconfig; print(sysconfig.get_paths()['purelib'])")

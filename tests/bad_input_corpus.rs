@@ -265,6 +265,12 @@ const EDITS: &[(&str, &str, &str, &[&str])] = &[
         &["controller.feedback"],
     ),
     (
+        "kappa-min-out-of-range",
+        "feedback = \"p_s\"",
+        "feedback = \"margin-aware\"\nkappa_min = 1.5",
+        &["controller.kappa_min", "(0, 1]", "1.5"],
+    ),
+    (
         "negative-lag",
         "[allocation]",
         "[actuators]\nlag = -0.1\n\n[allocation]",

@@ -128,7 +128,7 @@ impl Scenario {
         Ok(actuators)
     }
 
-    /// Gains, the first estimate, the deadband and the actuators' lag.
+    /// Gains, the first estimate, the deadband, `κ_min` and the actuators' lag.
     fn check_controller(&self) -> Result<(), SimError> {
         let c = &self.controller;
         positive("controller.beta", c.beta)?;
@@ -144,6 +144,12 @@ impl Scenario {
         finite("controller.initial_a", &c.initial_a)?;
         if !(c.deadband.is_finite() && c.deadband >= 0.0) {
             return Err(SimError::invalid("controller.deadband", "must be ≥ 0"));
+        }
+        if !(c.kappa_min.is_finite() && c.kappa_min > 0.0 && c.kappa_min <= 1.0) {
+            return Err(SimError::invalid(
+                "controller.kappa_min",
+                format!("must be in (0, 1], got {}", c.kappa_min),
+            ));
         }
         if !(self.actuators.lag.is_finite() && self.actuators.lag >= 0.0) {
             return Err(SimError::invalid("actuators.lag", "must be ≥ 0 s"));
