@@ -32,7 +32,7 @@ use rand_chacha::rand_core::SeedableRng;
 use rand_distr::{Distribution, StandardNormal};
 
 use crate::error::SimError;
-use crate::oracle::{TeamAllocation, TeamCheck, TeamOracle, TeamVehicle};
+use crate::oracle::{TeamAllocation, TeamCheck, TeamOracle, TeamVehicle, relative_shortfall};
 use crate::plant::{Mount, Plant, RigidPlant};
 use crate::scenario::{EventKind, Scenario};
 
@@ -236,13 +236,6 @@ fn composite(
 /// period reads 22.74 s, not 22.740000000000002 s.
 fn seconds(t: f64) -> f64 {
     (t * 1e9).round() / 1e9
-}
-
-/// `|r| / max(|w|, 1)`, scaled first so that a huge demand (a diverging run's 1e200 N) gives a
-/// finite ratio rather than ∞/∞.
-fn shortfall(residual: &Vector6<f64>, w: &Vector6<f64>) -> f64 {
-    let scale = w.amax().max(residual.amax()).max(1.0);
-    (residual / scale).norm() / (w / scale).norm().max(1.0 / scale)
 }
 
 fn diag<const N: usize>(d: &[f64; N]) -> SMatrix<f64, N, N> {
@@ -672,7 +665,7 @@ impl Mission {
                 desired: out.applied,
                 realised: Vector6::zeros(),
                 commands: allocation.commands,
-                shortfall: shortfall(&residual, &w_u),
+                shortfall: relative_shortfall(&residual, &w_u),
                 status: allocation.status,
                 kappa: out.kappa,
             });

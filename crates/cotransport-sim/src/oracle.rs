@@ -174,16 +174,7 @@ impl TeamAllocation {
 
     /// Tests `demand` (payload frame, about `P_s`, N and N m): the least shortfall.
     pub fn check(&mut self, demand: &Vector6<f64>) -> TeamCheck {
-        let residual = match self.joint.as_mut() {
-            Some(j) => j.solve(&(demand - self.fixed)).residual,
-            None => demand - self.fixed,
-        };
-        let shortfall = relative_shortfall(&residual, demand);
-        TeamCheck {
-            shortfall,
-            residual,
-            short: shortfall > REALISED_RTOL,
-        }
+        self.allocate(demand).1
     }
 
     /// Allocates `demand` (payload frame, about `P_s`) jointly: the free actuators' commands in
