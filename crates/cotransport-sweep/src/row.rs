@@ -181,44 +181,6 @@ impl Row {
     }
 }
 
-/// Columns every table has besides the parameters; a `vary` entry cannot take these names.
-pub const FIXED_COLUMNS: [&str; 34] = [
-    "run",
-    "status",
-    "held",
-    "error",
-    "feasible",
-    "phases",
-    "ticks",
-    "ticks_short_total",
-    "ticks_short",
-    "worst_shortfall",
-    "worst_force_n",
-    "worst_torque_nm",
-    "ticks_short_physics",
-    "ticks_short_split",
-    "ticks_short_split_late",
-    "worst_team_shortfall",
-    "start_position_rms_m",
-    "start_position_final_m",
-    "start_attitude_rms_rad",
-    "start_attitude_final_rad",
-    "end_from_s",
-    "end_position_rms_m",
-    "end_position_final_m",
-    "end_attitude_rms_rad",
-    "end_attitude_final_rad",
-    "end_position_max_late_m",
-    "end_position_max_m",
-    "end_position_max_after_2s_m",
-    "end_settle_s",
-    "mass_sum_kg",
-    "mass_error_kg",
-    "final_v_j",
-    "wall_s",
-    "parameters",
-];
-
 /// Runs run `index` of `sweep` (no files) and returns its row. Never fails: a scenario the
 /// overrides make invalid is a `refused` row, a mission that stops on the way a `diverged` one,
 /// each with its error; a panic inside the mission is caught and reported as `diverged` too.

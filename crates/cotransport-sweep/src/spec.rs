@@ -351,7 +351,7 @@ impl Sweep {
                 });
             }
             let column = v.column();
-            if crate::row::FIXED_COLUMNS.contains(&column.as_str()) || columns.contains(&column) {
+            if FIXED_COLUMNS.contains(&column.as_str()) || columns.contains(&column) {
                 return Err(SweepError::invalid(
                     at(i, "name"),
                     format!("column {column:?} is already taken; give the entry another name"),
@@ -611,6 +611,46 @@ impl Sweep {
 
 /// Overrides: field path → value, in the order they apply.
 pub type Overrides = Vec<(String, toml::Value)>;
+
+/// The table's columns besides the parameters ([`crate::table::Table`]), and the two keys a
+/// row adds in the journal and `timing.csv` (`parameters`, `wall_s`): a `vary` entry cannot take
+/// these names. A test of the table checks that it writes exactly these.
+pub const FIXED_COLUMNS: [&str; 34] = [
+    "run",
+    "status",
+    "held",
+    "error",
+    "feasible",
+    "phases",
+    "ticks",
+    "ticks_short_total",
+    "ticks_short",
+    "worst_shortfall",
+    "worst_force_n",
+    "worst_torque_nm",
+    "ticks_short_physics",
+    "ticks_short_split",
+    "ticks_short_split_late",
+    "worst_team_shortfall",
+    "start_position_rms_m",
+    "start_position_final_m",
+    "start_attitude_rms_rad",
+    "start_attitude_final_rad",
+    "end_from_s",
+    "end_position_rms_m",
+    "end_position_final_m",
+    "end_attitude_rms_rad",
+    "end_attitude_final_rad",
+    "end_position_max_late_m",
+    "end_position_max_m",
+    "end_position_max_after_2s_m",
+    "end_settle_s",
+    "mass_sum_kg",
+    "mass_error_kg",
+    "final_v_j",
+    "wall_s",
+    "parameters",
+];
 
 /// Most runs a sweep may have.
 pub const MAX_RUNS: usize = 100_000_000;

@@ -490,3 +490,30 @@ impl Table {
         serde_json::to_string_pretty(&entries).unwrap_or_default() + "\n"
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::Table;
+    use crate::spec::{FIXED_COLUMNS, Sweep};
+
+    /// The names a `vary` entry may not take are exactly the table's own columns (and the two
+    /// keys a row adds elsewhere), so a new metric column cannot go unreserved.
+    #[test]
+    fn the_reserved_names_are_the_tables_columns() {
+        let sweep = Sweep::load("paper-hexarotor-losses").unwrap();
+        let table = Table::from_rows(&sweep, Vec::new()).unwrap();
+        let params = sweep.param_columns();
+        let own: Vec<&str> = table
+            .columns
+            .iter()
+            .map(|c| c.name.as_str())
+            .filter(|n| !params.iter().any(|p| p == n))
+            .chain(["wall_s", "parameters"])
+            .collect();
+        let mut own_sorted = own.clone();
+        own_sorted.sort_unstable();
+        let mut reserved = FIXED_COLUMNS.to_vec();
+        reserved.sort_unstable();
+        assert_eq!(own_sorted, reserved);
+    }
+}
