@@ -1,4 +1,4 @@
-//! Whole missions (issue 5).
+//! Whole missions.
 //!
 //! - `paper_hexarotor_end_to_end/<allocator>`: the default scenario through [`sim::run`], every
 //!   output file written into a temporary folder. Targets: ≥ 300× real time with the active

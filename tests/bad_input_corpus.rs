@@ -1,4 +1,4 @@
-//! The bad-input corpus (issue 6): every kind of bad input a researcher can hand the tool,
+//! The bad-input corpus: every kind of bad input a researcher can hand the tool,
 //! each run through the real binary. Each must exit with code 2, print one line naming the field
 //! (its path in the file) and the reason, never say "panicked", and leave no output behind.
 

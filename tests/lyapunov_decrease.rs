@@ -114,7 +114,7 @@ proptest! {
     }
 }
 
-/// Relative tolerance of the mode properties (the bar), against the same scale.
+/// Relative tolerance of the mode properties (the bar), against the same scale.
 const MODE_RTOL: f64 = 1e-9;
 
 /// `G = [I 0; (r×) I]`, built here, apart from the library's.

@@ -216,7 +216,7 @@ fn rows_of(value: &serde_json::Value) -> Vec<Vec<f64>> {
         .collect()
 }
 
-/// Issue 14's bar: `s`, `ξ_r` and every term of `V` recomputed from `trajectory.csv`,
+/// The bar: `s`, `ξ_r` and every term of `V` recomputed from `trajectory.csv`,
 /// `scenario.toml` and `summary.json` with MODEL.md's formulas and the data dictionary alone
 /// (nothing from the library), against the file's own columns. Two deliberate misreadings —
 /// the grasp point taken for the vehicle's point, equal-share gains for own-point sharing —

@@ -4,8 +4,7 @@
 //!    the same initial state give the same motion. MuJoCo holds `xfrc_applied` fixed in the world
 //!    frame over a step while the actuators (and our plant) hold it in the body frame; the MuJoCo
 //!    plant applies it at the step's predicted mid-point attitude, which leaves a difference of
-//!    second order in the step (MuJoCo's RK4 itself converges at second order on a free body,
-//!    issue 7). So the test checks both size and order: at 1 ms the largest differences must be
+//!    second order in the step (MuJoCo's RK4 itself converges at second order on a free body). So the test checks both size and order: at 1 ms the largest differences must be
 //!    below 1e-5 m and 1e-6 rad (measured 4.8e-6 m, 3.2e-8 rad on the hexarotor mission), and
 //!    halving the step must divide them by 4 ± 0.5 (measured 4.0). Without the mid-point the
 //!    difference was 2.9 cm and first order (ratio 2.0).

@@ -1,4 +1,4 @@
-//! Mutated JSON requests and vehicle files fed to `cotransport allocate` (issue 6): whatever the
+//! Mutated JSON requests and vehicle files fed to `cotransport allocate`: whatever the
 //! bytes, the binary answers with exit 0 (allocated), 1 or 2 (refused, one line), never a panic.
 
 mod common;

@@ -1,8 +1,8 @@
 //! Random and mutated scenario text fed to the parser, the validator and, when accepted, a short
-//! run with every output written (issue 6): nothing may panic, every refusal is one line naming
+//! run with every output written: nothing may panic, every refusal is one line naming
 //! a field. Mutations of the built-ins: lines deleted, duplicated or swapped, numbers replaced by
 //! extreme values (NaN, ±inf, ±1e308, 1e-308, 0, −0, huge integers), garbage inserted, text
-//! truncated. `PROPTEST_CASES` raises the case count (the note on issue 6 gives a long run).
+//! truncated. `PROPTEST_CASES` raises the case count (docs/verification.md gives a long run).
 
 mod common;
 

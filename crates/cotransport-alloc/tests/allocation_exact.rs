@@ -405,8 +405,9 @@ fn a_solver_that_never_releases_a_bound_fails_the_enumeration() {
     must_fail(300, 6..=8, 1e300, check_enumerated);
 }
 
-/// The example (a 9-thruster tug, default weights): the optimum is 9.44176e-7; the old
-/// solver stopped at 9.44213e-7 with an actuator held on a bound by a wrong-signed multiplier.
+/// A case found from outside (a 9-thruster tug, default weights): the optimum is 9.44176e-7;
+/// an earlier solver stopped at 9.44213e-7 with an actuator held on a bound by a wrong-signed
+/// multiplier.
 #[test]
 fn the_reported_tug_is_solved_to_its_optimum() {
     let request: serde_json::Value =

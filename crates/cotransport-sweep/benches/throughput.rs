@@ -1,4 +1,4 @@
-//! Sweep throughput on the default 30 s mission (issue 15's targets: ≥ 30 runs/s per core,
+//! Sweep throughput on the default 30 s mission (the targets: ≥ 30 runs/s per core,
 //! ≥ 1.8× on 2 jobs, per-run overhead ≤ 5 %). Prints, for `RUNS` runs each (median of
 //! `REPEATS` interleaved repeats):
 //!

@@ -1,4 +1,4 @@
-//! Monte-Carlo sweeps of cotransport missions (issue 15): many runs of one base scenario with
+//! Monte-Carlo sweeps of cotransport missions: many runs of one base scenario with
 //! fields varied by grid and by seeded random draws, one row per run, tables in Parquet and CSV,
 //! success rates with confidence intervals, shards for job arrays, and a merge.
 //!

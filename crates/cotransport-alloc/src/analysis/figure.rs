@@ -1,8 +1,7 @@
-//! The attainable torque set as an SVG figure (plotters, no fonts needed, as the mission
-//! figures of `cotransport-sim`): roll–pitch sections at zero yaw torque, one scale on both axes,
-//! axes in N m.
+//! The attainable torque set as an SVG figure (`cotransport-plot`, as every figure of the
+//! workspace): roll–pitch sections at zero yaw torque, one scale on both axes, axes in N m.
 
-use plotters::prelude::*;
+use cotransport_plot::{Axis, Mark, Panel, color, plotters::style::RGBColor, svg};
 
 use super::{AnalysisError, Section2};
 
@@ -17,97 +16,52 @@ pub struct Outline<'a> {
     pub filled: bool,
 }
 
-fn fail(e: impl std::fmt::Display) -> AnalysisError {
-    AnalysisError::Figure(e.to_string())
+/// Outline `i`'s colour: blue, grey, orange, green, …
+fn outline_color(i: usize) -> RGBColor {
+    color([0, 7, 1, 2][i % 4])
 }
-
-const COLORS: [RGBColor; 4] = [
-    RGBColor(31, 119, 180),
-    RGBColor(127, 127, 127),
-    RGBColor(255, 127, 14),
-    RGBColor(44, 160, 44),
-];
 
 /// Draws the outlines (at least one) with `title` above, as SVG text (700×700 px). The axes are
 /// roll torque τ_x and pitch torque τ_y, N m, on one scale; the origin is marked by thin grey
 /// lines.
 pub fn torque_section_svg(title: &str, outlines: &[Outline<'_>]) -> Result<String, AnalysisError> {
-    let (mut lo, mut hi) = (f64::INFINITY, f64::NEG_INFINITY);
+    let fail = |e: String| AnalysisError::Figure(e);
+    let mut extent = 0.0_f64;
     for o in outlines {
         for v in &o.section.vertices {
-            for c in v {
-                if !c.is_finite() {
-                    return Err(fail(format!("non-finite vertex {v:?}")));
-                }
-                lo = lo.min(*c);
-                hi = hi.max(*c);
+            if !v.iter().all(|c| c.is_finite()) {
+                return Err(fail(format!("non-finite vertex {v:?}")));
             }
+            extent = extent.max(v[0].abs()).max(v[1].abs());
         }
     }
-    if !lo.is_finite() {
-        return Err(fail("nothing to draw"));
+    if outlines.iter().all(|o| o.section.vertices.is_empty()) {
+        return Err(fail("nothing to draw".into()));
     }
-    let half = 0.55 * (hi.abs().max(lo.abs())).max(1e-9) * 2.0;
-    let range = -half..half;
-    let mut svg = String::new();
-    {
-        let root = SVGBackend::with_string(&mut svg, (700, 700)).into_drawing_area();
-        root.fill(&WHITE).map_err(fail)?;
-        let mut chart = ChartBuilder::on(&root)
-            .caption(title, ("sans-serif", 16))
-            .margin(12)
-            .x_label_area_size(40)
-            .y_label_area_size(60)
-            .build_cartesian_2d(range.clone(), range.clone())
-            .map_err(fail)?;
-        chart
-            .configure_mesh()
-            .x_desc("roll torque τ_x [N m]")
-            .y_desc("pitch torque τ_y [N m]")
-            .light_line_style(WHITE.mix(0.0))
-            .draw()
-            .map_err(fail)?;
-        let grey = ShapeStyle::from(&RGBColor(170, 170, 170)).stroke_width(1);
-        chart
-            .draw_series(LineSeries::new([(-half, 0.0), (half, 0.0)], grey))
-            .map_err(fail)?;
-        chart
-            .draw_series(LineSeries::new([(0.0, -half), (0.0, half)], grey))
-            .map_err(fail)?;
-        for (i, o) in outlines.iter().enumerate() {
-            let c = COLORS[i % COLORS.len()];
-            let mut ring: Vec<(f64, f64)> =
-                o.section.vertices.iter().map(|v| (v[0], v[1])).collect();
-            if let Some(first) = ring.first().copied() {
-                ring.push(first);
-            }
-            if o.filled {
-                chart
-                    .draw_series(std::iter::once(Polygon::new(ring.clone(), c.mix(0.2))))
-                    .map_err(fail)?;
-            }
-            let style = ShapeStyle::from(&c).stroke_width(if o.filled { 2 } else { 1 });
-            let drawn = if o.filled {
-                chart
-                    .draw_series(LineSeries::new(ring, style))
-                    .map_err(fail)?
-            } else {
-                chart
-                    .draw_series(DashedLineSeries::new(ring, 6, 4, style))
-                    .map_err(fail)?
-            };
-            drawn
-                .label(o.label.as_str())
-                .legend(move |(x, y)| PathElement::new([(x, y), (x + 16, y)], c));
+    let half = 1.1 * extent.max(1e-9);
+    let origin = RGBColor(170, 170, 170);
+    let mut panel = Panel::new(title)
+        .x_axis("roll torque τ_x [N m]", (-half, half))
+        .y_axis("pitch torque τ_y [N m]", (-half, half))
+        .mark(Mark::rule(Axis::X, 0.0, origin))
+        .mark(Mark::rule(Axis::Y, 0.0, origin));
+    for (i, o) in outlines.iter().enumerate() {
+        let c = outline_color(i);
+        let mut ring: Vec<(f64, f64)> = o.section.vertices.iter().map(|v| (v[0], v[1])).collect();
+        if let Some(first) = ring.first().copied() {
+            ring.push(first);
         }
-        chart
-            .configure_series_labels()
-            .background_style(WHITE.mix(0.8))
-            .border_style(BLACK)
-            .label_font(("sans-serif", 11))
-            .draw()
-            .map_err(fail)?;
-        root.present().map_err(fail)?;
+        panel = if o.filled {
+            panel
+                .mark(Mark::Fill {
+                    points: ring.clone(),
+                    color: c,
+                    opacity: 0.2,
+                })
+                .mark(Mark::line(ring, c).label(o.label.as_str()))
+        } else {
+            panel.mark(Mark::dashed(ring, c).label(o.label.as_str()))
+        };
     }
-    Ok(svg)
+    svg((700, 700), None, (1, 1), &[panel]).map_err(|e| fail(e.0))
 }

@@ -1,10 +1,11 @@
-//! The paper's figure panels as SVG (plotters, no fonts needed): the 3-D path against the
-//! reference, the composite error, the parameter and vehicle-point estimates against the truth,
-//! `V(t)` and each of its terms (log scale), and the actuator commands against their limits. Events are marked by grey vertical
-//! lines; truths are dashed. Series are thinned to at most [`MAX_POINTS`] points.
+//! The paper's figure panels as SVG (`cotransport-plot`, as every figure of the workspace): the
+//! 3-D path against the reference, the composite error, the parameter and vehicle-point estimates
+//! against the truth, `V(t)` and each of its terms (log scale), and the actuator commands against
+//! their limits. Events are marked by grey vertical lines; truths are dashed. Series are thinned
+//! to at most [`MAX_POINTS`] points.
 
-use plotters::coord::Shift;
-use plotters::prelude::*;
+use cotransport_plot::plotters::prelude::*;
+use cotransport_plot::{Axis, GREY, Mark, Panel, PlotError, color, legend, legend_key};
 
 use super::columns::PARAMETERS;
 use crate::error::SimError;
@@ -14,35 +15,11 @@ use crate::scenario::Scenario;
 /// Largest number of points drawn per series.
 pub const MAX_POINTS: usize = 800;
 
-type Area<'a> = DrawingArea<SVGBackend<'a>, Shift>;
-
 fn fail(e: impl std::fmt::Display) -> SimError {
     SimError::Invalid {
         field: "plot".into(),
         reason: e.to_string(),
     }
-}
-
-/// One line of a panel.
-struct Line {
-    label: String,
-    points: Vec<(f64, f64)>,
-    color: RGBColor,
-    dashed: bool,
-}
-
-fn color(i: usize) -> RGBColor {
-    const COLORS: [RGBColor; 8] = [
-        RGBColor(31, 119, 180),
-        RGBColor(255, 127, 14),
-        RGBColor(44, 160, 44),
-        RGBColor(214, 39, 40),
-        RGBColor(148, 103, 189),
-        RGBColor(140, 86, 75),
-        RGBColor(227, 119, 194),
-        RGBColor(127, 127, 127),
-    ];
-    COLORS[i % COLORS.len()]
 }
 
 fn thinned(ticks: &[Tick]) -> impl Iterator<Item = &Tick> {
@@ -58,104 +35,14 @@ fn series(ticks: &[Tick], f: impl Fn(&Tick) -> f64) -> Vec<(f64, f64)> {
     thinned(ticks).map(|t| (t.t, f(t))).collect()
 }
 
-/// The y range of the lines, padded, never empty.
-fn y_range(lines: &[Line]) -> (f64, f64) {
-    let (lo, hi) = lines
-        .iter()
-        .flat_map(|l| l.points.iter().map(|p| p.1))
-        .filter(|y| y.is_finite())
-        .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), y| {
-            (a.min(y), b.max(y))
-        });
-    if !lo.is_finite() {
-        return (-1.0, 1.0);
-    }
-    let pad = ((hi - lo) * 0.05).max(1e-9 * (1.0 + lo.abs().max(hi.abs())));
-    (lo - pad, hi + pad)
-}
-
-fn panel(
-    area: &Area<'_>,
-    title: &str,
-    y_label: &str,
-    duration: f64,
-    events: &[f64],
-    lines: &[Line],
-) -> Result<(), SimError> {
-    let (lo, hi) = y_range(lines);
-    let mut chart = ChartBuilder::on(area)
-        .caption(title, ("sans-serif", 16))
-        .margin(8)
-        .x_label_area_size(30)
-        .y_label_area_size(80)
-        .build_cartesian_2d(0.0..duration, lo..hi)
-        .map_err(fail)?;
-    chart
-        .configure_mesh()
-        .x_desc("t [s]")
-        .y_desc(y_label)
-        .y_label_formatter(&|y| {
-            // Enough decimals that neighbouring ticks differ on a nearly flat line.
-            let digits = (2.0 - (hi - lo).log10().floor()).clamp(0.0, 12.0) as usize;
-            format!("{y:.digits$}")
-        })
-        .light_line_style(WHITE.mix(0.0))
-        .draw()
-        .map_err(fail)?;
-    for &t in events {
-        chart
-            .draw_series(LineSeries::new(
-                [(t, lo), (t, hi)],
-                ShapeStyle::from(&RGBColor(150, 150, 150)).stroke_width(1),
-            ))
-            .map_err(fail)?;
-    }
-    for l in lines {
-        let style = ShapeStyle::from(&l.color).stroke_width(if l.dashed { 1 } else { 2 });
-        let drawn = if l.dashed {
-            chart
-                .draw_series(DashedLineSeries::new(l.points.iter().copied(), 6, 4, style))
-                .map_err(fail)?
-        } else {
-            chart
-                .draw_series(LineSeries::new(l.points.iter().copied(), style))
-                .map_err(fail)?
-        };
-        if !l.label.is_empty() {
-            let c = l.color;
-            drawn
-                .label(l.label.as_str())
-                .legend(move |(x, y)| PathElement::new([(x, y), (x + 16, y)], c));
-        }
-    }
-    if lines.iter().any(|l| !l.label.is_empty()) {
-        chart
-            .configure_series_labels()
-            .background_style(WHITE.mix(0.8))
-            .border_style(BLACK)
-            .label_font(("sans-serif", 11))
-            .draw()
-            .map_err(fail)?;
-    }
-    Ok(())
-}
-
+/// A titled figure of `size` px whose `grid` cells hold `panels`, row by row.
 fn figure(
     size: (u32, u32),
     grid: (usize, usize),
     title: &str,
-    draw: &dyn Fn(&[Area<'_>]) -> Result<(), SimError>,
+    panels: &[Panel],
 ) -> Result<String, SimError> {
-    let mut svg = String::new();
-    {
-        let root = SVGBackend::with_string(&mut svg, size).into_drawing_area();
-        root.fill(&WHITE).map_err(fail)?;
-        let root = root.titled(title, ("sans-serif", 20)).map_err(fail)?;
-        let areas = root.split_evenly(grid);
-        draw(&areas)?;
-        root.present().map_err(fail)?;
-    }
-    Ok(svg)
+    cotransport_plot::svg(size, Some(title), grid, panels).map_err(fail)
 }
 
 fn path_figure(scenario: &Scenario, outcome: &Outcome) -> Result<String, SimError> {
@@ -192,11 +79,11 @@ fn path_figure(scenario: &Scenario, outcome: &Outcome) -> Result<String, SimErro
         (mid - 0.5 * span)..(mid + 0.5 * span)
     };
     let title = format!("{}: path of P_s against the reference", scenario.name);
-    figure((800, 700), (1, 1), &title, &|areas| {
+    cotransport_plot::svg_with((800, 700), Some(&title), (1, 1), |areas| {
         let mut chart = ChartBuilder::on(&areas[0])
             .margin(20)
             .build_cartesian_3d(range(0), range(2), range(1))
-            .map_err(fail)?;
+            .map_err(plot_fail)?;
         chart.with_projection(|mut p| {
             p.pitch = 0.5;
             p.yaw = 0.6;
@@ -209,7 +96,7 @@ fn path_figure(scenario: &Scenario, outcome: &Outcome) -> Result<String, SimErro
             .y_formatter(&|z| format!("z {z:.2}"))
             .z_formatter(&|y| format!("y {y:.2}"))
             .draw()
-            .map_err(fail)?;
+            .map_err(plot_fail)?;
         chart
             .draw_series(DashedLineSeries::new(
                 desired.iter().map(|p| (p.0, p.2, p.1)),
@@ -217,26 +104,25 @@ fn path_figure(scenario: &Scenario, outcome: &Outcome) -> Result<String, SimErro
                 4,
                 ShapeStyle::from(&BLACK).stroke_width(1),
             ))
-            .map_err(fail)?
+            .map_err(plot_fail)?
             .label("reference")
-            .legend(|(x, y)| PathElement::new([(x, y), (x + 16, y)], BLACK));
+            .legend(legend_key(BLACK));
         let c = color(0);
         chart
             .draw_series(LineSeries::new(
                 actual.iter().map(|p| (p.0, p.2, p.1)),
                 ShapeStyle::from(&c).stroke_width(2),
             ))
-            .map_err(fail)?
+            .map_err(plot_fail)?
             .label("P_s")
-            .legend(move |(x, y)| PathElement::new([(x, y), (x + 16, y)], c));
-        chart
-            .configure_series_labels()
-            .background_style(WHITE.mix(0.8))
-            .border_style(BLACK)
-            .draw()
-            .map_err(fail)?;
-        Ok(())
+            .legend(legend_key(c));
+        legend(&mut chart)
     })
+    .map_err(fail)
+}
+
+fn plot_fail(e: impl std::fmt::Display) -> PlotError {
+    PlotError(e.to_string())
 }
 
 /// What every time-series figure shares.
@@ -255,71 +141,55 @@ impl Context<'_> {
         format!("{}: {what}", self.scenario.name)
     }
 
-    fn panel(
-        &self,
-        area: &Area<'_>,
-        title: &str,
-        y_label: &str,
-        lines: &[Line],
-    ) -> Result<(), SimError> {
-        panel(
-            area,
-            title,
-            y_label,
-            self.scenario.duration,
-            &self.events,
-            lines,
-        )
+    /// A panel over the whole run (t in s), the events as grey rules.
+    fn panel(&self, caption: &str, y_desc: &str, lines: Vec<Mark>) -> Panel {
+        Panel::new(caption)
+            .x_axis("t [s]", (0.0, self.scenario.duration))
+            .y_axis_desc(y_desc)
+            .marks(self.events.iter().map(|t| Mark::rule(Axis::X, *t, GREY)))
+            .marks(lines)
     }
 
-    fn line(&self, label: impl Into<String>, color: RGBColor, f: impl Fn(&Tick) -> f64) -> Line {
-        Line {
-            label: label.into(),
-            points: series(self.ticks, f),
-            color,
-            dashed: false,
-        }
+    /// A solid line of `f` over the run.
+    fn line(&self, label: impl Into<String>, color: RGBColor, f: impl Fn(&Tick) -> f64) -> Mark {
+        Mark::line(series(self.ticks, f), color).label(label)
     }
 
     /// A dashed horizontal line at `y` over the whole run.
-    fn level(&self, y: f64, color: RGBColor) -> Line {
-        Line {
-            label: String::new(),
-            points: vec![(0.0, y), (self.scenario.duration, y)],
-            color,
-            dashed: true,
-        }
+    fn level(&self, y: f64, color: RGBColor) -> Mark {
+        Mark::dashed(vec![(0.0, y), (self.scenario.duration, y)], color)
     }
 }
 
 const XYZ: [&str; 3] = ["x", "y", "z"];
 
 fn error_figure(c: &Context<'_>) -> Result<String, SimError> {
-    let lines = |f: &dyn Fn(&Tick) -> nalgebra::Vector3<f64>| -> Vec<Line> {
+    let lines = |f: &dyn Fn(&Tick) -> nalgebra::Vector3<f64>| -> Vec<Mark> {
         (0..3)
             .map(|k| c.line(XYZ[k], color(k), |t| f(t)[k]))
             .collect()
     };
-    figure((900, 700), (2, 1), &c.title("composite error"), &|a| {
+    let panels = [
         c.panel(
-            &a[0],
             "position error p − p_d",
             "m",
-            &lines(&|t| t.tracking.position_error),
-        )?;
+            lines(&|t| t.tracking.position_error),
+        ),
         c.panel(
-            &a[1],
             "attitude error e_R",
             "1",
-            &lines(&|t| t.tracking.attitude_error),
-        )
-    })
+            lines(&|t| t.tracking.attitude_error),
+        ),
+    ];
+    figure((900, 700), (2, 1), &c.title("composite error"), &panels)
 }
 
 fn estimates_figure(c: &Context<'_>) -> Result<String, SimError> {
     let title = c.title("parameter estimates (sum over living agents) against the truth");
-    figure((1400, 800), (2, 5), &title, &|a| {
-        for (j, p) in PARAMETERS.iter().enumerate() {
+    let panels: Vec<Panel> = PARAMETERS
+        .iter()
+        .enumerate()
+        .map(|(j, p)| {
             let sum = c.line("", color(0), |t| {
                 t.agents
                     .iter()
@@ -327,77 +197,72 @@ fn estimates_figure(c: &Context<'_>) -> Result<String, SimError> {
                     .map(|x| x.estimates.a[j])
                     .sum()
             });
-            let truth = Line {
-                dashed: true,
-                ..c.line("", BLACK, |t| t.truth[j])
-            };
-            c.panel(&a[j], p, "", &[sum, truth])?;
-        }
-        Ok(())
-    })
+            let truth = Mark::dashed(series(c.ticks, |t| t.truth[j]), BLACK);
+            c.panel(p, "", vec![sum, truth])
+        })
+        .collect();
+    figure((1400, 800), (2, 5), &title, &panels)
 }
 
 fn points_figure(c: &Context<'_>) -> Result<String, SimError> {
     let title = c.title("estimates d̂_i of each vehicle's centre of mass against the truth d_i");
-    figure((1400, 450), (1, 3), &title, &|a| {
-        for k in 0..3 {
-            let mut lines = Vec::new();
-            for i in 0..c.n {
-                lines.push(c.line(format!("agent {i}"), color(i), |t| {
-                    t.agents[i].estimates.d[k]
-                }));
-                lines.push(c.level(c.outcome.points[i][k], color(i)));
-            }
-            c.panel(&a[k], &format!("d_{}", XYZ[k]), "m", &lines)?;
-        }
-        Ok(())
-    })
+    let panels: Vec<Panel> = (0..3)
+        .map(|k| {
+            let lines = (0..c.n)
+                .flat_map(|i| {
+                    [
+                        c.line(format!("agent {i}"), color(i), |t| {
+                            t.agents[i].estimates.d[k]
+                        }),
+                        c.level(c.outcome.points[i][k], color(i)),
+                    ]
+                })
+                .collect();
+            c.panel(&format!("d_{}", XYZ[k]), "m", lines)
+        })
+        .collect();
+    figure((1400, 450), (1, 3), &title, &panels)
 }
 
 /// `V` and each of its terms on a log scale, each in its own panel: a term that dominates the
 /// total (a large grasp term under a small `Γ_d`) no longer hides the others' decay.
 fn lyapunov_figure(c: &Context<'_>) -> Result<String, SimError> {
     let log = |v: f64| v.max(1e-15).log10();
+    type Term = (&'static str, fn(&Tick) -> f64);
+    let terms: [Term; 4] = [
+        ("V = kinetic + parameters + grasp", |t| t.lyapunov.value()),
+        ("kinetic ½ sᵀ M s", |t| t.lyapunov.kinetic),
+        ("parameters ½ ãᵀ (ΣΓ_a,i)⁻¹ ã", |t| {
+            t.lyapunov.parameters
+        }),
+        ("grasp ½ Σ d̃_iᵀ Γ_d⁻¹ d̃_i", |t| t.lyapunov.grasp),
+    ];
+    let panels: Vec<Panel> = terms
+        .iter()
+        .enumerate()
+        .map(|(k, (caption, f))| {
+            c.panel(
+                caption,
+                "log10 J",
+                vec![c.line("", color(k), |t| log(f(t)))],
+            )
+        })
+        .collect();
     figure(
         (1200, 800),
         (2, 2),
         &c.title("Lyapunov function V and its terms (log10 J)"),
-        &|a| {
-            c.panel(
-                &a[0],
-                "V = kinetic + parameters + grasp",
-                "log10 J",
-                &[c.line("", color(0), |t| log(t.lyapunov.value()))],
-            )?;
-            c.panel(
-                &a[1],
-                "kinetic ½ sᵀ M s",
-                "log10 J",
-                &[c.line("", color(1), |t| log(t.lyapunov.kinetic))],
-            )?;
-            c.panel(
-                &a[2],
-                "parameters ½ ãᵀ (ΣΓ_a,i)⁻¹ ã",
-                "log10 J",
-                &[c.line("", color(2), |t| log(t.lyapunov.parameters))],
-            )?;
-            c.panel(
-                &a[3],
-                "grasp ½ Σ d̃_iᵀ Γ_d⁻¹ d̃_i",
-                "log10 J",
-                &[c.line("", color(3), |t| log(t.lyapunov.grasp))],
-            )
-        },
+        &panels,
     )
 }
 
 fn commands_figure(c: &Context<'_>) -> Result<String, SimError> {
     let rows = c.n.div_ceil(2).max(1);
     let title = c.title("actuator commands as a fraction of their range (limits at 0 and 1)");
-    figure((1400, 300 * rows as u32 + 40), (rows, 2), &title, &|a| {
-        for (i, area) in a.iter().enumerate().take(c.n) {
+    let panels: Vec<Panel> = (0..c.n)
+        .map(|i| {
             let (lo, hi) = &c.outcome.bounds[i];
-            let mut lines: Vec<Line> = (0..lo.len())
+            let mut lines: Vec<Mark> = (0..lo.len())
                 .map(|j| {
                     c.line(format!("u{j}"), color(j), |t| {
                         (t.agents[i].commands[j] - lo[j]) / (hi[j] - lo[j])
@@ -405,10 +270,10 @@ fn commands_figure(c: &Context<'_>) -> Result<String, SimError> {
                 })
                 .collect();
             lines.extend([c.level(0.0, BLACK), c.level(1.0, BLACK)]);
-            c.panel(area, &format!("agent {i}"), "fraction", &lines)?;
-        }
-        Ok(())
-    })
+            c.panel(&format!("agent {i}"), "fraction", lines)
+        })
+        .collect();
+    figure((1400, 300 * rows as u32 + 40), (rows, 2), &title, &panels)
 }
 
 /// Every figure: file name and SVG text, drawn on two threads (the machine's two cores).
