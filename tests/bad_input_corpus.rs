@@ -18,6 +18,7 @@ fn refused(case: &str, out: &Output, expect: &[&str]) {
     assert_eq!(out.status.code(), Some(2), "{case}: {err}");
     assert!(!err.contains("panicked"), "{case}: {err}");
     assert_eq!(err.trim_end().lines().count(), 1, "{case}: {err}");
+    common::assert_tidy(&err);
     for e in expect {
         assert!(err.contains(e), "{case}: expected {e:?} in {err}");
     }
@@ -336,6 +337,25 @@ fn bad_vehicles_are_refused_naming_the_actuator_field() {
             &["vehicles.v.actuators[2].k_f", "positive"],
         ),
         (
+            "actuator-wrong-type",
+            with_vehicle(|_| {}).replacen("k_f = ", "k_f = \"a\" # ", 1),
+            &["vehicles.v.actuators[0].k_f", "invalid type"],
+        ),
+        (
+            "actuator-field-of-another-kind",
+            with_vehicle(|_| {}).replacen("k_f = ", "max_thrust = 3.0\nk_f = ", 1),
+            &[
+                "vehicles.v.actuators[0].max_thrust",
+                "unknown field",
+                "a rotor",
+            ],
+        ),
+        (
+            "actuator-missing-field",
+            with_vehicle(|_| {}).replacen("k_f = ", "k_ff = ", 1),
+            &["vehicles.v.actuators[0].k_ff", "unknown field"],
+        ),
+        (
             "vehicle-negative-mass",
             with_vehicle(|_| {}).replacen("mass = 8.0", "mass = -8.0", 1),
             &["vehicles.v", "mass"],
@@ -411,6 +431,25 @@ fn bad_json_for_allocate_is_refused() {
         None,
     );
     refused("allocate-bad-vehicle", &out, &["actuators[2].k_f"]);
+    // A value of the wrong type inside an actuator is named at its field.
+    let mut tug = serde_json::to_value(presets::space_tug()).unwrap();
+    tug["actuators"][1]["max_thrust"] = serde_json::json!("a");
+    std::fs::write(&file, tug.to_string()).unwrap();
+    let out = cotransport(
+        &[
+            "allocate",
+            "--vehicle",
+            file.to_str().unwrap(),
+            "--wrench",
+            "0,0,1,0,0,0",
+        ],
+        None,
+    );
+    refused(
+        "allocate-actuator-wrong-type",
+        &out,
+        &["actuators[1].max_thrust", "invalid type"],
+    );
     let out = cotransport(
         &["allocate", "--stdin"],
         Some("{\"vehicle\": \"hexarotor\", "),

@@ -245,6 +245,21 @@ fn merge_and_resume_refuse_another_sweep() {
         &s(d("m")),
     ]));
     assert!(e.contains("shards overlap"), "{e}");
+    // An unfinished shard: its journal, but not yet its sweep.json.
+    std::fs::create_dir(d("u")).unwrap();
+    std::fs::copy(d("a1").join("journal.jsonl"), d("u").join("journal.jsonl")).unwrap();
+    let e = refused(cotransport(&[
+        "sweep",
+        "merge",
+        &s(d("a1")),
+        &s(d("u")),
+        "--out",
+        &s(d("m")),
+    ]));
+    assert!(
+        e.contains("is unfinished") && e.contains("resumes it"),
+        "{e}"
+    );
     // Resuming into a folder of another sweep, or of another shard.
     let e = refused(cotransport(&[
         "sweep",

@@ -94,7 +94,7 @@ fn bad_sweep_files_are_refused_naming_the_field() {
     for (vary, expected) in cases {
         let e = refusal(vary);
         assert!(e.starts_with(expected), "{vary}\n→ {e}");
-        assert!(!e.contains('\n'), "{e}");
+        common::assert_tidy(&e);
     }
     // Top-level and [held] mistakes.
     let e = Sweep::from_toml(&(sweep("") + "\nseeed = 3"))
@@ -116,6 +116,18 @@ fn bad_sweep_files_are_refused_naming_the_field() {
     );
     assert!(
         e.starts_with("vary[3].values[0]: events[0]") && e.contains("run 0"),
+        "{e}"
+    );
+    // A typo in one entry's path, hidden in run 0 by a later case that empties the events: the
+    // entry with the typo is blamed, not the case that reveals it.
+    let e = refusal(
+        "[[vary]]\npath = \"events[0].att\"\nkind = \"uniform\"\nlow = 1.0\nhigh = 2.0\n\
+         [[vary]]\nname = \"c\"\nkind = \"cases\"\ncases = [{ label = \"none\", set = { events = [] } }, \
+         { label = \"2\", set = { \"events[0].agent\" = 2 } }]",
+    );
+    assert!(
+        e.starts_with("vary[2]: events[0]: unknown field `att`")
+            && e.contains("vary[3].cases[1].set"),
         "{e}"
     );
 }

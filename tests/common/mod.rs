@@ -70,3 +70,14 @@ pub fn cotransport(args: &[&str], stdin: Option<&str>) -> std::process::Output {
     drop(child.stdin.take());
     child.wait_with_output().expect("the binary ends")
 }
+
+/// Asserts that a refusal message is tidy: one line, no doubled spaces, no space before its end.
+pub fn assert_tidy(message: &str) {
+    let line = message.strip_suffix('\n').unwrap_or(message);
+    assert!(!line.contains('\n'), "more than one line: {message:?}");
+    assert!(!line.contains("  "), "doubled spaces: {message:?}");
+    assert!(
+        !line.ends_with(' ') && !line.starts_with(' '),
+        "stray space: {message:?}"
+    );
+}

@@ -7,8 +7,17 @@ use serde::{Deserialize, Serialize};
 use crate::AllocError;
 
 /// One actuator. Its command `u` maps to a wrench `column · u` on the vehicle.
+///
+/// Read through [`RawActuator`] (a struct, not serde's internally tagged enum, which buffers the
+/// actuator before reading its kind): a bad value is then reported at its own field
+/// (`actuators[0].max_thrust: invalid type …`), not only at the actuator.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
-#[serde(tag = "kind", rename_all = "snake_case", deny_unknown_fields)]
+#[serde(
+    tag = "kind",
+    rename_all = "snake_case",
+    deny_unknown_fields,
+    try_from = "RawActuator"
+)]
 pub enum Actuator {
     /// A fixed-pitch rotor; the command is the squared speed `u = ω²` (rad²/s²).
     Rotor {
@@ -43,6 +52,96 @@ pub enum Actuator {
         /// Largest torque magnitude, N m.
         max_torque: f64,
     },
+}
+
+/// The kinds of actuator, as files name them.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize)]
+#[serde(rename_all = "snake_case")]
+enum Kind {
+    Rotor,
+    Thruster,
+    ReactionWheel,
+}
+
+/// An actuator as a file holds it: its kind and every field any kind has, each checked for its
+/// type where it is read. [`Actuator`]'s `TryFrom` then requires the kind's fields and refuses
+/// the others.
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct RawActuator {
+    kind: Kind,
+    position: Option<Vector3<f64>>,
+    axis: Option<Unit<Vector3<f64>>>,
+    k_f: Option<f64>,
+    k_m: Option<f64>,
+    spin: Option<f64>,
+    speed: Option<[f64; 2]>,
+    direction: Option<Unit<Vector3<f64>>>,
+    max_thrust: Option<f64>,
+    two_way: Option<bool>,
+    max_torque: Option<f64>,
+}
+
+impl TryFrom<RawActuator> for Actuator {
+    type Error = String;
+
+    fn try_from(r: RawActuator) -> Result<Self, String> {
+        let (kind, fields) = match r.kind {
+            Kind::Rotor => (
+                "rotor",
+                ["position", "axis", "k_f", "k_m", "spin", "speed"].as_slice(),
+            ),
+            Kind::Thruster => (
+                "thruster",
+                ["position", "direction", "max_thrust", "two_way"].as_slice(),
+            ),
+            Kind::ReactionWheel => ("reaction_wheel", ["axis", "max_torque"].as_slice()),
+        };
+        let given = [
+            ("position", r.position.is_some()),
+            ("axis", r.axis.is_some()),
+            ("k_f", r.k_f.is_some()),
+            ("k_m", r.k_m.is_some()),
+            ("spin", r.spin.is_some()),
+            ("speed", r.speed.is_some()),
+            ("direction", r.direction.is_some()),
+            ("max_thrust", r.max_thrust.is_some()),
+            ("two_way", r.two_way.is_some()),
+            ("max_torque", r.max_torque.is_some()),
+        ];
+        // The messages serde gives for a tagged enum's variant, so the path reads the same.
+        if let Some((name, _)) = given.iter().find(|(n, g)| *g && !fields.contains(n)) {
+            return Err(format!(
+                "unknown field `{name}`, expected one of {} (a {kind})",
+                fields
+                    .iter()
+                    .map(|f| format!("`{f}`"))
+                    .collect::<Vec<_>>()
+                    .join(", ")
+            ));
+        }
+        let missing = |name: &str| format!("missing field `{name}` (a {kind})");
+        Ok(match r.kind {
+            Kind::Rotor => Self::Rotor {
+                position: r.position.ok_or_else(|| missing("position"))?,
+                axis: r.axis.ok_or_else(|| missing("axis"))?,
+                k_f: r.k_f.ok_or_else(|| missing("k_f"))?,
+                k_m: r.k_m.ok_or_else(|| missing("k_m"))?,
+                spin: r.spin.ok_or_else(|| missing("spin"))?,
+                speed: r.speed.ok_or_else(|| missing("speed"))?,
+            },
+            Kind::Thruster => Self::Thruster {
+                position: r.position.ok_or_else(|| missing("position"))?,
+                direction: r.direction.ok_or_else(|| missing("direction"))?,
+                max_thrust: r.max_thrust.ok_or_else(|| missing("max_thrust"))?,
+                two_way: r.two_way.ok_or_else(|| missing("two_way"))?,
+            },
+            Kind::ReactionWheel => Self::ReactionWheel {
+                axis: r.axis.ok_or_else(|| missing("axis"))?,
+                max_torque: r.max_torque.ok_or_else(|| missing("max_torque"))?,
+            },
+        })
+    }
 }
 
 impl Actuator {

@@ -74,9 +74,8 @@ impl Request {
 }
 
 /// A deserialization error as one line: the path (`vehicle.actuators[3].thrustt`, under
-/// `prefix`) and serde's message. Inside an actuator (an internally tagged enum, buffered before
-/// its variant is read) the tracked path stops at the actuator, so an unknown key's name is
-/// appended from the message.
+/// `prefix`) and serde's message, with an unknown key's name appended where the path stops
+/// short of it ([`with_unknown_key`]).
 fn at_path(prefix: &str, path: &serde_path_to_error::Path, message: &str) -> String {
     let path = path.to_string();
     let mut at = match (prefix, path.as_str()) {
@@ -85,24 +84,29 @@ fn at_path(prefix: &str, path: &serde_path_to_error::Path, message: &str) -> Str
         (p, q) if q.starts_with('[') => format!("{p}{q}"),
         (p, q) => format!("{p}.{q}"),
     };
-    if let Some(key) = message
-        .strip_prefix("unknown field `")
-        .and_then(|rest| rest.split('`').next())
-    {
-        let last = at.rsplit(['.', '[']).next().unwrap_or_default();
-        if last != key {
-            at = if at.is_empty() {
-                key.to_owned()
-            } else {
-                format!("{at}.{key}")
-            };
-        }
-    }
-    let message = message.replace('\n', " ");
+    at = with_unknown_key(at, message);
+    let message = message.split_whitespace().collect::<Vec<_>>().join(" ");
     if at.is_empty() {
         message
     } else {
         format!("{at}: {message}")
+    }
+}
+
+/// The field path `at` extended by the key an `unknown field `key`` message names, where the
+/// tracked path stops short of it (inside an actuator, whose kind decides its keys).
+pub fn with_unknown_key(at: String, message: &str) -> String {
+    let Some(key) = message
+        .strip_prefix("unknown field `")
+        .and_then(|rest| rest.split('`').next())
+    else {
+        return at;
+    };
+    let last = at.rsplit(['.', '[']).next().unwrap_or_default();
+    match at.as_str() {
+        _ if last == key => at,
+        "" => key.to_owned(),
+        _ => format!("{at}.{key}"),
     }
 }
 

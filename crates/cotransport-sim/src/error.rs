@@ -14,11 +14,13 @@ pub enum SimError {
 }
 
 impl SimError {
-    /// An [`SimError::Invalid`] for `field`.
+    /// An [`SimError::Invalid`] for `field`, its reason on one line: line breaks and runs of
+    /// spaces (a parser's multi-line message, an empty piece of a composed one) become single
+    /// spaces, none at either end.
     pub fn invalid(field: impl Into<String>, reason: impl Into<String>) -> Self {
         Self::Invalid {
             field: field.into(),
-            reason: reason.into(),
+            reason: one_line(&reason.into()),
         }
     }
 
@@ -39,5 +41,21 @@ impl SimError {
     /// An I/O failure on `path`: "`path`: cannot be `what`: `e`".
     pub fn io(path: &std::path::Path, what: &str, e: impl std::fmt::Display) -> Self {
         Self::invalid(path.display().to_string(), format!("cannot be {what}: {e}"))
+    }
+}
+
+/// `text` on one line: every run of whitespace one space, none at either end.
+pub fn one_line(text: &str) -> String {
+    text.split_whitespace().collect::<Vec<_>>().join(" ")
+}
+
+#[cfg(test)]
+mod tests {
+    use super::SimError;
+
+    #[test]
+    fn reasons_are_one_tidy_line() {
+        let e = SimError::invalid("f", "unknown field `x`\n  expected `a`  \n");
+        assert_eq!(e.to_string(), "f: unknown field `x` expected `a`");
     }
 }

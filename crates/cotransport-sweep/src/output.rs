@@ -106,6 +106,19 @@ struct SweepJsonRead {
 /// the shard the folder holds.
 pub fn read_sweep(dir: &Path) -> Result<(Sweep, Option<Shard>), SweepError> {
     let path = dir.join("sweep.json");
+    if !path.exists() && dir.join(crate::journal::FILE).exists() {
+        // `sweep.json` is written last: a journal without it is a sweep still running or
+        // interrupted.
+        return Err(SweepError::invalid(
+            dir.display().to_string(),
+            format!(
+                "is unfinished: it has a {} but no sweep.json; finish it first (running the same \
+                 sweep and shard with --out {} again resumes it)",
+                crate::journal::FILE,
+                dir.display()
+            ),
+        ));
+    }
     let text = std::fs::read_to_string(&path).map_err(|e| SweepError::io(&path, "read", e))?;
     let j: SweepJsonRead = serde_json::from_str(&text)
         .map_err(|e| SweepError::invalid(path.display().to_string(), e.to_string()))?;

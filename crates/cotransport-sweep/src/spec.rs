@@ -223,7 +223,7 @@ fn values_type(values: &[toml::Value]) -> ParamType {
 }
 
 /// `value` as a column of type `t` holds it.
-fn param(value: &toml::Value, t: ParamType) -> Param {
+pub(crate) fn param(value: &toml::Value, t: ParamType) -> Param {
     use toml::Value as V;
     match (t, value) {
         (ParamType::Int, V::Integer(i)) => Param::Int(*i),
@@ -311,8 +311,8 @@ impl Sweep {
     /// Rebuilds a sweep from its [`Sweep::canonical`] text (as `sweep.json` keeps it), without
     /// reading the base scenario from disk again.
     pub fn from_canonical(text: &str) -> Result<Self, SweepError> {
-        let c: Canonical = toml::from_str(text)
-            .map_err(|e| SweepError::invalid("canonical", e.message().replace('\n', " ")))?;
+        let c: Canonical =
+            toml::from_str(text).map_err(|e| SweepError::invalid("canonical", e.message()))?;
         c.base_scenario.validate()?;
         Self::new(c.sweep, c.base_scenario)
     }
@@ -394,7 +394,10 @@ impl Sweep {
 
     /// The dry checks before anything runs: run 0's overrides together, then every grid and
     /// choice value, every case, and each draw's `low` / `mean`, each in place of its entry's
-    /// value among run 0's. A failure names the entry (and value) that causes it.
+    /// value among run 0's. A failure names the entry (and value) that causes it: the entry after
+    /// the longest prefix of the overrides that is accepted — so a typo in one entry's path is
+    /// blamed on that entry even when a later entry's run-0 value (a case that sets
+    /// `events = []`, say) hides it from run 0 and another value reveals it.
     fn dry_check(&self) -> Result<(), SweepError> {
         let (_, run0) = self.entry_overrides(0)?;
         let apply = |entries: &[Overrides]| {
@@ -407,28 +410,48 @@ impl Sweep {
                 )
                 .map(|_| ())
         };
-        if let Err(e) = apply(&run0) {
-            // The entry whose overrides break it: the one after the longest prefix that passes.
-            let good = (0..run0.len())
-                .rev()
-                .find(|j| apply(&run0[..*j]).is_ok())
-                .unwrap_or(0);
-            let v = &self.file.vary[good];
-            let field = match v.kind {
-                Kind::Grid => at(good, "values[0]"),
-                Kind::Cases => at(good, "cases[0].set"),
+        // Entry `j`'s run-0 value, as a field of the sweep file.
+        let run0_field = |j: usize| {
+            let v = &self.file.vary[j];
+            match v.kind {
+                Kind::Grid => at(j, "values[0]"),
+                Kind::Cases => at(j, "cases[0].set"),
                 Kind::Choice => {
-                    let drawn = run0[good].first().map(|(_, x)| x);
+                    let drawn = run0[j].first().map(|(_, x)| x);
                     let k = v.values.iter().flatten().position(|x| Some(x) == drawn);
-                    at(good, &format!("values[{}]", k.unwrap_or(0)))
+                    at(j, &format!("values[{}]", k.unwrap_or(0)))
                 }
-                _ => format!("vary[{good}]"),
+                // A draw: no one value of the file to name.
+                Kind::Uniform | Kind::Normal => format!("vary[{j}]"),
+            }
+        };
+        // Applies `entries` (entry `trial.0`'s being the value `trial.1` names); on a refusal,
+        // blames the entry after the longest prefix that passes (a shorter prefix may fail for
+        // want of a later entry: an event moved into a run that an earlier entry shortened).
+        let check = |entries: &[Overrides], trial: Option<(usize, &str)>| {
+            let Err(all) = apply(entries) else {
+                return Ok(());
             };
-            return Err(SweepError::invalid(
-                field,
-                format!("{e} (run 0's overrides, applied in order as a dry check)"),
-            ));
-        }
+            let culprit = (0..entries.len())
+                .rev()
+                .find(|j| apply(&entries[..*j]).is_ok())
+                .unwrap_or(0);
+            let e = apply(&entries[..culprit + 1]).err().unwrap_or(all);
+            Err(match trial {
+                Some((i, field)) if i == culprit => SweepError::invalid(field, e.to_string()),
+                Some((_, field)) => SweepError::invalid(
+                    run0_field(culprit),
+                    format!(
+                        "{e} (run 0's overrides with {field}, applied in order as a dry check)"
+                    ),
+                ),
+                None => SweepError::invalid(
+                    run0_field(culprit),
+                    format!("{e} (run 0's overrides, applied in order as a dry check)"),
+                ),
+            })
+        };
+        check(&run0, None)?;
         for (i, v) in self.file.vary.iter().enumerate() {
             let path = v.path.clone().unwrap_or_default();
             let mut trials: Vec<(String, Overrides)> = Vec::new();
@@ -463,7 +486,7 @@ impl Sweep {
             for (field, overrides) in trials {
                 let mut entries = run0.clone();
                 entries[i] = overrides;
-                apply(&entries).map_err(|e| SweepError::invalid(field, e.to_string()))?;
+                check(&entries, Some((i, &field)))?;
             }
         }
         Ok(())
@@ -662,7 +685,7 @@ fn parse_file(text: &str) -> Result<SweepFile, SweepError> {
     };
     let de = toml::Deserializer::parse(text).map_err(|e| {
         let at = line(e.span()).map_or("sweep".to_owned(), |l| format!("line {l}"));
-        SweepError::invalid(at, e.message().replace('\n', " "))
+        SweepError::invalid(at, e.message())
     })?;
     serde_path_to_error::deserialize(de).map_err(|e| {
         let path = e.path().to_string();
@@ -673,7 +696,7 @@ fn parse_file(text: &str) -> Result<SweepFile, SweepError> {
             (p, Some(l)) => format!("{p} (line {l})"),
             (p, None) => p.to_owned(),
         };
-        SweepError::invalid(at, e.message().replace('\n', " "))
+        SweepError::invalid(at, e.message())
     })
 }
 

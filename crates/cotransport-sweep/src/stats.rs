@@ -6,7 +6,7 @@
 use serde::Serialize;
 
 use crate::row::{Metrics, Row, Status};
-use crate::spec::{Kind, Param, Sweep};
+use crate::spec::{self, Kind, Param, Sweep};
 
 /// The normal quantile of a two-sided 95 % interval, `Φ⁻¹(0.975)`.
 pub const Z95: f64 = 1.959_963_984_540_054;
@@ -29,7 +29,8 @@ pub fn wilson(k: u64, n: u64, z: f64) -> [f64; 2] {
 /// One group of runs: a parameter value, or a bin of a drawn real.
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct Group {
-    /// The value (or the bin as `[low, high)`), as text.
+    /// The value (or the bin as `[low, high)`; the last bin, which holds its top edge, as
+    /// `[low, high]`), as text.
     pub value: String,
     /// For a bin, its bounds.
     pub bin: Option<[f64; 2]>,
@@ -155,20 +156,35 @@ pub fn breakdowns(sweep: &Sweep, rows: &[Row]) -> (Group, Vec<Breakdown>) {
                 if !(lo.is_finite() && hi.is_finite()) {
                     Vec::new()
                 } else {
-                    let width = (hi - lo) / bins as f64;
-                    (0..bins)
+                    // Equal edges merged: draws that are all equal make one bin `[x, x]`.
+                    let mut edges: Vec<f64> = (0..bins)
+                        .map(|b| lo + (hi - lo) * b as f64 / bins as f64)
+                        .chain([hi])
+                        .collect();
+                    edges.dedup();
+                    if edges.len() == 1 {
+                        edges.push(hi);
+                    }
+                    let n = edges.len() - 1;
+                    (0..n)
                         .map(|b| {
-                            let (a, z) = (lo + width * b as f64, lo + width * (b + 1) as f64);
-                            let last = b + 1 == bins;
+                            let (a, z) = (edges[b], edges[b + 1]);
+                            // Bins are half-open but for the last, which holds its top edge.
+                            let last = b + 1 == n;
                             let members: Vec<&Row> = rows
                                 .iter()
                                 .filter(|r| {
                                     param(r)
                                         .and_then(|p| p.as_f64())
-                                        .is_some_and(|x| x >= a && (x < z || (last && x <= hi)))
+                                        .is_some_and(|x| x >= a && (x < z || (last && x <= z)))
                                 })
                                 .collect();
-                            group(format!("[{a}, {z})"), Some([a, z]), &members)
+                            let label = if last {
+                                format!("[{a}, {z}]")
+                            } else {
+                                format!("[{a}, {z})")
+                            };
+                            group(label, Some([a, z]), &members)
                         })
                         .collect()
                 }
@@ -182,31 +198,16 @@ pub fn breakdowns(sweep: &Sweep, rows: &[Row]) -> (Group, Vec<Breakdown>) {
                         .map(|c| Param::Text(c.label.clone()))
                         .collect(),
                     _ => {
-                        // The values as the column holds them, in the file's order, once each.
-                        let mut seen: Vec<Param> = Vec::new();
-                        for r in rows {
-                            if let Some(p) = param(r)
-                                && !seen.contains(&p)
-                            {
-                                seen.push(p);
+                        // Every value of the file, in its order, once each, whether or not a run
+                        // drew it (as every case is listed): a value no run drew shows 0 runs.
+                        let t = sweep.param_types()[k];
+                        let mut values: Vec<Param> = Vec::new();
+                        for p in v.values.iter().flatten().map(|x| spec::param(x, t)) {
+                            if !values.contains(&p) {
+                                values.push(p);
                             }
                         }
-                        let order: Vec<String> = v
-                            .values
-                            .iter()
-                            .flatten()
-                            .map(|x| match x {
-                                toml::Value::String(s) => s.clone(),
-                                other => other.to_string(),
-                            })
-                            .collect();
-                        seen.sort_by_key(|p| {
-                            order
-                                .iter()
-                                .position(|o| *o == p.text())
-                                .unwrap_or(usize::MAX)
-                        });
-                        seen
+                        values
                     }
                 };
                 values
@@ -413,5 +414,71 @@ mod tests {
             "{w:?}"
         );
         assert_eq!(wilson(0, 0, Z95), [0.0, 1.0]);
+    }
+
+    /// A refused row of run `run` with `parameters` (the grouping reads nothing else).
+    fn row(run: u64, parameters: Vec<Param>) -> Row {
+        Row {
+            run,
+            parameters,
+            status: Status::Refused,
+            metrics: None,
+            error: Some("test".into()),
+            wall_s: 0.0,
+        }
+    }
+
+    fn sweep(vary: &str) -> Sweep {
+        Sweep::from_toml(&format!(
+            "name = \"t\"\nbase = \"paper-hexarotor\"\ndraws = 3\n{vary}"
+        ))
+        .unwrap()
+    }
+
+    #[test]
+    fn equal_draws_make_one_closed_bin_and_the_last_bin_is_closed() {
+        let sw =
+            sweep("[[vary]]\npath = \"events[0].at\"\nkind = \"normal\"\nmean = 5.0\nsd = 1.0");
+        let rows: Vec<Row> = (0..3).map(|i| row(i, vec![Param::Float(4.5)])).collect();
+        let (_, b) = breakdowns(&sw, &rows);
+        let labels: Vec<(&str, u64)> = b[0]
+            .groups
+            .iter()
+            .map(|g| (g.value.as_str(), g.runs))
+            .collect();
+        assert_eq!(labels, [("[4.5, 4.5]", 3)]);
+        let rows = vec![
+            row(0, vec![Param::Float(1.0)]),
+            row(1, vec![Param::Float(2.0)]),
+            row(2, vec![Param::Float(3.0)]),
+        ];
+        let (_, b) = breakdowns(&sw, &rows);
+        let labels: Vec<(&str, u64)> = b[0]
+            .groups
+            .iter()
+            .map(|g| (g.value.as_str(), g.runs))
+            .collect();
+        assert_eq!(labels.len(), 5);
+        assert_eq!(labels[0], ("[1, 1.4)", 1));
+        assert_eq!(
+            labels[4],
+            ("[2.6, 3]", 1),
+            "the top edge is in the closed last bin"
+        );
+        assert_eq!(labels.iter().map(|l| l.1).sum::<u64>(), 3);
+    }
+
+    #[test]
+    fn every_declared_value_is_listed_whether_or_not_a_run_drew_it() {
+        let sw =
+            sweep("[[vary]]\npath = \"events[0].agent\"\nkind = \"choice\"\nvalues = [2, 0, 1]");
+        let rows = vec![row(0, vec![Param::Int(1)]), row(1, vec![Param::Int(1)])];
+        let (_, b) = breakdowns(&sw, &rows);
+        let groups: Vec<(&str, u64)> = b[0]
+            .groups
+            .iter()
+            .map(|g| (g.value.as_str(), g.runs))
+            .collect();
+        assert_eq!(groups, [("2", 0), ("0", 0), ("1", 2)]);
     }
 }

@@ -20,6 +20,7 @@ def refused(call, *args, **kwargs) -> str:
         call(*args, **kwargs)
     message = str(e.value)
     assert "\n" not in message, message
+    assert "  " not in message and message == message.strip(), f"untidy spacing: {message!r}"
     return message
 
 
@@ -30,7 +31,7 @@ def hexarotor_dict() -> dict:
 def test_vehicle_field_paths() -> None:
     d = hexarotor_dict()
     d["actuators"][3]["k_f"] = "x"
-    assert refused(ct.Vehicle, d).startswith("actuators[3]")
+    assert refused(ct.Vehicle, d).startswith("actuators[3].k_f: invalid type")
     d = hexarotor_dict()
     d["actuators"][3]["thrustt"] = 1.0
     assert refused(ct.Vehicle, d).startswith("actuators[3].thrustt: unknown field")

@@ -17,6 +17,7 @@ use std::collections::BTreeMap;
 use crate::error::SimError;
 
 pub mod overrides;
+pub mod units;
 mod validate;
 
 use validate::positive;
@@ -447,18 +448,22 @@ impl Scenario {
         };
         let de = toml::Deserializer::parse(text).map_err(|e| {
             let at = line(e.span()).map_or("scenario".to_owned(), |l| format!("line {l}"));
-            SimError::invalid(at, e.message().replace('\n', " "))
+            SimError::invalid(at, e.message())
         })?;
         let scenario: Self = serde_path_to_error::deserialize(de).map_err(|e| {
             let path = e.path().to_string();
             let e = e.into_inner();
+            let path = match path.as_str() {
+                "." => path,
+                _ => cotransport_alloc::request::with_unknown_key(path, e.message()),
+            };
             let at = match (path.as_str(), line(e.span())) {
                 (".", Some(l)) => format!("line {l}"),
                 (".", None) => "scenario".to_owned(),
                 (p, Some(l)) => format!("{p} (line {l})"),
                 (p, None) => p.to_owned(),
             };
-            SimError::invalid(at, e.message().replace('\n', " "))
+            SimError::invalid(at, e.message())
         })?;
         scenario.validate()?;
         Ok(scenario)

@@ -177,7 +177,7 @@ impl Scenario {
         let scenario: Self = serde_path_to_error::deserialize(tree).map_err(|e| {
             let path = e.path().to_string();
             let field = if path == "." { "scenario".into() } else { path };
-            SimError::invalid(field, e.into_inner().to_string().replace('\n', " "))
+            SimError::invalid(field, e.into_inner().to_string())
         })?;
         scenario.validate()?;
         Ok(scenario)

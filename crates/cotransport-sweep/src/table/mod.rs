@@ -184,9 +184,18 @@ impl Table {
                 ),
                 ParamType::Text => Data::Text(rows.iter().map(|r| Some(get(r).text())).collect()),
             };
+            // The varied field's unit; a case's column holds its label.
+            let unit = match v.kind {
+                Kind::Cases => "",
+                _ => v
+                    .path
+                    .as_deref()
+                    .and_then(cotransport_sim::scenario::units::field_unit)
+                    .unwrap_or(""),
+            };
             push(
                 &name,
-                "as in the scenario file",
+                unit,
                 format!("parameter: {what} {field}"),
                 false,
                 data,
