@@ -16,7 +16,10 @@
 //! - **Optimality** is tested with each multiplier against its own round-off scale,
 //!   `tol_j = τ · 2⁻⁵² (6 + k) ‖a_j‖ (‖A‖_F ‖u‖ + ‖b‖)` (τ =
 //!   [`ActiveSet::optimality_tolerance`]): the round-off of `a_jᵀ (A u − b)` itself, so the test
-//!   does not depend on the units of the commands or the size of the wrench.
+//!   does not depend on the units of the commands or the size of the wrench. A multiplier
+//!   within that scale of zero has no known sign; where the objective is nearly flat (a tiny
+//!   `ε W_u²`) such a bound can still hold the commands off the optimum, so it is released on
+//!   trial and kept free only if the objective drops by more than its own round-off.
 //!
 //! When it stops, the KKT conditions hold to that tolerance, so the commands are the QP's unique
 //! minimizer up to round-off (`A` has full column rank). Everything lives on the stack; no
@@ -426,11 +429,19 @@ impl ActiveSet {
                 x[self.free[c]] = z[c];
             }
             // Subspace minimizer: release the bound whose multiplier is most wrong-signed,
-            // each measured against its own round-off scale.
-            match self.most_wrong_multiplier(&b, b_norm, x) {
+            // each measured against its own round-off scale; failing that, one whose multiplier
+            // round-off leaves unsigned but whose release the objective shows to pay.
+            let release = match self.most_wrong_multiplier(&b, b_norm, x) {
+                (Some(j), ..) => Some(j),
+                (None, 0, _) => None,
+                (None, unsigned, now) => self.release_that_pays(&b, b_norm, x, unsigned, now),
+            };
+            match release {
                 Some(j) => {
-                    self.state[j] = BoundState::Free;
-                    self.add_column(j);
+                    if self.state[j] != BoundState::Free {
+                        self.state[j] = BoundState::Free;
+                        self.add_column(j);
+                    }
                 }
                 None => return (Status::Solved, it),
             }
@@ -476,10 +487,92 @@ impl ActiveSet {
         (DVector::from_column_slice(&x[..k]), status, it)
     }
 
+    /// `J = ‖A x − b‖²`.
+    fn objective(&self, b: &[f64; ROWS], x: &[f64; M]) -> f64 {
+        let mut j_value = 0.0;
+        for i in 0..self.rows {
+            let mut r = -b[i];
+            for j in 0..self.k {
+                r += self.a[j][i] * x[j];
+            }
+            j_value += r * r;
+        }
+        j_value
+    }
+
+    /// At a subspace minimizer `x` (objective `now`) whose multipliers are all right-signed to
+    /// round-off: a bound
+    /// among `unsigned` (a bit mask; multiplier within its round-off of zero) whose release lowers the
+    /// objective by more than the objective's own round-off, if any. Where `ε W_u²` is tiny the
+    /// objective is nearly flat along such a command, so its multiplier (first order) drowns in
+    /// round-off while the objective's drop (the subspace minimizer with the command free: its
+    /// position, resolved to the command's own scale) does not. The first such bound is left
+    /// free and returned; every other trial is undone.
+    ///
+    /// A trial is made only where it could pay: releasing `j` lowers `J` by at most `g_j² / h_j`,
+    /// with `h_j = min_z ‖a_j − A_F z‖² ≥ ε w_{u,j}²` (no free column has an entry in `j`'s
+    /// regularization row), so with `|g_j| ≤ tol_j` a bound whose `tol_j² / (ε w_{u,j}²)` is
+    /// below `J`'s round-off is left as it is — on ordinary problems, every one.
+    #[cold]
+    #[inline(never)]
+    fn release_that_pays(
+        &mut self,
+        b: &[f64; ROWS],
+        b_norm: f64,
+        x: &[f64; M],
+        unsigned: u32,
+        now: f64,
+    ) -> Option<usize> {
+        let (k, n) = (self.k, self.rows as f64);
+        let x_norm = x[..k].iter().map(|v| v * v).sum::<f64>().sqrt();
+        // The round-off of one residual entry, and of `J` (`2 ‖r‖ √n δr + n δr²`).
+        let dr = f64::EPSILON * n * (self.a_norm * x_norm + b_norm);
+        let noise = 2.0 * now.sqrt() * n.sqrt() * dr + n * dr * dr;
+        let mut z = [0.0; M];
+        for j in 0..k {
+            if unsigned & (1 << j) == 0 {
+                continue;
+            }
+            let tol = self.optimality_tolerance * dr * self.col_norm[j];
+            let reg = self.a[j][6 + j] * self.a[j][6 + j];
+            if tol * tol <= reg * noise {
+                continue;
+            }
+            let held = self.state[j];
+            self.state[j] = BoundState::Free;
+            self.add_column(j);
+            let mut trial = *x;
+            let ok = self.subspace_minimizer(b, x, &mut z);
+            if ok {
+                for c in 0..self.nf {
+                    trial[self.free[c]] = z[c];
+                }
+            }
+            // The freed command must move into its range, and the objective drop must be seen.
+            let inward = match held {
+                BoundState::Lower => trial[j] > self.lower[j],
+                _ => trial[j] < self.upper[j],
+            };
+            if ok && inward && self.objective(b, &trial) < now - noise {
+                return Some(j);
+            }
+            self.remove_column(self.nf - 1);
+            self.state[j] = held;
+        }
+        None
+    }
+
     /// The bound in the working set whose multiplier `g_j = a_jᵀ (A x − b)` has the wrong sign
-    /// by the most, relative to `tol_j`, if any exceeds it. On a lower bound `g_j ≥ 0` is right,
-    /// on an upper bound `g_j ≤ 0`.
-    fn most_wrong_multiplier(&self, b: &[f64; ROWS], b_norm: f64, x: &[f64; M]) -> Option<usize> {
+    /// by the most, relative to `tol_j`, if any exceeds it, and the bounds whose multipliers are
+    /// within `tol_j` of zero (no known sign), as a bit mask, with `J = ‖A x − b‖²` when those
+    /// are to be tried (else 0). On a lower bound `g_j ≥ 0` is right, on an upper bound
+    /// `g_j ≤ 0`.
+    fn most_wrong_multiplier(
+        &self,
+        b: &[f64; ROWS],
+        b_norm: f64,
+        x: &[f64; M],
+    ) -> (Option<usize>, u32, f64) {
         let (k, rows) = (self.k, self.rows);
         let mut res = [0.0; ROWS];
         for i in 0..rows {
@@ -498,6 +591,7 @@ impl ActiveSet {
             * (self.a_norm * x_norm.sqrt() + b_norm);
         let mut worst = 1.0;
         let mut release = None;
+        let mut unsigned = 0u32;
         for j in 0..k {
             let s = self.state[j];
             if s == BoundState::Free {
@@ -506,12 +600,21 @@ impl ActiveSet {
             let g: f64 = (0..rows).map(|i| self.a[j][i] * res[i]).sum();
             let violation = if s == BoundState::Lower { -g } else { g };
             let ratio = violation / (scale * self.col_norm[j]).max(f64::MIN_POSITIVE);
+            if ratio.abs() <= 1.0 {
+                unsigned |= 1 << j;
+            }
             if ratio > worst {
                 worst = ratio;
                 release = Some(j);
             }
         }
-        release
+        // `J` where a trial release may follow (none needs it otherwise).
+        let objective = if release.is_none() && unsigned != 0 {
+            res[..rows].iter().map(|r| r * r).sum()
+        } else {
+            0.0
+        };
+        (release, unsigned, objective)
     }
 }
 

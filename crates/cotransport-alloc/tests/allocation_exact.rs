@@ -142,11 +142,38 @@ fn case(actuators: std::ops::RangeInclusive<usize>) -> impl Strategy<Value = Cas
         )
 }
 
+/// The flat class: redundant vehicles (`actuators` columns) whose effective regularization
+/// `ε w_u²` is tiny — `ε` 1e-9 … 1e-7 with actuator weights 1e-3 … 1e-1 — under axis weights
+/// spread 0.1 … 3, wrenches inside, on and near vertices and edges. The objective is nearly
+/// flat along some directions there, so a multiplier whose sign round-off hides can still be
+/// worth a visible part of `J`.
+fn flat_case(actuators: std::ops::RangeInclusive<usize>) -> impl Strategy<Value = Case> {
+    (
+        case(actuators),
+        -9.0..-7.0f64,
+        proptest::collection::vec(-3.0..-1.0f64, 12),
+        proptest::collection::vec(-1.0..0.5f64, 6),
+    )
+        .prop_filter_map("well posed", |(mut c, log_eps, log_wu, log_w)| {
+            c.weights.regularization = 10f64.powf(log_eps);
+            c.weights.actuator = (0..c.effectiveness.len())
+                .map(|j| 10f64.powf(log_wu[j]))
+                .collect();
+            c.weights.axis = std::array::from_fn(|i| 10f64.powf(log_w[i]));
+            AllocationProblem::new(c.effectiveness.clone(), &c.weights).ok()?;
+            Some(c)
+        })
+}
+
 /// `A` and `b` formed here from the case (not from the problem's own fields).
 fn least_squares(c: &Case) -> (DMatrix<f64>, DVector<f64>) {
     let e = &c.effectiveness;
     let k = e.len();
-    let wu: Vec<f64> = (0..k).map(|j| 1.0 / (e.upper[j] - e.lower[j])).collect();
+    let wu: Vec<f64> = if c.weights.actuator.is_empty() {
+        (0..k).map(|j| 1.0 / (e.upper[j] - e.lower[j])).collect()
+    } else {
+        c.weights.actuator.clone()
+    };
     let pref: Vec<f64> = (0..k)
         .map(|j| 0.0f64.clamp(e.lower[j], e.upper[j]))
         .collect();
@@ -273,12 +300,23 @@ fn objective(c: &Case, u: &DVector<f64>) -> f64 {
     (&a * u - &b).norm_squared()
 }
 
-fn solve(c: &Case, tolerance: Option<f64>) -> Result<(DVector<f64>, Status), TestCaseError> {
+/// A deliberate break of the solver, for the checks that must catch it.
+#[derive(Debug, Clone, Copy)]
+enum Broken {
+    /// Wrong-signed multipliers accepted up to this many round-off units.
+    Tolerance(f64),
+    /// The active-set loop stopped after this many iterations.
+    Iterations(u32),
+}
+
+fn solve(c: &Case, broken: Option<Broken>) -> Result<(DVector<f64>, Status), TestCaseError> {
     let p = AllocationProblem::new(c.effectiveness.clone(), &c.weights)
         .map_err(|e| TestCaseError::fail(e.to_string()))?;
     let mut s = ActiveSet::new(p).map_err(|e| TestCaseError::fail(e.to_string()))?;
-    if let Some(t) = tolerance {
-        s.optimality_tolerance = t;
+    match broken {
+        Some(Broken::Tolerance(t)) => s.optimality_tolerance = t,
+        Some(Broken::Iterations(n)) => s.max_iterations = n,
+        None => {}
     }
     let a = s
         .allocate(&c.wrench)
@@ -290,8 +328,8 @@ fn solve(c: &Case, tolerance: Option<f64>) -> Result<(DVector<f64>, Status), Tes
 const KKT_RATIO: f64 = 8.0;
 
 /// The KKT check; returns the case's ratio.
-fn kkt(c: &Case, tolerance: Option<f64>) -> Result<f64, TestCaseError> {
-    let (u, status) = solve(c, tolerance)?;
+fn kkt(c: &Case, broken: Option<Broken>) -> Result<f64, TestCaseError> {
+    let (u, status) = solve(c, broken)?;
     prop_assert_eq!(status, Status::Solved);
     let ratio = kkt_ratio(c, &u);
     prop_assert!(
@@ -302,12 +340,12 @@ fn kkt(c: &Case, tolerance: Option<f64>) -> Result<f64, TestCaseError> {
     Ok(ratio)
 }
 
-fn check_kkt(c: &Case, tolerance: Option<f64>) -> Result<(), TestCaseError> {
-    kkt(c, tolerance).map(|_| ())
+fn check_kkt(c: &Case, broken: Option<Broken>) -> Result<(), TestCaseError> {
+    kkt(c, broken).map(|_| ())
 }
 
-fn check_enumerated(c: &Case, tolerance: Option<f64>) -> Result<(), TestCaseError> {
-    let (u, _) = solve(c, tolerance)?;
+fn check_enumerated(c: &Case, broken: Option<Broken>) -> Result<(), TestCaseError> {
+    let (u, _) = solve(c, broken)?;
     let (best, u_best) = enumerate(c);
     let j = objective(c, &u);
     let (a, b) = least_squares(c);
@@ -366,20 +404,53 @@ proptest! {
     }
 }
 
-/// Runs `check` on `cases` inputs with a solver whose multiplier test is loosened to `loose`
-/// round-off units and expects a failure.
+/// The objective against the enumerated optimum with only `J`'s own round-off as slack:
+/// `J − J* ≤ 1e-12 J* + 8 (2 ‖r‖ √n δr + n δr²)`, `δr = 2⁻⁵² (6 + k)(‖A‖‖u‖ + ‖b‖)` the
+/// round-off of a residual entry, `n` rows.
+fn check_enumerated_tightly(c: &Case) -> Result<(), TestCaseError> {
+    let (u, status) = solve(c, None)?;
+    prop_assert_eq!(status, Status::Solved);
+    let (best, u_best) = enumerate(c);
+    let (a, b) = least_squares(c);
+    let r = &a * &u - &b;
+    let j = r.norm_squared();
+    let n = a.nrows() as f64;
+    let dr = f64::EPSILON * (6 + u.len()) as f64 * (a.norm() * u.norm() + b.norm());
+    let floor = 8.0 * (2.0 * r.norm() * n.sqrt() * dr + n * dr * dr);
+    prop_assert!(
+        j - best <= 1e-12 * best + floor,
+        "objective {j:e} above the enumerated optimum {best:e} by {:.2e} relative (floor {floor:.1e}; u {u}, u* {u_best}; KKT {} / {})",
+        (j - best) / best,
+        kkt_detail(c, &u),
+        kkt_detail(c, &u_best),
+    );
+    Ok(())
+}
+
+proptest! {
+    // About 1 s a case at 12 actuators (3^12 active sets); PROPTEST_CASES raises it for a soak.
+    #![proptest_config(cases(16))]
+
+    /// The flat class against the enumeration, with no slack beyond the objective's round-off.
+    #[test]
+    fn flat_problems_match_the_enumeration(c in flat_case(10..=12)) {
+        check_enumerated_tightly(&c)?;
+    }
+}
+
+/// Runs `check` on `cases` inputs with a solver `broken` so and expects a failure.
 fn must_fail(
     cases: u32,
     actuators: std::ops::RangeInclusive<usize>,
-    loose: f64,
-    check: fn(&Case, Option<f64>) -> Result<(), TestCaseError>,
+    broken: Broken,
+    check: fn(&Case, Option<Broken>) -> Result<(), TestCaseError>,
 ) {
     let mut runner = TestRunner::new(Config {
         cases,
         failure_persistence: None,
         ..Config::default()
     });
-    match runner.run(&case(actuators), |c| check(&c, Some(loose))) {
+    match runner.run(&case(actuators), |c| check(&c, Some(broken))) {
         Err(proptest::test_runner::TestError::Fail(reason, _)) => {
             let m = reason.message();
             assert!(
@@ -387,7 +458,7 @@ fn must_fail(
                 "{m}"
             );
         }
-        other => panic!("the loose solver was not caught: {other:?}"),
+        other => panic!("the broken solver ({broken:?}) was not caught: {other:?}"),
     }
 }
 
@@ -395,14 +466,31 @@ fn must_fail(
 /// was of that order): the KKT check catches it.
 #[test]
 fn a_loose_multiplier_test_fails_the_kkt_check() {
-    must_fail(2_000, 7..=12, 1e4, check_kkt);
+    must_fail(2_000, 7..=12, Broken::Tolerance(1e4), check_kkt);
 }
 
-/// A solver that never releases a bound (its multiplier test never fires): the enumerated
-/// optimum catches it.
+/// A solver stopped after one step of its active-set loop (a bound added, none released): the
+/// enumerated optimum catches it.
 #[test]
-fn a_solver_that_never_releases_a_bound_fails_the_enumeration() {
-    must_fail(300, 6..=8, 1e300, check_enumerated);
+fn a_solver_stopped_early_fails_the_enumeration() {
+    must_fail(300, 6..=8, Broken::Iterations(1), check_enumerated);
+}
+
+/// A solver whose multiplier test never fires (`τ` = 1e300) still reaches the optimum: the
+/// objective's drop decides each release that round-off leaves unsigned, and every multiplier
+/// is unsigned at that `τ`. The release rule does not rest on the tolerance alone.
+#[test]
+fn an_infinite_multiplier_tolerance_still_reaches_the_optimum() {
+    let mut runner = TestRunner::new(Config {
+        cases: 300,
+        failure_persistence: None,
+        ..Config::default()
+    });
+    runner
+        .run(&case(6..=8), |c| {
+            check_enumerated(&c, Some(Broken::Tolerance(1e300)))
+        })
+        .unwrap();
 }
 
 /// A case found from outside (a 9-thruster tug, default weights): the optimum is 9.44176e-7;
