@@ -8,7 +8,7 @@ use crate::AllocError;
 
 /// One actuator. Its command `u` maps to a wrench `column · u` on the vehicle.
 ///
-/// Read through [`RawActuator`] (a struct, not serde's internally tagged enum, which buffers the
+/// Read through `RawActuator` (a struct, not serde's internally tagged enum, which buffers the
 /// actuator before reading its kind): a bad value is then reported at its own field
 /// (`actuators[0].max_thrust: invalid type …`), not only at the actuator.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]

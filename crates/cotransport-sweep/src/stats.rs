@@ -428,6 +428,15 @@ mod tests {
         }
     }
 
+    /// The first entry's groups as (label, runs).
+    fn groups(sw: &Sweep, rows: &[Row]) -> Vec<(String, u64)> {
+        let (_, b) = breakdowns(sw, rows);
+        b[0].groups
+            .iter()
+            .map(|g| (g.value.clone(), g.runs))
+            .collect()
+    }
+
     fn sweep(vary: &str) -> Sweep {
         Sweep::from_toml(&format!(
             "name = \"t\"\nbase = \"paper-hexarotor\"\ndraws = 3\n{vary}"
@@ -440,29 +449,19 @@ mod tests {
         let sw =
             sweep("[[vary]]\npath = \"events[0].at\"\nkind = \"normal\"\nmean = 5.0\nsd = 1.0");
         let rows: Vec<Row> = (0..3).map(|i| row(i, vec![Param::Float(4.5)])).collect();
-        let (_, b) = breakdowns(&sw, &rows);
-        let labels: Vec<(&str, u64)> = b[0]
-            .groups
-            .iter()
-            .map(|g| (g.value.as_str(), g.runs))
-            .collect();
-        assert_eq!(labels, [("[4.5, 4.5]", 3)]);
+        let labels = groups(&sw, &rows);
+        assert_eq!(labels, [("[4.5, 4.5]".into(), 3)]);
         let rows = vec![
             row(0, vec![Param::Float(1.0)]),
             row(1, vec![Param::Float(2.0)]),
             row(2, vec![Param::Float(3.0)]),
         ];
-        let (_, b) = breakdowns(&sw, &rows);
-        let labels: Vec<(&str, u64)> = b[0]
-            .groups
-            .iter()
-            .map(|g| (g.value.as_str(), g.runs))
-            .collect();
+        let labels = groups(&sw, &rows);
         assert_eq!(labels.len(), 5);
-        assert_eq!(labels[0], ("[1, 1.4)", 1));
+        assert_eq!(labels[0], ("[1, 1.4)".into(), 1));
         assert_eq!(
             labels[4],
-            ("[2.6, 3]", 1),
+            ("[2.6, 3]".into(), 1),
             "the top edge is in the closed last bin"
         );
         assert_eq!(labels.iter().map(|l| l.1).sum::<u64>(), 3);
@@ -473,12 +472,7 @@ mod tests {
         let sw =
             sweep("[[vary]]\npath = \"events[0].agent\"\nkind = \"choice\"\nvalues = [2, 0, 1]");
         let rows = vec![row(0, vec![Param::Int(1)]), row(1, vec![Param::Int(1)])];
-        let (_, b) = breakdowns(&sw, &rows);
-        let groups: Vec<(&str, u64)> = b[0]
-            .groups
-            .iter()
-            .map(|g| (g.value.as_str(), g.runs))
-            .collect();
-        assert_eq!(groups, [("2", 0), ("0", 0), ("1", 2)]);
+        let listed = groups(&sw, &rows);
+        assert_eq!(listed, [("2".into(), 0), ("0".into(), 0), ("1".into(), 2)]);
     }
 }
