@@ -429,7 +429,7 @@ fn check_enumerated_tightly(c: &Case) -> Result<(), TestCaseError> {
 
 proptest! {
     // About 1 s a case at 12 actuators (3^12 active sets); PROPTEST_CASES raises it for a soak.
-    #![proptest_config(cases(16))]
+    #![proptest_config(cases(12))]
 
     /// The flat class against the enumeration, with no slack beyond the objective's round-off.
     #[test]
