@@ -501,9 +501,8 @@ impl ActiveSet {
     }
 
     /// At a subspace minimizer `x` (objective `now`) whose multipliers are all right-signed to
-    /// round-off: a bound
-    /// among `unsigned` (a bit mask; multiplier within its round-off of zero) whose release lowers the
-    /// objective by more than the objective's own round-off, if any. Where `ε W_u²` is tiny the
+    /// round-off: a bound among `unsigned` (a bit mask; multiplier within its round-off of zero)
+    /// whose release lowers the objective by more than the objective's own round-off, if any. Where `ε W_u²` is tiny the
     /// objective is nearly flat along such a command, so its multiplier (first order) drowns in
     /// round-off while the objective's drop (the subspace minimizer with the command free: its
     /// position, resolved to the command's own scale) does not. The first such bound is left
