@@ -34,6 +34,9 @@ enum Command {
     /// Run a Monte-Carlo sweep of missions on every core (or one shard of it), resumably, and
     /// write its table (Parquet, CSV), success rates and figures; `merge` joins shard folders.
     Sweep(cli::sweep::SweepArgs),
+    /// Print a scenario with its gains derived from its team (vehicles' authority, team size,
+    /// payload mass bound, reference, delays) as commented TOML.
+    Tune(cli::tune::TuneArgs),
     /// List the built-in scenarios or print one as TOML.
     #[command(subcommand)]
     Scenario(cli::scenario::ScenarioCommand),
@@ -49,6 +52,7 @@ fn main() -> ExitCode {
         Command::Scenario(command) => cli::scenario::run(command),
         Command::ExportMjcf(args) => cli::export_mjcf::run(args),
         Command::Sweep(args) => cli::sweep::run(args),
+        Command::Tune(args) => cli::tune::run(args),
     };
     match result {
         Ok(true) => ExitCode::SUCCESS,

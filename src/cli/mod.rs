@@ -5,6 +5,7 @@ pub mod export_mjcf;
 pub mod run;
 pub mod scenario;
 pub mod sweep;
+pub mod tune;
 pub mod vehicle;
 pub mod verify;
 

@@ -21,6 +21,7 @@ pub mod plant;
 pub mod report;
 pub mod run;
 pub mod scenario;
+pub mod tuning;
 
 pub use error::SimError;
 pub use mission::{AgentTick, Mission, Outcome, Tick};

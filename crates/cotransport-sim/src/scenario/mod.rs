@@ -138,25 +138,26 @@ pub struct AgentSpec {
 
 /// Gains (diagonals) and the initial parameter estimate, shared by the team, and the two
 /// choices of MODEL.md §7: how the parameters are shared and where the damping acts.
+///
+/// Any of `beta`, `k`, `gamma_a`, `gamma_d`, `initial_a` left out of the file is derived from
+/// the team by [`crate::tuning::derive`] (docs/tuning.md); [`ControllerSpec::derived`] lists
+/// which, and the scenario written back holds the numbers with a comment saying so.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
+#[serde(from = "RawController")]
 pub struct ControllerSpec {
     /// How the team's parameters are split: `"equal"` (the paper's; default), `"own-point"`
     /// (each agent's `gamma_a` and `initial_a` are read about its own `initial_d` and moved to
     /// `P_s` once, MODEL.md §7b), or `"centralized"` — a baseline that **needs communication**:
     /// one estimate (the sum of the own-point starts, with the sum of their gains) and the
     /// team's total wrench allocated jointly over every living actuator (MODEL.md §8).
-    #[serde(default)]
     pub sharing: Sharing,
     /// Where `K` acts: `"p_s"` (the paper's `−K s`; default), `"own-point"`
     /// (`−G_i K G_iᵀ s`, MODEL.md §7a), or `"margin-aware"` (own-point, with each agent's
     /// torque damping weighed each tick by what its own actuators can realise, down to
     /// `kappa_min` of it; docs/load-sharing.md).
-    #[serde(default)]
     pub feedback: Feedback,
     /// `κ_min` ∈ (0, 1] under `feedback = "margin-aware"`: the smallest fraction of `k`'s torque
     /// entries an agent keeps (default 0.05).
-    #[serde(default = "kappa_min")]
     pub kappa_min: f64,
     /// `β`, 1/s.
     pub beta: f64,
@@ -172,8 +173,67 @@ pub struct ControllerSpec {
     /// kg m²).
     pub initial_a: [f64; 10],
     /// Adaptation deadband on `|s|` (0: off; a departure from the proof).
-    #[serde(default)]
     pub deadband: f64,
+    /// The heaviest payload the derived gains are designed for, kg; only read when gains are
+    /// derived (default: the team's capacity, [`crate::tuning::capacity`]).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub payload_mass_bound: Option<f64>,
+    /// Which of `beta`, `k`, `gamma_a`, `gamma_d`, `initial_a` the file left out, so were
+    /// derived from the team (in [`crate::tuning::DERIVED_KEYS`] order). Not a key of the file.
+    #[serde(skip)]
+    pub derived: Vec<&'static str>,
+}
+
+/// [`ControllerSpec`] as written: the gains may be left out.
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct RawController {
+    #[serde(default)]
+    sharing: Sharing,
+    #[serde(default)]
+    feedback: Feedback,
+    #[serde(default = "kappa_min")]
+    kappa_min: f64,
+    beta: Option<f64>,
+    k: Option<[f64; 6]>,
+    gamma_a: Option<[f64; 10]>,
+    gamma_d: Option<[f64; 3]>,
+    initial_a: Option<[f64; 10]>,
+    #[serde(default)]
+    deadband: f64,
+    payload_mass_bound: Option<f64>,
+}
+
+impl From<RawController> for ControllerSpec {
+    fn from(raw: RawController) -> Self {
+        let given = [
+            raw.beta.is_some(),
+            raw.k.is_some(),
+            raw.gamma_a.is_some(),
+            raw.gamma_d.is_some(),
+            raw.initial_a.is_some(),
+        ];
+        let derived = crate::tuning::DERIVED_KEYS
+            .iter()
+            .zip(given)
+            .filter(|(_, g)| !g)
+            .map(|(k, _)| *k)
+            .collect();
+        // Placeholders until `Scenario::derive_gains` fills them.
+        Self {
+            sharing: raw.sharing,
+            feedback: raw.feedback,
+            kappa_min: raw.kappa_min,
+            beta: raw.beta.unwrap_or(0.0),
+            k: raw.k.unwrap_or([0.0; 6]),
+            gamma_a: raw.gamma_a.unwrap_or([0.0; 10]),
+            gamma_d: raw.gamma_d.unwrap_or([0.0; 3]),
+            initial_a: raw.initial_a.unwrap_or([0.0; 10]),
+            deadband: raw.deadband,
+            payload_mass_bound: raw.payload_mass_bound,
+            derived,
+        }
+    }
 }
 
 /// The allocation method and weights, the same for every agent.
@@ -465,8 +525,45 @@ impl Scenario {
             };
             SimError::invalid(at, e.message())
         })?;
-        scenario.validate()?;
-        Ok(scenario)
+        scenario.finish()
+    }
+
+    /// Validates a scenario just read, derives the controller keys it left out
+    /// ([`ControllerSpec::derived`]) and validates those.
+    pub(crate) fn finish(mut self) -> Result<Self, SimError> {
+        self.validate()?;
+        if !self.controller.derived.is_empty() {
+            self.derive_gains()?;
+            self.check_controller()?;
+        }
+        Ok(self)
+    }
+
+    /// Puts the rule's numbers ([`crate::tuning::derive`]) in the keys
+    /// [`ControllerSpec::derived`] lists.
+    fn derive_gains(&mut self) -> Result<(), SimError> {
+        let d = crate::tuning::derive(self)?;
+        let c = &mut self.controller;
+        for key in &c.derived {
+            match *key {
+                "beta" => c.beta = d.beta,
+                "k" => c.k = d.k,
+                "gamma_a" => c.gamma_a = d.gamma_a,
+                "gamma_d" => c.gamma_d = d.gamma_d,
+                _ => c.initial_a = d.initial_a,
+            }
+        }
+        Ok(())
+    }
+
+    /// This scenario with every derived key ([`crate::tuning::DERIVED_KEYS`]) derived from its
+    /// team, whatever the file gave: what `cotransport tune` prints.
+    pub fn with_derived_gains(&self) -> Result<Self, SimError> {
+        let mut s = self.clone();
+        s.controller.derived = crate::tuning::DERIVED_KEYS.to_vec();
+        s.derive_gains()?;
+        s.check_controller()?;
+        Ok(s)
     }
 
     /// A built-in scenario by name, or else a TOML file at that path.
@@ -505,8 +602,17 @@ impl Scenario {
 
     /// The scenario as TOML (comments are not kept; the built-ins' commented text is
     /// [`builtin_text`]).
+    ///
+    /// Derived controller keys are written with their numbers, each marked `# derived`, under a
+    /// comment with the figures the rule used.
     pub fn to_toml(&self) -> Result<String, SimError> {
-        toml::to_string(self).map_err(|e| SimError::invalid("scenario", e.to_string()))
+        let text =
+            toml::to_string(self).map_err(|e| SimError::invalid("scenario", e.to_string()))?;
+        if self.controller.derived.is_empty() {
+            return Ok(text);
+        }
+        let comment = crate::tuning::derive(self)?.comment();
+        Ok(mark_derived(&text, &comment, &self.controller.derived))
     }
 
     /// The vehicle agent `i` flies: a `[vehicles]` entry, else a preset.
@@ -621,6 +727,28 @@ impl Scenario {
             ),
         }
     }
+}
+
+/// `text` (a scenario as TOML) with `comment` above its `[controller]` table and `  # derived`
+/// after each of `keys` in it.
+pub fn mark_derived(text: &str, comment: &str, keys: &[&str]) -> String {
+    let mut out = String::with_capacity(text.len() + comment.len() + 64);
+    let mut in_controller = false;
+    for line in text.lines() {
+        if line.starts_with('[') {
+            in_controller = line.trim() == "[controller]";
+            if in_controller {
+                out.push_str(comment);
+            }
+        }
+        out.push_str(line);
+        let key = line.split('=').next().unwrap_or("").trim();
+        if in_controller && keys.contains(&key) {
+            out.push_str("  # derived");
+        }
+        out.push('\n');
+    }
+    out
 }
 
 /// The commented TOML text of a built-in scenario.

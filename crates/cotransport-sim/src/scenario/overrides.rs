@@ -171,6 +171,13 @@ impl Scenario {
     ) -> Result<Self, SimError> {
         let mut tree = toml::Value::try_from(self)
             .map_err(|e| SimError::invalid("scenario", e.to_string()))?;
+        // The keys the file left out stay out, so they are derived again for the changed team
+        // unless an override sets them.
+        if let Some(controller) = tree.get_mut("controller").and_then(|c| c.as_table_mut()) {
+            for key in &self.controller.derived {
+                controller.remove(*key);
+            }
+        }
         for (path, value) in overrides {
             set(&mut tree, &parse_path(path)?, value)?;
         }
@@ -179,8 +186,7 @@ impl Scenario {
             let field = if path == "." { "scenario".into() } else { path };
             SimError::invalid(field, e.into_inner().to_string())
         })?;
-        scenario.validate()?;
-        Ok(scenario)
+        scenario.finish()
     }
 }
 

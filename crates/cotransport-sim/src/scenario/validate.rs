@@ -129,19 +129,36 @@ impl Scenario {
     }
 
     /// Gains, the first estimate, the deadband, `κ_min` and the actuators' lag.
-    fn check_controller(&self) -> Result<(), SimError> {
+    /// The controller's numbers; keys still to be derived ([`crate::scenario::ControllerSpec::derived`]) are
+    /// checked once they are.
+    pub(crate) fn check_controller(&self) -> Result<(), SimError> {
         let c = &self.controller;
-        positive("controller.beta", c.beta)?;
-        for (name, diag) in [
-            ("controller.k", &c.k[..]),
-            ("controller.gamma_a", &c.gamma_a[..]),
-            ("controller.gamma_d", &c.gamma_d[..]),
+        let given = |key: &str| !c.derived.contains(&key);
+        if given("beta") {
+            positive("controller.beta", c.beta)?;
+        }
+        for (key, diag) in [
+            ("k", &c.k[..]),
+            ("gamma_a", &c.gamma_a[..]),
+            ("gamma_d", &c.gamma_d[..]),
         ] {
-            for (j, v) in diag.iter().enumerate() {
-                positive(&format!("{name}[{j}]"), *v)?;
+            if given(key) {
+                for (j, v) in diag.iter().enumerate() {
+                    positive(&format!("controller.{key}[{j}]"), *v)?;
+                }
             }
         }
-        finite("controller.initial_a", &c.initial_a)?;
+        if given("initial_a") {
+            finite("controller.initial_a", &c.initial_a)?;
+        }
+        if let Some(b) = c.payload_mass_bound
+            && !(b.is_finite() && b >= 0.0)
+        {
+            return Err(SimError::invalid(
+                "controller.payload_mass_bound",
+                format!("must be a mass ≥ 0 kg, got {b}"),
+            ));
+        }
         if !(c.deadband.is_finite() && c.deadband >= 0.0) {
             return Err(SimError::invalid("controller.deadband", "must be ≥ 0"));
         }

@@ -1,0 +1,552 @@
+//! Gains from the team: the rule that derives `β`, `K`, `Γ_a` (`Γ_θ`), `Γ_d` and the first
+//! estimate `θ(0)` from the vehicles' authority, the team size, a payload mass bound, the
+//! reference and the loop's delays (docs/tuning.md). A scenario whose `[controller]` omits any
+//! of `beta`, `k`, `gamma_a`, `gamma_d`, `initial_a` flies on these.
+//!
+//! The rule, step by step (SI units throughout; `n` agents):
+//!
+//! 1. **Loop rate** `a` (1/s): the team's damping rate `n K_f / M`. The loop's delay is
+//!    `τ_d = 1.5 T` (zero-order hold plus one period of computation, control period `T`) and
+//!    its actuators lag `τ_l` (first order); `a` is the rate at which they cost
+//!    [`PHASE_BUDGET`] of phase, `atan(a τ_l) + a τ_d = φ`, capped at [`RATE_CAP`].
+//! 2. **Damping** per agent, for the lightest composite (no payload, so any payload only slows
+//!    the loop): `K_f = a m_v` (N s/m, `m_v` the team's mean vehicle mass); torque
+//!    `K_τ = a J_v` (N m s/rad, `J_v` the mean largest principal inertia of a vehicle) under
+//!    own-point and margin-aware feedback, whose force damping already covers each vehicle's
+//!    `m_v r²` through its lever arm, and `K_τ = a (J_v + m_v ℓ²)` under the paper's `−K s`
+//!    about `P_s` (`ℓ` the mean grasp distance from `P_s`).
+//! 3. **`β`** (1/s) = `a / 8`, at most [`BETA_CAP`]: the error `e` converges an order slower
+//!    than `s` is damped, so the two loops stay apart.
+//! 4. **Mass adaptation**: the mass estimate and `s` form a second-order mode
+//!    `λ² + a λ + n Γ_m Y² / M = 0`, `Y² = g² + a_r²` the regressor's scale (gravity and the
+//!    reference's peak acceleration `a_r`, at least [`MIN_EXCITATION`]). `Γ_m = a² M_d / (4 n
+//!    Y²)` (kg²/J) makes it critically damped at `M_d = √(M_min M_max)`, the geometric mean of
+//!    the composite without payload and with the heaviest one the bound allows: damping ratio
+//!    within `(M_min / M_max)^{±1/4}` for every payload in the bound.
+//! 5. **Moments and grasp points** are learned through torque, which each agent makes locally
+//!    only up to its torque authority `τ_a` (the least roll / pitch / yaw authority at its share
+//!    of the design thrust); `ℓ_τ = τ_a / F_a` (m, `F_a` the force authority along the hover
+//!    direction, or the weakest force axis in zero gravity) is the lever that turns force
+//!    authority into local torque. First moments `Γ_h = Γ_m ℓ_τ²` (kg²m²/J), inertia diagonal
+//!    `Γ_J = Γ_h ℓ²` (kg²m⁴/J, products a quarter of it).
+//! 6. **Grasp points**: a grasp error `d̃` costs the torque `f_i × d̃`, `f_i = m_a Y` the agent's
+//!    share of the design force (`m_a = M_d / n`), on the team's rotational inertia `M_d ℓ²`:
+//!    the mode `n Γ_d f_i² / (M_d ℓ²) = (c a)²` with `c` = [`GRASP_RATE`], five times slower
+//!    than the loop (faster grasp learning piles the torque a loss leaves onto the most loaded
+//!    agent: the estimate's torque grows as `|f̂_i|²`), so `Γ_d = 4 c² Γ_m ℓ² / m_a²` (m²/J).
+//! 7. **First estimate**: each agent knows its own vehicle and nothing of the payload: `θ(0)` is
+//!    its own vehicle about its first grasp estimate (own-point and centralized sharing), or the
+//!    team's vehicles about `P_s` shared equally (equal sharing); mean over the team when the
+//!    vehicles differ (the scenario has one `initial_a`).
+//!
+//! The payload mass bound is `controller.payload_mass_bound` (kg), or else the team's
+//! [`capacity`]: the heaviest payload the team's force authority can push at `g + a_r`.
+
+use cotransport_alloc::analysis::{Zonotope, torque_authority};
+use cotransport_control::Feedback;
+use cotransport_control::Sharing;
+use cotransport_model::inertia::shift_point;
+use cotransport_model::{InertialParams, ParamVector};
+use nalgebra::{Vector3, Vector6};
+use serde::Serialize;
+
+use crate::error::SimError;
+use crate::scenario::Scenario;
+
+/// Phase the loop's delay and lag may cost at the loop rate, rad.
+pub const PHASE_BUDGET: f64 = 0.5;
+/// Highest loop rate the rule gives, 1/s (beyond it measurement noise, not delay, limits).
+pub const RATE_CAP: f64 = 30.0;
+/// Highest `β` the rule gives, 1/s.
+pub const BETA_CAP: f64 = 2.0;
+/// Least regressor scale, m/s²: in zero gravity the mass shows only through accelerations.
+pub const MIN_EXCITATION: f64 = 1.0;
+/// The grasp estimates' mode, as a fraction of the loop rate `a` (dimensionless).
+pub const GRASP_RATE: f64 = 0.2;
+/// Samples of the reference over the mission when finding its peak acceleration.
+const REFERENCE_SAMPLES: usize = 2000;
+
+/// The gains the rule gives, with every intermediate figure it used.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct Derivation {
+    /// Agents.
+    pub agents: usize,
+    /// Loop delay `τ_d = 1.5 T`, s.
+    pub delay: f64,
+    /// Actuator lag `τ_l`, s.
+    pub lag: f64,
+    /// Loop rate `a`, 1/s.
+    pub rate: f64,
+    /// Mean vehicle mass `m_v`, kg.
+    pub vehicle_mass: f64,
+    /// Mean largest principal inertia of a vehicle `J_v`, kg m².
+    pub vehicle_inertia: f64,
+    /// Mean grasp distance from `P_s`, `ℓ`, m.
+    pub radius: f64,
+    /// The reference's peak acceleration `a_r`, m/s².
+    pub reference_acceleration: f64,
+    /// Regressor scale `Y = max(√(g² + a_r²), MIN_EXCITATION)`, m/s².
+    pub excitation: f64,
+    /// The payload mass bound, kg.
+    pub payload_mass_bound: f64,
+    /// Whether the bound is the team's capacity (none given).
+    pub bound_is_capacity: bool,
+    /// Design mass `M_d = √(M_min M_max)`, kg.
+    pub design_mass: f64,
+    /// Mean force authority per agent `F_a`, N.
+    pub force_authority: f64,
+    /// Mean torque authority per agent `τ_a`, N m.
+    pub torque_authority: f64,
+    /// `ℓ_τ = τ_a / F_a`, m.
+    pub torque_lever: f64,
+    /// `β`, 1/s.
+    pub beta: f64,
+    /// Diagonal of `K`, N s/m and N m s/rad.
+    pub k: [f64; 6],
+    /// Diagonal of `Γ_a` (`Γ_θ`), kg²/J, kg²m²/J, kg²m⁴/J.
+    pub gamma_a: [f64; 10],
+    /// Diagonal of `Γ_d`, m²/J.
+    pub gamma_d: [f64; 3],
+    /// `θ(0)` (`â(0)` under equal sharing): kg, kg m, kg m².
+    pub initial_a: [f64; 10],
+}
+
+/// The controller keys the rule fills, in file order.
+pub const DERIVED_KEYS: [&str; 5] = ["beta", "k", "gamma_a", "gamma_d", "initial_a"];
+
+/// What the team's vehicles can do, per agent.
+struct Authority {
+    /// Force authority along the hover direction (the weakest force axis in zero gravity), N.
+    force: Vec<f64>,
+    /// Vehicle masses, kg.
+    mass: Vec<f64>,
+}
+
+fn hover_direction(scenario: &Scenario) -> Result<Vector3<f64>, SimError> {
+    let attitude = scenario.trajectory()?.reference(0.0).rotation;
+    Ok(attitude.inverse() * Vector3::z())
+}
+
+fn authority(scenario: &Scenario) -> Result<Authority, SimError> {
+    let up = hover_direction(scenario)?;
+    let mut force = Vec::new();
+    let mut mass = Vec::new();
+    for (i, (vehicle, mount)) in scenario.team()?.iter().enumerate() {
+        let e = vehicle
+            .effectiveness()
+            .map_err(|e| SimError::invalid(format!("agents[{i}].vehicle"), e.to_string()))?;
+        let z = Zonotope::wrench_set(&e);
+        let along = |d: Vector3<f64>| {
+            let d = mount.rotation.inverse() * d;
+            z.support(Vector6::new(d.x, d.y, d.z, 0.0, 0.0, 0.0).as_slice())
+        };
+        let f = if scenario.gravity.0 > 0.0 {
+            along(up)
+        } else {
+            [Vector3::x(), Vector3::y(), Vector3::z()]
+                .iter()
+                .flat_map(|a| [along(*a), along(-*a)])
+                .fold(f64::INFINITY, f64::min)
+        };
+        force.push(f.max(0.0));
+        mass.push(vehicle.body.mass());
+    }
+    Ok(Authority { force, mass })
+}
+
+/// The reference's peak linear acceleration over the mission, m/s² (sampled).
+fn reference_acceleration(scenario: &Scenario) -> Result<f64, SimError> {
+    let trajectory = scenario.trajectory()?;
+    Ok((0..=REFERENCE_SAMPLES)
+        .map(|k| {
+            let t = scenario.duration * k as f64 / REFERENCE_SAMPLES as f64;
+            trajectory.reference(t).acceleration.norm()
+        })
+        .fold(0.0, f64::max))
+}
+
+/// The regressor scale `Y`, m/s².
+fn excitation(g: f64, a_r: f64) -> f64 {
+    (g * g + a_r * a_r).sqrt().max(MIN_EXCITATION)
+}
+
+/// The team's capacity, kg: the heaviest payload whose composite the team's summed force
+/// authority (along the hover direction, or each one's weakest force axis in zero gravity) can
+/// push at `Y = max(√(g² + a_r²), 1 m/s²)`, less the vehicles' own mass; 0 if the team cannot
+/// lift itself. Torque is not in it: whether a given payload's centre of mass can be held is
+/// the team oracle's hover test ([`crate::oracle::hover`]).
+pub fn capacity(scenario: &Scenario) -> Result<f64, SimError> {
+    let a = authority(scenario)?;
+    let y = excitation(scenario.gravity.0, reference_acceleration(scenario)?);
+    let force: f64 = a.force.iter().sum();
+    let own: f64 = a.mass.iter().sum();
+    Ok((force / y - own).max(0.0))
+}
+
+/// The rate `a` at which `atan(a τ_l) + a τ_d = φ`, capped at [`RATE_CAP`], 1/s.
+pub fn loop_rate(delay: f64, lag: f64) -> f64 {
+    let phase = |a: f64| (a * lag).atan() + a * delay;
+    if phase(RATE_CAP) <= PHASE_BUDGET {
+        return RATE_CAP;
+    }
+    let (mut lo, mut hi) = (0.0, RATE_CAP);
+    for _ in 0..100 {
+        let mid = 0.5 * (lo + hi);
+        if phase(mid) > PHASE_BUDGET {
+            hi = mid;
+        } else {
+            lo = mid;
+        }
+    }
+    lo
+}
+
+/// Derives the gains and first estimate for `scenario`'s team (its own gains are not read).
+pub fn derive(scenario: &Scenario) -> Result<Derivation, SimError> {
+    let team = scenario.team()?;
+    let n = team.len();
+    let nf = n as f64;
+    let g = scenario.gravity.0;
+    let auth = authority(scenario)?;
+    let a_r = reference_acceleration(scenario)?;
+    let y = excitation(g, a_r);
+    let m_v = auth.mass.iter().sum::<f64>() / nf;
+    let j_v = team
+        .iter()
+        .map(|(v, _)| v.body.principal_moments()[2])
+        .sum::<f64>()
+        / nf;
+    let radius = scenario
+        .agents
+        .iter()
+        .map(|a| Vector3::from(a.grasp).norm())
+        .sum::<f64>()
+        / nf;
+    let own: f64 = auth.mass.iter().sum();
+    let force_team: f64 = auth.force.iter().sum();
+    let (bound, bound_is_capacity) = match scenario.controller.payload_mass_bound {
+        Some(b) => (b, false),
+        None => ((force_team / y - own).max(0.0), true),
+    };
+    let design_mass = (own * (own + bound)).sqrt();
+    let delay = 1.5 * scenario.control_period;
+    let lag = scenario.actuators.lag;
+    let rate = loop_rate(delay, lag);
+
+    // Torque authority at each agent's share of the design thrust, about its own axes.
+    let thrust = design_mass * g / nf;
+    let mut torque = 0.0;
+    for (i, (vehicle, _)) in team.iter().enumerate() {
+        let e = vehicle
+            .effectiveness()
+            .map_err(|e| SimError::invalid(format!("agents[{i}].vehicle"), e.to_string()))?;
+        let mut least = f64::INFINITY;
+        for k in 0..3 {
+            for sign in [1.0, -1.0] {
+                let t = torque_authority(&e, thrust, &Vector3::ith(k, sign))
+                    .map_err(|e| SimError::invalid(format!("agents[{i}].vehicle"), e.to_string()))?
+                    .unwrap_or(0.0);
+                least = least.min(t);
+            }
+        }
+        torque += least.max(0.0) / nf;
+    }
+    let force = force_team / nf;
+    let lever_floor = 1e-3 * radius.max(0.1);
+    let torque_lever = if force > 0.0 {
+        (torque / force).clamp(lever_floor, radius.max(lever_floor))
+    } else {
+        lever_floor
+    };
+
+    let k_f = rate * m_v;
+    let k_tau = match scenario.controller.feedback {
+        Feedback::MeasurementPoint => rate * (j_v + m_v * radius * radius),
+        Feedback::OwnPoint | Feedback::MarginAware => rate * j_v,
+    };
+    let beta = (rate / 8.0).min(BETA_CAP);
+    let gamma_m = rate * rate * design_mass / (4.0 * nf * y * y);
+    let gamma_h = gamma_m * torque_lever * torque_lever;
+    let gamma_j = gamma_h * radius * radius;
+    let share = design_mass / nf;
+    let gamma_d = GRASP_RATE * GRASP_RATE * gamma_m * radius * radius / (share * share) * 4.0;
+
+    let initial = first_estimate(scenario, &team)?;
+    let beta = round(beta);
+    let gamma_jo = round(gamma_j / 4.0);
+    let (k_f, k_tau, gamma_m, gamma_h, gamma_j, gamma_d) = (
+        round(k_f),
+        round(k_tau),
+        round(gamma_m),
+        round(gamma_h),
+        round(gamma_j),
+        round(gamma_d),
+    );
+    Ok(Derivation {
+        agents: n,
+        delay,
+        lag,
+        rate,
+        vehicle_mass: m_v,
+        vehicle_inertia: j_v,
+        radius,
+        reference_acceleration: a_r,
+        excitation: y,
+        payload_mass_bound: bound,
+        bound_is_capacity,
+        design_mass,
+        force_authority: force,
+        torque_authority: torque,
+        torque_lever,
+        beta,
+        k: [k_f, k_f, k_f, k_tau, k_tau, k_tau],
+        gamma_a: [
+            gamma_m,
+            gamma_h,
+            gamma_h,
+            gamma_h,
+            gamma_j,
+            gamma_jo,
+            gamma_jo,
+            gamma_j,
+            gamma_jo,
+            gamma_j,
+        ],
+        gamma_d: [gamma_d; 3],
+        initial_a: initial,
+    })
+}
+
+/// Each agent's own vehicle about its first grasp estimate (own-point, centralized), or the
+/// vehicles about `P_s` shared equally (equal sharing); the team's mean.
+fn first_estimate(
+    scenario: &Scenario,
+    team: &[(cotransport_alloc::Vehicle, crate::Mount)],
+) -> Result<[f64; 10], SimError> {
+    let nf = team.len() as f64;
+    let mut sum = ParamVector::zeros();
+    for (i, ((vehicle, mount), agent)) in team.iter().zip(&scenario.agents).enumerate() {
+        let placed = cotransport_model::Placement {
+            position: mount.centre,
+            rotation: mount.rotation,
+        }
+        .express(&vehicle.body)
+        .map_err(|e| SimError::invalid(format!("agents[{i}].vehicle"), e.to_string()))?;
+        let about_ps = placed.to_vector();
+        sum += match scenario.controller.sharing {
+            Sharing::Equal => about_ps,
+            Sharing::OwnPoint | Sharing::Centralized => {
+                shift_point(&about_ps, &-Vector3::from(agent.initial_d))
+            }
+        };
+    }
+    let mean = sum / nf;
+    let scale = mean.amax();
+    let mean = mean.map(|x| if x.abs() <= 1e-9 * scale { 0.0 } else { round(x) });
+    // Round-off aside it is a body; keep it one.
+    InertialParams::from_vector(&mean)
+        .map_err(|e| SimError::invalid("controller.initial_a", e.to_string()))?;
+    let mut out = [0.0; 10];
+    out.copy_from_slice(mean.as_slice());
+    Ok(out)
+}
+
+/// `x` to four significant figures: the rule's figures are not more precise than that, and the
+/// written scenario reads better.
+fn round(x: f64) -> f64 {
+    if x == 0.0 || !x.is_finite() {
+        return x;
+    }
+    let e = 10f64.powi(3 - x.abs().log10().floor() as i32);
+    (x * e).round() / e
+}
+
+impl Derivation {
+    /// The derivation as TOML comment lines (`# …`), each figure with its unit.
+    pub fn comment(&self) -> String {
+        let bound = if self.bound_is_capacity {
+            "the team's capacity"
+        } else {
+            "controller.payload_mass_bound"
+        };
+        format!(
+            "# Gains derived from the team (docs/tuning.md):\n\
+             # {} agents; delay 1.5 T = {:.4} s, actuator lag {:.4} s -> loop rate a = {:.2} 1/s\n\
+             # vehicle mass {:.3} kg, largest inertia {:.3} kg m2, grasp radius {:.3} m\n\
+             # payload bound {:.2} kg ({bound}); design mass {:.2} kg; regressor scale {:.3} m/s2\n\
+             # force authority {:.1} N, torque authority {:.2} N m per agent -> lever {:.4} m\n",
+            self.agents,
+            self.delay,
+            self.lag,
+            self.rate,
+            self.vehicle_mass,
+            self.vehicle_inertia,
+            self.radius,
+            self.payload_mass_bound,
+            self.design_mass,
+            self.excitation,
+            self.force_authority,
+            self.torque_authority,
+            self.torque_lever,
+        )
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::scenario::{BUILTIN, DEFAULT, builtin_text};
+
+    /// The default mission's text with the five gain keys left out.
+    fn without_gains(name: &str) -> String {
+        builtin_text(name)
+            .unwrap()
+            .lines()
+            .filter(|l| {
+                let key = l.split('=').next().unwrap_or("").trim();
+                !DERIVED_KEYS.contains(&key)
+            })
+            .collect::<Vec<_>>()
+            .join("\n")
+    }
+
+    fn rel(a: f64, b: f64) -> f64 {
+        (a - b).abs() / b.abs().max(1e-300)
+    }
+
+    #[test]
+    fn the_loop_rate_spends_the_phase_budget_or_is_capped() {
+        for (delay, lag) in [(0.0015, 0.0), (0.015, 0.0), (0.015, 0.02), (0.003, 0.05), (0.1, 0.1)]
+        {
+            let a = loop_rate(delay, lag);
+            let phase = (a * lag).atan() + a * delay;
+            if a < RATE_CAP {
+                assert!((phase - PHASE_BUDGET).abs() < 1e-9, "{delay} {lag}: {phase}");
+            } else {
+                assert!(phase <= PHASE_BUDGET, "{delay} {lag}: {phase}");
+            }
+        }
+        // 50 ms of lag at 10 ms control: atan(0.05 a) + 0.015 a = 0.5 near a = 8 1/s.
+        let a = loop_rate(0.015, 0.05);
+        assert!((7.5..8.5).contains(&a), "{a}");
+    }
+
+    /// The figures the rule states are the figures it used: each identity of the module's
+    /// documentation, to the four significant figures the gains are rounded to.
+    #[test]
+    fn the_derivation_meets_its_own_identities() {
+        for (name, _) in BUILTIN {
+            let s = Scenario::builtin(name).unwrap();
+            let d = derive(&s).unwrap();
+            let n = d.agents as f64;
+            let y2 = d.excitation * d.excitation;
+            // Critical damping of the mass mode at the design mass: a² = 4 n Γ_m Y² / M_d.
+            assert!(
+                rel(4.0 * n * d.gamma_a[0] * y2 / d.design_mass, d.rate * d.rate) < 1e-3,
+                "{name}"
+            );
+            // The grasp mode at GRASP_RATE of the loop rate.
+            let f = d.design_mass / n * d.excitation;
+            let mode = n * d.gamma_d[0] * f * f / (d.design_mass * d.radius * d.radius);
+            assert!(rel(mode, (GRASP_RATE * d.rate).powi(2)) < 2e-3, "{name}: {mode}");
+            assert!(rel(d.gamma_a[1], d.gamma_a[0] * d.torque_lever.powi(2)) < 2e-3);
+            assert!(rel(d.k[0], d.rate * d.vehicle_mass) < 1e-3, "{name}");
+            assert!(d.beta <= BETA_CAP && rel(d.beta, (d.rate / 8.0).min(BETA_CAP)) < 1e-3);
+            // Every gain positive, so a scenario can fly on them.
+            assert!(d.k.iter().chain(&d.gamma_a).chain(&d.gamma_d).all(|g| *g > 0.0));
+            s.with_derived_gains().unwrap();
+        }
+    }
+
+    /// The capacity against its closed form for the hexarotor team: each of the six rotors
+    /// pushes at most `k_f ω_max² = 80 N` along an axis tilted 20° from the vertical.
+    #[test]
+    fn the_capacity_of_four_hexarotors_is_their_lift_less_their_mass() {
+        let s = Scenario::builtin(DEFAULT).unwrap();
+        let h = cotransport_alloc::presets::HEXAROTOR;
+        let lift = 6.0 * h.k_f * h.speed[1] * h.speed[1] * h.tilt.cos();
+        // The default path's peak acceleration: amplitude 1 m, 0.5 rad/s on both axes.
+        let a_r = reference_acceleration(&s).unwrap();
+        assert!(rel(a_r, 0.25) < 1e-3, "{a_r}");
+        let y = (s.gravity.0.powi(2) + a_r * a_r).sqrt();
+        let expected = 4.0 * lift / y - 4.0 * h.mass;
+        let got = capacity(&s).unwrap();
+        assert!(rel(got, expected) < 1e-9, "{got} vs {expected}");
+        // The design mass lies between the empty team and the team at its bound.
+        let d = derive(&s).unwrap();
+        assert!(rel(d.design_mass, (32.0 * (32.0 + expected)).sqrt()) < 1e-9);
+    }
+
+    /// The first estimate is the agent's own vehicle about its grasp estimate: 8 kg whose
+    /// centre of mass hangs the gripper rod below the grasp point.
+    #[test]
+    fn the_first_estimate_is_the_agents_own_vehicle() {
+        let s = Scenario::from_toml(&without_gains(DEFAULT)).unwrap();
+        let a = s.controller.initial_a;
+        let rod = Vector3::from(cotransport_model::paper::GRIPPER_ROD);
+        assert_eq!(a[0], 8.0);
+        for k in 0..3 {
+            assert!((a[1 + k] + 8.0 * rod[k]).abs() < 1e-9, "{a:?}");
+        }
+    }
+
+    #[test]
+    fn omitted_gains_are_derived_and_written_back_marked() {
+        let s = Scenario::from_toml(&without_gains(DEFAULT)).unwrap();
+        assert_eq!(s.controller.derived, DERIVED_KEYS.to_vec());
+        let d = derive(&s).unwrap();
+        assert_eq!(
+            (s.controller.beta, s.controller.k, s.controller.gamma_d),
+            (d.beta, d.k, d.gamma_d)
+        );
+        let text = s.to_toml().unwrap();
+        assert!(text.contains("# Gains derived from the team"), "{text}");
+        assert_eq!(text.matches("  # derived").count(), 5, "{text}");
+        // Read back, the numbers are the file's own, and the same.
+        let again = Scenario::from_toml(&text).unwrap();
+        assert!(again.controller.derived.is_empty());
+        assert_eq!(again.controller.k, s.controller.k);
+        assert_eq!(again.controller.gamma_a, s.controller.gamma_a);
+        assert_eq!(again.controller.initial_a, s.controller.initial_a);
+    }
+
+    #[test]
+    fn only_the_keys_left_out_are_derived() {
+        let text = builtin_text(DEFAULT).unwrap();
+        let line = text.lines().find(|l| l.starts_with("beta")).unwrap();
+        let s = Scenario::from_toml(&text.replace(line, "")).unwrap();
+        assert_eq!(s.controller.derived, vec!["beta"]);
+        let given = Scenario::builtin(DEFAULT).unwrap();
+        assert_eq!(s.controller.k, given.controller.k);
+        assert_eq!(s.controller.beta, derive(&given).unwrap().beta);
+        assert_ne!(s.controller.beta, given.controller.beta);
+    }
+
+    /// An override of the team re-derives the gains the file left out (and only those).
+    #[test]
+    fn overrides_re_derive_for_the_changed_team() {
+        let s = Scenario::from_toml(&without_gains(DEFAULT)).unwrap();
+        let slow = s
+            .with_overrides([("actuators.lag", toml::Value::Float(0.05))])
+            .unwrap();
+        assert_eq!(slow.controller.derived, DERIVED_KEYS.to_vec());
+        assert!(slow.controller.k[0] < s.controller.k[0]);
+        assert_eq!(slow.controller.k, derive(&slow).unwrap().k);
+        let fixed = s
+            .with_overrides([("controller.beta", toml::Value::Float(0.7))])
+            .unwrap();
+        assert_eq!(fixed.controller.beta, 0.7);
+        assert!(!fixed.controller.derived.contains(&"beta"));
+    }
+
+    #[test]
+    fn a_bad_mass_bound_is_refused_naming_the_field() {
+        let text = without_gains(DEFAULT).replace(
+            "[controller]",
+            "[controller]\npayload_mass_bound = -1.0",
+        );
+        let e = Scenario::from_toml(&text).unwrap_err().to_string();
+        assert!(e.starts_with("controller.payload_mass_bound:"), "{e}");
+        assert!(!e.contains('\n'), "{e}");
+    }
+}

@@ -1,0 +1,44 @@
+//! `cotransport tune`: a scenario with its gains derived from its team, as commented TOML.
+
+use cotransport::sim::Scenario;
+
+/// Arguments of `cotransport tune`.
+#[derive(clap::Args)]
+pub struct TuneArgs {
+    /// A built-in scenario's name or a scenario file.
+    pub scenario: String,
+}
+
+/// Prints the scenario with `beta`, `k`, `gamma_a`, `gamma_d` and `initial_a` derived from its
+/// team (docs/tuning.md), each marked `# derived`, the figures the rule used above them and,
+/// where the file gave other numbers, those as comments. `Ok(true)` on success.
+pub fn run(args: &TuneArgs) -> Result<bool, String> {
+    let given = Scenario::load(&args.scenario).map_err(|e| e.to_string())?;
+    let tuned = given.with_derived_gains().map_err(|e| e.to_string())?;
+    let text = tuned.to_toml().map_err(|e| e.to_string())?;
+    let (g, t) = (&given.controller, &tuned.controller);
+    let differing: Vec<String> = [
+        ("beta", format!("{:?}", g.beta), g.beta == t.beta),
+        ("k", format!("{:?}", g.k), g.k == t.k),
+        ("gamma_a", format!("{:?}", g.gamma_a), g.gamma_a == t.gamma_a),
+        ("gamma_d", format!("{:?}", g.gamma_d), g.gamma_d == t.gamma_d),
+        ("initial_a", format!("{:?}", g.initial_a), g.initial_a == t.initial_a),
+    ]
+    .into_iter()
+    .filter(|(key, _, same)| !same && !g.derived.contains(key))
+    .map(|(key, value, _)| format!("# the file's {key} = {value}"))
+    .collect();
+    let mut out = String::new();
+    for line in text.lines() {
+        if line.trim() == "[controller]" && !differing.is_empty() {
+            for d in &differing {
+                out.push_str(d);
+                out.push('\n');
+            }
+        }
+        out.push_str(line);
+        out.push('\n');
+    }
+    super::emit(out.trim_end())?;
+    Ok(true)
+}
