@@ -8,7 +8,9 @@
 //! 1. **Loop rate** `a` (1/s): the team's damping rate `n K_f / M`. The loop's delay is
 //!    `τ_d = 1.5 T` (zero-order hold plus one period of computation, control period `T`) and
 //!    its actuators lag `τ_l` (first order); `a` is the rate at which they cost
-//!    [`PHASE_BUDGET`] of phase, `atan(a τ_l) + a τ_d = φ`, capped at [`RATE_CAP`].
+//!    [`PHASE_BUDGET`] of phase, `atan(a τ_l) + a τ_d = φ`, capped at [`RATE_CAP`] and at the
+//!    rate whose correction of an [`ERROR_SCALE`] error, `a β e ≈ a² e / 8`, fits in the team's
+//!    spare acceleration at the design mass, `F / M_d − (Y − MARGIN_ACCELERATION)`.
 //! 2. **Damping** per agent, for the lightest composite (no payload, so any payload only slows
 //!    the loop): `K_f = a m_v` (N s/m, `m_v` the team's mean vehicle mass); torque
 //!    `K_τ = a J_v` (N m s/rad, `J_v` the mean largest principal inertia of a vehicle) under
@@ -18,8 +20,8 @@
 //! 3. **`β`** (1/s) = `a / 8`, at most [`BETA_CAP`]: the error `e` converges an order slower
 //!    than `s` is damped, so the two loops stay apart.
 //! 4. **Mass adaptation**: the mass estimate and `s` form a second-order mode
-//!    `λ² + a λ + n Γ_m Y² / M = 0`, `Y² = g² + a_r²` the regressor's scale (gravity and the
-//!    reference's peak acceleration `a_r`, at least [`MIN_EXCITATION`]). `Γ_m = a² M_d / (4 n
+//!    `λ² + a λ + n Γ_m Y² / M = 0`, `Y = √(g² + a_r²) + MARGIN_ACCELERATION` the regressor's
+//!    scale (gravity, the reference's peak acceleration `a_r` and a margin for corrections). `Γ_m = a² M_d / (4 n
 //!    Y²)` (kg²/J) makes it critically damped at `M_d = √(M_min M_max)`, the geometric mean of
 //!    the composite without payload and with the heaviest one the bound allows: damping ratio
 //!    within `(M_min / M_max)^{±1/4}` for every payload in the bound.
@@ -40,7 +42,7 @@
 //!    vehicles differ (the scenario has one `initial_a`).
 //!
 //! The payload mass bound is `controller.payload_mass_bound` (kg), or else the team's
-//! [`capacity`]: the heaviest payload the team's force authority can push at `g + a_r`.
+//! [`capacity`]: the heaviest payload the team's force authority can push at `Y`.
 
 use cotransport_alloc::analysis::{Zonotope, torque_authority};
 use cotransport_control::Feedback;
@@ -59,8 +61,11 @@ pub const PHASE_BUDGET: f64 = 0.5;
 pub const RATE_CAP: f64 = 30.0;
 /// Highest `β` the rule gives, 1/s.
 pub const BETA_CAP: f64 = 2.0;
-/// Least regressor scale, m/s²: in zero gravity the mass shows only through accelerations.
-pub const MIN_EXCITATION: f64 = 1.0;
+/// Acceleration the team keeps in hand beyond gravity and the reference's peak, m/s²: what
+/// correcting errors takes, and in zero gravity the least acceleration a payload is designed for.
+pub const MARGIN_ACCELERATION: f64 = 0.1;
+/// The error the loop should correct without running out of spare authority, m.
+pub const ERROR_SCALE: f64 = 0.1;
 /// The grasp estimates' mode, as a fraction of the loop rate `a` (dimensionless).
 pub const GRASP_RATE: f64 = 0.2;
 /// Samples of the reference over the mission when finding its peak acceleration.
@@ -85,7 +90,7 @@ pub struct Derivation {
     pub radius: f64,
     /// The reference's peak acceleration `a_r`, m/s².
     pub reference_acceleration: f64,
-    /// Regressor scale `Y = max(√(g² + a_r²), MIN_EXCITATION)`, m/s².
+    /// Design acceleration (regressor scale) `Y = √(g² + a_r²) + MARGIN_ACCELERATION`, m/s².
     pub excitation: f64,
     /// The payload mass bound, kg.
     pub payload_mass_bound: f64,
@@ -165,15 +170,15 @@ fn reference_acceleration(scenario: &Scenario) -> Result<f64, SimError> {
         .fold(0.0, f64::max))
 }
 
-/// The regressor scale `Y`, m/s².
+/// The design acceleration `Y = √(g² + a_r²) + MARGIN_ACCELERATION`, m/s².
 fn excitation(g: f64, a_r: f64) -> f64 {
-    (g * g + a_r * a_r).sqrt().max(MIN_EXCITATION)
+    (g * g + a_r * a_r).sqrt() + MARGIN_ACCELERATION
 }
 
 /// The team's capacity, kg: the heaviest payload whose composite the team's summed force
 /// authority (along the hover direction, or each one's weakest force axis in zero gravity) can
-/// push at `Y = max(√(g² + a_r²), 1 m/s²)`, less the vehicles' own mass; 0 if the team cannot
-/// lift itself. Torque is not in it: whether a given payload's centre of mass can be held is
+/// push at `Y = √(g² + a_r²) + MARGIN_ACCELERATION`, less the vehicles' own mass; 0 if the team
+/// cannot lift itself. Torque is not in it: whether a given payload's centre of mass can be held is
 /// the team oracle's hover test ([`crate::oracle::hover`]).
 pub fn capacity(scenario: &Scenario) -> Result<f64, SimError> {
     let a = authority(scenario)?;
@@ -231,7 +236,20 @@ pub fn derive(scenario: &Scenario) -> Result<Derivation, SimError> {
     let design_mass = (own * (own + bound)).sqrt();
     let delay = 1.5 * scenario.control_period;
     let lag = scenario.actuators.lag;
-    let rate = loop_rate(delay, lag);
+    // Spare acceleration at the design mass; the loop's correction of an ERROR_SCALE error,
+    // about `a β e = a² e / 8`, stays within it.
+    let spare = (force_team / design_mass - y + MARGIN_ACCELERATION).max(0.0);
+    let authority_rate = (8.0 * spare / ERROR_SCALE).sqrt();
+    let rate = loop_rate(delay, lag).min(authority_rate);
+    if !(rate > 0.0) {
+        return Err(SimError::invalid(
+            "controller",
+            format!(
+                "no gains can be derived: the team has no spare force authority at its design \
+                 mass {design_mass:.3} kg (force authority {force_team:.3} N)"
+            ),
+        ));
+    }
 
     // Torque authority at each agent's share of the design thrust, about its own axes.
     let thrust = design_mass * g / nf;
@@ -468,7 +486,7 @@ mod tests {
         // The default path's peak acceleration: amplitude 1 m, 0.5 rad/s on both axes.
         let a_r = reference_acceleration(&s).unwrap();
         assert!(rel(a_r, 0.25) < 1e-3, "{a_r}");
-        let y = (s.gravity.0.powi(2) + a_r * a_r).sqrt();
+        let y = (s.gravity.0.powi(2) + a_r * a_r).sqrt() + MARGIN_ACCELERATION;
         let expected = 4.0 * lift / y - 4.0 * h.mass;
         let got = capacity(&s).unwrap();
         assert!(rel(got, expected) < 1e-9, "{got} vs {expected}");
