@@ -3,7 +3,7 @@
 //! (unknown preset, an under-actuated vehicle, a non-finite or short wrench, unknown JSON keys)
 //! with a one-line error naming the cause, a non-zero exit code, and no panic.
 
-mod common;
+use crate::common;
 
 use common::cotransport as run;
 use std::process::Output;

@@ -7,7 +7,7 @@ use std::process::Output;
 use cotransport::sim::Scenario;
 use cotransport::sim::report::files::FILES;
 
-mod common;
+use crate::common;
 
 fn cotransport(args: &[&str]) -> Output {
     common::cotransport(args, None)

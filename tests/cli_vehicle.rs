@@ -5,7 +5,7 @@
 //! invalid vehicle file, an unknown preset, an under-actuated vehicle, a bad option, an SVG of a
 //! vehicle that cannot hover) with a one-line error naming the cause, exit code 2, no panic.
 
-mod common;
+use crate::common;
 
 use common::cotransport as run;
 use std::process::Output;

@@ -2,7 +2,7 @@
 //! hold), exits 0 only when the model passes and the paper's printed matrices are caught, gives byte-identical output for the same seed, and refuses bad
 //! arguments with a one-line error and a non-zero exit code.
 
-mod common;
+use crate::common;
 
 use std::process::Output;
 

@@ -5,7 +5,7 @@
 //! difference of the real vector field and the eigenvalues come from faer. A flipped sign in the
 //! adaptation law creates an unstable mode and must be caught.
 
-mod common;
+use crate::common;
 
 use common::team::{Mode, TeamCase, team, team_in};
 use cotransport::control::{Agent, EstimateRates, LawOutput};

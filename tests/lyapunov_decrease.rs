@@ -19,7 +19,7 @@
 //! is right, a prediction whose `G_i` uses the true `d_i` where the law uses `d̂_i`, and a
 //! margin-aware prediction formed without `κ`.
 
-mod common;
+use crate::common;
 
 use common::team::{Mode, TeamCase, team, team_in};
 use cotransport::control::{Agent, EstimateRates, Feedback, LawOutput, lyapunov_rate};

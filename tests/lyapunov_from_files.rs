@@ -12,7 +12,7 @@
 //! to a few percent. The same files read with the wrong law (feedback about `P_s` for a run that
 //! flew own-point feedback) miss by far more, so the check can fail.
 
-mod common;
+use crate::common;
 
 use nalgebra::{Matrix3, Matrix6, Quaternion, UnitQuaternion, Vector3, Vector6};
 

@@ -3,7 +3,7 @@
 //! `½ sᵀ M s` is a valid first term of the Lyapunov function. The paper's printed `M`, whose
 //! lower-left block has the wrong sign, is not symmetric and must be reported.
 
-mod common;
+use crate::common;
 
 use common::{config, paper_body, random_body};
 use cotransport::verify::motion::motion;

@@ -4,7 +4,7 @@
 //! with `r = R c` and `J_P = R J Rᵀ`. Agreement to round-off, for every body, state and
 //! acceleration, is an independent check of every block of `M`, `C` and `g`.
 
-mod common;
+use crate::common;
 
 use common::{config, paper_body, random_body};
 use cotransport::model::{Gravity, RigidBody, paper};

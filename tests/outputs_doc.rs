@@ -1,7 +1,7 @@
 //! `docs/outputs.md` states what every output file holds; its column table is the data
 //! dictionary the runs write (`trajectory.columns.json`), rendered for the default mission, so
 //! the two cannot drift. After a deliberate change to the columns, regenerate the table with
-//! `COTRANSPORT_BLESS=1 cargo test --test outputs_doc`.
+//! `COTRANSPORT_BLESS=1 cargo test --test integration outputs_doc::`.
 
 use cotransport::sim::report::{columns, files::FILES};
 use cotransport::sim::{Mission, Scenario};
@@ -37,7 +37,7 @@ fn the_docs_column_table_is_the_dictionary_the_runs_write() {
         } else {
             panic!(
                 "docs/outputs.md's column table is stale: regenerate it with \
-                 COTRANSPORT_BLESS=1 cargo test --test outputs_doc"
+                 COTRANSPORT_BLESS=1 cargo test --test integration outputs_doc::"
             );
         }
     }

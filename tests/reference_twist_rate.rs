@@ -4,7 +4,7 @@
 //! tracks the swinging Lissajous reference; a fourth-order central difference of `ξ_r(t)` must
 //! match `ξ̇_r`. Flipping the sign of the attitude-error derivative must break the match.
 
-mod common;
+use crate::common;
 
 use cotransport::control::{Lissajous, SwingingLissajous, Trajectory};
 use cotransport::model::dynamics::{angular, linear};

@@ -3,7 +3,7 @@
 //! move its estimate along `Yᵀ s`. The check must hold to round-off and must fail when `C` is the
 //! paper's printed one.
 
-mod common;
+use crate::common;
 
 use common::{config, paper_body, random_body};
 use cotransport::model::strategies::param_vector;

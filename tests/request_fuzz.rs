@@ -1,7 +1,7 @@
 //! Mutated JSON requests and vehicle files fed to `cotransport allocate`: whatever the
 //! bytes, the binary answers with exit 0 (allocated), 1 or 2 (refused, one line), never a panic.
 
-mod common;
+use crate::common;
 
 use std::io::Write;
 use std::process::{Command, Stdio};

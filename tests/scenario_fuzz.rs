@@ -4,7 +4,7 @@
 //! extreme values (NaN, ±inf, ±1e308, 1e-308, 0, −0, huge integers), garbage inserted, text
 //! truncated. `PROPTEST_CASES` raises the case count (docs/verification.md gives a long run).
 
-mod common;
+use crate::common;
 
 use cotransport::sim::Scenario;
 use cotransport::sim::scenario::BUILTIN;

@@ -3,7 +3,7 @@
 //! difference of `M(exp(tω×)R)`), independently of the closed form `ΩM − MΩ` it is cross-checked
 //! against. The paper's printed `C` is not skew in this sense and must be reported.
 
-mod common;
+use crate::common;
 
 use common::{config, paper_body, random_body};
 use cotransport::model::{Gravity, RigidBody, paper};

@@ -8,7 +8,7 @@ use std::process::Output;
 
 use cotransport::sim::Scenario;
 
-mod common;
+use crate::common;
 
 fn cotransport(args: &[&str]) -> Output {
     common::cotransport(args, None)

@@ -3,7 +3,7 @@
 
 use cotransport::sweep::{Status, Sweep, Table, run_one};
 
-mod common;
+use crate::common;
 
 /// A sweep over the default mission shortened to 2 s, with `vary` appended.
 fn sweep(vary: &str) -> String {
