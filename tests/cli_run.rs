@@ -186,10 +186,13 @@ fn a_fault_leaves_no_complete_looking_output() {
     run_into(&dir, "paper-tug");
     assert!(dir.join("summary.json").exists());
     let base = cotransport::sim::scenario::builtin_text("paper-tug").unwrap();
-    let old = "k = [10.0, 10.0, 10.0";
+    // A spin of thousands of rad/s, far beyond what the 1 ms physics step resolves: the plant
+    // diverges within a few ticks (the bounded actuators and estimates cannot blow it up).
+    let old = "[initial]\n";
     assert!(base.contains(old));
     let file = tmp.path().join("diverges.toml");
-    std::fs::write(&file, base.replacen(old, "k = [1e200, 10.0, 10.0", 1)).unwrap();
+    let spin = "[initial]\nangular_velocity = [2e3, 3e3, 1e3]\n";
+    std::fs::write(&file, base.replacen(old, spin, 1)).unwrap();
     let out = cotransport(&[
         "run",
         file.to_str().unwrap(),
@@ -201,7 +204,7 @@ fn a_fault_leaves_no_complete_looking_output() {
     assert_eq!(out.status.code(), Some(2), "{err}");
     assert_eq!(err.trim_end().lines().count(), 1, "{err}");
     assert!(
-        err.contains("at t = ") && err.contains("error.json"),
+        err.contains("non-finite between t = ") && err.contains("error.json"),
         "{err}"
     );
     let mut left: Vec<String> = std::fs::read_dir(&dir)

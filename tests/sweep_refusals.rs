@@ -195,10 +195,10 @@ fn refused_and_diverging_runs_are_rows_with_their_error() {
         assert!(r.metrics.is_none());
     }
 
-    // A gain far beyond what a 10 ms control period can sample: the loop diverges within the
-    // 2 s, and the run is a `diverged` row with the mission's error.
+    // A spin of thousands of rad/s, far beyond what the physics step resolves: the plant
+    // diverges within the 2 s, and the run is a `diverged` row with the mission's error.
     let s = Sweep::from_toml(&sweep(
-        "[[vary]]\npath = \"controller.k\"\nkind = \"grid\"\nvalues = [[250.0, 250.0, 250.0, 250.0, 250.0, 250.0], [1e6, 1e6, 1e6, 1e6, 1e6, 1e6]]",
+        "[[vary]]\npath = \"initial.angular_velocity\"\nkind = \"grid\"\nvalues = [[0.0, 0.0, 0.0], [2e3, 3e3, 1e3]]",
     ))
     .unwrap();
     let rows: Vec<_> = (0..s.len()).map(|i| run_one(&s, i)).collect();
@@ -209,11 +209,11 @@ fn refused_and_diverging_runs_are_rows_with_their_error() {
     );
     for r in &rows[2..] {
         assert_eq!(r.status, Status::Diverged, "{r:?}");
-        assert!(r.error.as_deref().unwrap().contains("not finite"), "{r:?}");
+        assert!(r.error.as_deref().unwrap().contains("non-finite"), "{r:?}");
     }
     // And the table holds them.
     let table = Table::from_rows(&s, rows).unwrap();
     let csv = String::from_utf8(table.to_csv().unwrap()).unwrap();
-    assert_eq!(csv.matches("diverged").count(), 2, "{csv}");
+    assert_eq!(csv.matches(",diverged,").count(), 2, "{csv}");
     table.to_parquet().unwrap();
 }

@@ -9,7 +9,7 @@ pub struct TuneArgs {
     pub scenario: String,
 }
 
-/// Prints the scenario with `beta`, `k`, `gamma_a`, `gamma_d` and `initial_a` derived from its
+/// Prints the scenario with every key of `tuning::DERIVED_KEYS` derived from its
 /// team (docs/tuning.md), each marked `# derived`, the figures the rule used above them and,
 /// where the file gave other numbers, those as comments. `Ok(true)` on success.
 pub fn run(args: &TuneArgs) -> Result<bool, String> {
@@ -20,9 +20,31 @@ pub fn run(args: &TuneArgs) -> Result<bool, String> {
     let differing: Vec<String> = [
         ("beta", format!("{:?}", g.beta), g.beta == t.beta),
         ("k", format!("{:?}", g.k), g.k == t.k),
-        ("gamma_a", format!("{:?}", g.gamma_a), g.gamma_a == t.gamma_a),
-        ("gamma_d", format!("{:?}", g.gamma_d), g.gamma_d == t.gamma_d),
-        ("initial_a", format!("{:?}", g.initial_a), g.initial_a == t.initial_a),
+        (
+            "gamma_a",
+            format!("{:?}", g.gamma_a),
+            g.gamma_a == t.gamma_a,
+        ),
+        (
+            "gamma_d",
+            format!("{:?}", g.gamma_d),
+            g.gamma_d == t.gamma_d,
+        ),
+        (
+            "initial_a",
+            format!("{:?}", g.initial_a),
+            g.initial_a == t.initial_a,
+        ),
+        (
+            "mass_max",
+            format!("{:?}", g.mass_max),
+            g.mass_max == t.mass_max,
+        ),
+        (
+            "grasp_error_max",
+            format!("{:?}", g.grasp_error_max),
+            g.grasp_error_max == t.grasp_error_max,
+        ),
     ]
     .into_iter()
     .filter(|(key, _, same)| !same && !g.derived.contains(key))

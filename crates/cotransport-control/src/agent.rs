@@ -23,7 +23,7 @@ use nalgebra::{Matrix3, Matrix6, Rotation3, Vector3, Vector6};
 use serde::{Deserialize, Serialize};
 
 use crate::gains::Feedback;
-use crate::{ControlError, Gains};
+use crate::{ControlError, Gains, Matrix10};
 
 /// An agent's estimates.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
@@ -170,25 +170,75 @@ pub fn adaptation_rates(gains: &Gains, state: &BodyState, out: &LawOutput) -> Es
 /// Halvings of `[κ_min, 1]` in [`Agent::step_with`]: `κ` to within `2⁻⁶` of the interval.
 pub const MARGIN_BISECTIONS: usize = 6;
 
-/// Box bounds on the estimates: an option, off by default, and a departure from the proof (the
-/// clipped estimates no longer follow the adaptation law, so `V̇ ≤ 0` is not guaranteed while a
-/// bound is active).
+/// The set `Θ_i` an agent's estimates are projected onto after each step (MODEL.md §8): its mass
+/// share `â_i[0]` in `[0, mass_max]`, and its point `d̂_i` within `grasp_radius` of
+/// `grasp_centre`. Each projection is in its own term's metric of the Lyapunov function
+/// (`Γ_{a,i}⁻¹`, `Γ_d⁻¹`), so it keeps the proof (`V̇ ≤ −Σ (G_iᵀs)ᵀK(G_iᵀs)`) whenever the
+/// truth lies in the set: some split of the composite has every share's mass in
+/// `[0, mass_max]` (always, when `mass_max` bounds the whole composite's mass: one agent may
+/// then carry all of it), and the agent's point is within `grasp_radius` of the centre. It
+/// stops the estimates winding up while the actuators cannot deliver.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct EstimateBounds {
-    /// Entrywise lower bound on `â_i`.
-    pub a_min: ParamVector,
-    /// Entrywise upper bound on `â_i`.
-    pub a_max: ParamVector,
-    /// Largest `|d̂_i|`, m.
-    pub d_max: f64,
+    /// Largest mass share, kg.
+    pub mass_max: f64,
+    /// Centre of the ball the point estimate stays in (payload frame, from `P_s`), m.
+    pub grasp_centre: Vector3<f64>,
+    /// Radius of that ball, m.
+    pub grasp_radius: f64,
 }
 
-/// Options that depart from the proof; all off by default.
+/// Bisections of the multiplier in [`EstimateBounds::project_point`]: to round-off.
+const BALL_BISECTIONS: usize = 100;
+
+impl EstimateBounds {
+    /// The `Γ⁻¹`-metric projection of `a` onto `{0 ≤ a[0] ≤ mass_max}`: `a` itself inside, else
+    /// `a − Γ e₀ (a[0] − m) / Γ₀₀` with `m` the nearer bound (the slab's closest point in that
+    /// metric, which moves the other entries along `Γ e₀`). `gamma` must be positive definite.
+    pub fn project_mass(&self, gamma: &Matrix10, a: &ParamVector) -> ParamVector {
+        let m = a[0].clamp(0.0, self.mass_max);
+        if m == a[0] {
+            return *a;
+        }
+        let mut x = a - gamma.column(0) * ((a[0] - m) / gamma[(0, 0)]);
+        x[0] = m;
+        x
+    }
+
+    /// The `Γ⁻¹`-metric projection of `d` onto the ball: `d` itself inside, else
+    /// `c + Q diag(1 / (1 + μ λ_k)) Qᵀ (d − c)` with `Γ = Q Λ Qᵀ` and `μ > 0` the multiplier
+    /// that puts it on the sphere (radial when `Γ ∝ I`). `gamma` must be positive definite.
+    pub fn project_point(&self, gamma: &Matrix3<f64>, d: &Vector3<f64>) -> Vector3<f64> {
+        let r = d - self.grasp_centre;
+        let rho = self.grasp_radius;
+        if r.norm() <= rho {
+            return *d;
+        }
+        let eig = gamma.symmetric_eigen();
+        let z = eig.eigenvectors.transpose() * r;
+        let at = |mu: f64| -> Vector3<f64> {
+            Vector3::from_fn(|k, _| z[k] / (1.0 + mu * eig.eigenvalues[k]))
+        };
+        // |at(μ)| falls from |r| > ρ at μ = 0; at μ_hi = |r| / (ρ λ_min) it is ≤ ρ.
+        let (mut lo, mut hi) = (0.0, r.norm() / (rho * eig.eigenvalues.min()));
+        for _ in 0..BALL_BISECTIONS {
+            let mid = 0.5 * (lo + hi);
+            if at(mid).norm() > rho {
+                lo = mid;
+            } else {
+                hi = mid;
+            }
+        }
+        self.grasp_centre + eig.eigenvectors * at(hi)
+    }
+}
+
+/// Options of the adaptation; all off by default.
 #[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct AgentOptions {
-    /// Clip the estimates after each update.
+    /// Project the estimates onto these bounds after each update (keeps the proof).
     pub bounds: Option<EstimateBounds>,
     /// Freeze adaptation while `|s| <` this (m/s and rad/s mixed, as `s` is); 0 turns it off.
     /// Stops slow parameter drift under noise at the cost of a small residual error.
@@ -227,20 +277,15 @@ impl Agent {
             });
         }
         if let Some(b) = &options.bounds {
-            check_finite("options.bounds.a_min", b.a_min.as_slice())?;
-            check_finite("options.bounds.a_max", b.a_max.as_slice())?;
-            if let Some(i) = (0..10).find(|&i| b.a_min[i] > b.a_max[i]) {
-                return Err(ControlError::EmptyBounds {
-                    field: "options.bounds",
-                    index: i,
-                });
+            for (field, value) in [
+                ("options.bounds.mass_max", b.mass_max),
+                ("options.bounds.grasp_radius", b.grasp_radius),
+            ] {
+                if !(value.is_finite() && value > 0.0) {
+                    return Err(ControlError::NotPositive { field, value });
+                }
             }
-            if !(b.d_max.is_finite() && b.d_max > 0.0) {
-                return Err(ControlError::NotPositive {
-                    field: "options.bounds.d_max",
-                    value: b.d_max,
-                });
-            }
+            check_finite("options.bounds.grasp_centre", b.grasp_centre.as_slice())?;
         }
         Ok(Self {
             gains,
@@ -388,19 +433,13 @@ impl Agent {
         Ok(out)
     }
 
-    /// Advances the estimates by `rates · dt` and applies the bounds, if set.
+    /// Advances the estimates by `rates · dt` and projects them onto the bounds, if set.
     pub fn integrate(&mut self, rates: &EstimateRates, dt: f64) {
         self.estimates.a += rates.a * dt;
         self.estimates.d += rates.d * dt;
         if let Some(b) = &self.options.bounds {
-            self.estimates.a = self
-                .estimates
-                .a
-                .zip_zip_map(&b.a_min, &b.a_max, |v, lo, hi| v.clamp(lo, hi));
-            let n = self.estimates.d.norm();
-            if n > b.d_max {
-                self.estimates.d *= b.d_max / n;
-            }
+            self.estimates.a = b.project_mass(&self.gains.gamma_a, &self.estimates.a);
+            self.estimates.d = b.project_point(&self.gains.gamma_d, &self.estimates.d);
         }
     }
 }
@@ -430,7 +469,10 @@ fn check_finite(field: &'static str, values: &[f64]) -> Result<(), ControlError>
 #[cfg(test)]
 mod tests {
     use super::*;
+    use cotransport_model::strategies::{param_vector, unit_vector, vector3};
     use nalgebra::Rotation3;
+    use proptest::prelude::*;
+    use proptest::test_runner::TestCaseError;
 
     fn agent() -> Agent {
         let initial = Estimates {
@@ -575,7 +617,7 @@ mod tests {
     }
 
     #[test]
-    fn deadband_freezes_adaptation_and_bounds_clip() {
+    fn deadband_freezes_adaptation_and_bounds_hold_the_mass() {
         let r = Reference::hold(Vector3::zeros(), Rotation3::identity());
         let initial = Estimates {
             a: ParamVector::zeros(),
@@ -589,11 +631,7 @@ mod tests {
         a.step(&state(), &r, 0.01).unwrap();
         assert_eq!(a.estimates().a, ParamVector::zeros());
 
-        let bounds = EstimateBounds {
-            a_min: ParamVector::repeat(-1e-6),
-            a_max: ParamVector::repeat(1e-6),
-            d_max: 1e-6,
-        };
+        let bounds = bounds(1e-6);
         let opts = AgentOptions {
             deadband: 0.0,
             bounds: Some(bounds),
@@ -601,9 +639,147 @@ mod tests {
         let mut a = Agent::new(Gains::default(), Gravity::EARTH, initial, opts).unwrap();
         for _ in 0..100 {
             a.step(&state(), &r, 0.1).unwrap();
+            let m = a.estimates().a[0];
+            assert!((0.0..=1e-6).contains(&m), "{m}");
         }
-        assert!(a.estimates().a.abs().max() <= 1e-6);
-        assert!(a.estimates().d.norm() <= 1e-6 * (1.0 + 1e-15));
+    }
+
+    fn bounds(mass_max: f64) -> EstimateBounds {
+        EstimateBounds {
+            mass_max,
+            grasp_centre: Vector3::new(0.5, -0.2, 0.1),
+            grasp_radius: 1.0,
+        }
+    }
+
+    /// A positive definite 10×10 metric `A Aᵀ + 0.1 I`, from a matrix with entries in
+    /// `[−2, 2]`: strongly coupled, the case an entrywise clip gets wrong.
+    fn metric() -> impl Strategy<Value = Matrix10> {
+        proptest::collection::vec(-2.0..=2.0f64, 100).prop_map(|v| {
+            let a = Matrix10::from_column_slice(&v);
+            a * a.transpose() + Matrix10::identity() * 0.1
+        })
+    }
+
+    /// `⟨y − x, z − x⟩_{Γ⁻¹} ≤ 0` for the projection `x` of `y` and every `z` of the set: the
+    /// inequality the proof needs (MODEL.md §8), and `x` in the set.
+    fn check_projection(
+        gamma: &Matrix10,
+        y: &ParamVector,
+        z: &ParamVector,
+        project: impl Fn(&ParamVector) -> ParamVector,
+    ) -> Result<(), TestCaseError> {
+        let x = project(y);
+        let bounds = bounds(2.0);
+        prop_assert!((0.0..=bounds.mass_max).contains(&x[0]), "{}", x[0]);
+        let inv = gamma.cholesky().expect("positive definite").inverse();
+        let inner = (y - x).dot(&(inv * (z - x)));
+        let scale = (y - x).dot(&(inv * (y - x))).sqrt() * (z - x).dot(&(inv * (z - x))).sqrt();
+        prop_assert!(inner <= 1e-9 * scale.max(1.0), "⟨y − x, z − x⟩ = {inner}");
+        Ok(())
+    }
+
+    proptest! {
+        #![proptest_config(cotransport_model::strategies::cases(2000))]
+
+        #[test]
+        fn bounds_project_in_the_lyapunov_metric(
+            gamma in metric(),
+            y in param_vector(),
+            z in param_vector(),
+            m in 0.0..=2.0f64,
+        ) {
+            let bounds = bounds(2.0);
+            let mut z = z;
+            z[0] = m;
+            check_projection(&gamma, &y, &z, |y| bounds.project_mass(&gamma, y))?;
+        }
+    }
+
+    /// A positive definite 3×3 metric `A Aᵀ + 0.01 I`: anisotropic, where a radial clip is
+    /// wrong.
+    fn metric3() -> impl Strategy<Value = Matrix3<f64>> {
+        proptest::collection::vec(-2.0..=2.0f64, 9).prop_map(|v| {
+            let a = Matrix3::from_column_slice(&v);
+            a * a.transpose() + Matrix3::identity() * 0.01
+        })
+    }
+
+    /// The same inequality for the point estimate and the ball.
+    fn check_point_projection(
+        gamma: &Matrix3<f64>,
+        y: &Vector3<f64>,
+        z: &Vector3<f64>,
+        project: impl Fn(&Vector3<f64>) -> Vector3<f64>,
+    ) -> Result<(), TestCaseError> {
+        let b = bounds(2.0);
+        let x = project(y);
+        let r = (x - b.grasp_centre).norm();
+        prop_assert!(r <= b.grasp_radius * (1.0 + 1e-12), "|x − c| = {r}");
+        let inv = gamma.cholesky().expect("positive definite").inverse();
+        let inner = (y - x).dot(&(inv * (z - x)));
+        let scale = (y - x).dot(&(inv * (y - x))).sqrt() * (z - x).dot(&(inv * (z - x))).sqrt();
+        prop_assert!(
+            inner <= 1e-7 * scale.max(1e-9),
+            "⟨y − x, z − x⟩ = {inner} of {scale}"
+        );
+        Ok(())
+    }
+
+    proptest! {
+        #![proptest_config(cotransport_model::strategies::cases(2000))]
+
+        #[test]
+        fn the_point_projects_onto_its_ball_in_the_lyapunov_metric(
+            gamma in metric3(),
+            y in vector3(4.0),
+            u in unit_vector(),
+            t in 0.0..=1.0f64,
+        ) {
+            let b = bounds(2.0);
+            let z = b.grasp_centre + u.into_inner() * (t * b.grasp_radius);
+            check_point_projection(&gamma, &y, &z, |y| b.project_point(&gamma, y))?;
+        }
+    }
+
+    /// The point check catches a radial clip under an anisotropic `Γ_d`, and passes it when
+    /// `Γ_d ∝ I`, where radial is the projection.
+    #[test]
+    fn a_radial_clip_fails_the_point_check_unless_the_metric_is_isotropic() {
+        let b = bounds(2.0);
+        let radial = |y: &Vector3<f64>| {
+            let r = y - b.grasp_centre;
+            b.grasp_centre + r * (b.grasp_radius / r.norm()).min(1.0)
+        };
+        let gamma = Matrix3::from_diagonal(&Vector3::new(1.0, 0.01, 1.0));
+        let y = b.grasp_centre + Vector3::new(2.0, 2.0, 0.0);
+        let z = b.grasp_centre + Vector3::new(0.0, 1.0, 0.0);
+        assert!(check_point_projection(&gamma, &y, &z, radial).is_err());
+        check_point_projection(&gamma, &y, &z, |y| b.project_point(&gamma, y)).unwrap();
+        let iso = Matrix3::identity() * 0.3;
+        let x = b.project_point(&iso, &y);
+        assert!((x - radial(&y)).norm() < 1e-12, "{x} vs {}", radial(&y));
+    }
+
+    /// The check catches a projection in the wrong metric: clipping the mass entry alone.
+    #[test]
+    fn an_entrywise_clip_fails_the_projection_check() {
+        let mut gamma = Matrix10::identity();
+        gamma[(0, 1)] = 0.9;
+        gamma[(1, 0)] = 0.9;
+        let mut y = ParamVector::zeros();
+        y[0] = 3.0;
+        let mut z = ParamVector::zeros();
+        z[0] = 2.0;
+        z[1] = -1.0;
+        let clip = |y: &ParamVector| {
+            let mut x = *y;
+            x[0] = x[0].clamp(0.0, 2.0);
+            x
+        };
+        assert!(check_projection(&gamma, &y, &z, clip).is_err());
+        let bounds = bounds(2.0);
+        check_projection(&gamma, &y, &z, |y| bounds.project_mass(&gamma, y)).unwrap();
     }
 
     #[test]
@@ -618,17 +794,23 @@ mod tests {
         };
         let e = Agent::new(Gains::default(), Gravity::EARTH, initial, opts).unwrap_err();
         assert!(e.to_string().contains("options.deadband"), "{e}");
-        let b = EstimateBounds {
-            a_min: ParamVector::repeat(1.0),
-            a_max: ParamVector::zeros(),
-            d_max: 1.0,
-        };
-        let opts = AgentOptions {
-            deadband: 0.0,
-            bounds: Some(b),
-        };
-        let e = Agent::new(Gains::default(), Gravity::EARTH, initial, opts).unwrap_err();
-        assert!(e.to_string().contains("options.bounds"), "{e}");
+        for mass_max in [0.0, -1.0, f64::NAN] {
+            let opts = AgentOptions {
+                deadband: 0.0,
+                bounds: Some(bounds(mass_max)),
+            };
+            let e = Agent::new(Gains::default(), Gravity::EARTH, initial, opts).unwrap_err();
+            assert!(e.to_string().contains("options.bounds.mass_max"), "{e}");
+            let opts = AgentOptions {
+                deadband: 0.0,
+                bounds: Some(EstimateBounds {
+                    grasp_radius: mass_max,
+                    ..bounds(1.0)
+                }),
+            };
+            let e = Agent::new(Gains::default(), Gravity::EARTH, initial, opts).unwrap_err();
+            assert!(e.to_string().contains("options.bounds.grasp_radius"), "{e}");
+        }
         let bad = Estimates {
             a: ParamVector::repeat(f64::INFINITY),
             d: Vector3::zeros(),

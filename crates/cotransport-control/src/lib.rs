@@ -76,14 +76,6 @@ pub enum ControlError {
         /// Which matrix.
         field: &'static str,
     },
-    /// A lower bound exceeds its upper bound.
-    #[error("{field}: min is above max at index {index}")]
-    EmptyBounds {
-        /// Which bounds.
-        field: &'static str,
-        /// The first offending index.
-        index: usize,
-    },
     /// A team with no living agent.
     #[error("the team has no living agent")]
     EmptyTeam,

@@ -18,8 +18,8 @@
 use cotransport_alloc::saturation::SaturationReport;
 use cotransport_alloc::{Allocation, AllocationProblem, Allocator, SaturationLog, Status};
 use cotransport_control::{
-    Agent, AgentOptions, Centralized, Estimates, Gains, Lyapunov, Matrix10, Sharing, TeamMember,
-    Trajectory, lyapunov,
+    Agent, AgentOptions, Centralized, EstimateBounds, Estimates, Gains, Lyapunov, Matrix10,
+    Sharing, TeamMember, Trajectory, lyapunov,
 };
 use cotransport_model::dynamics::{stack, twist_rotation};
 use cotransport_model::so3::exp;
@@ -296,6 +296,14 @@ impl Mission {
                 gamma_a,
                 gamma_d: diag(&c.gamma_d),
                 kappa_min: c.kappa_min,
+            };
+            let options = AgentOptions {
+                bounds: Some(EstimateBounds {
+                    mass_max: c.mass_max,
+                    grasp_centre: d0,
+                    grasp_radius: c.grasp_error_max,
+                }),
+                ..options
             };
             let agent = Agent::new(gains, scenario.gravity, Estimates { a: a0, d: d0 }, options)
                 .map_err(|e| SimError::invalid("controller", e.to_string()))?;

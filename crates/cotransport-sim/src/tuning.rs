@@ -1,7 +1,8 @@
 //! Gains from the team: the rule that derives `β`, `K`, `Γ_a` (`Γ_θ`), `Γ_d` and the first
 //! estimate `θ(0)` from the vehicles' authority, the team size, a payload mass bound, the
-//! reference and the loop's delays (docs/tuning.md). A scenario whose `[controller]` omits any
-//! of `beta`, `k`, `gamma_a`, `gamma_d`, `initial_a` flies on these.
+//! reference and the loop's delays (docs/tuning.md), and the bounds the estimates are
+//! projected onto ([`mass_max`], [`grasp_error_max`]). A scenario whose `[controller]` omits
+//! any of [`DERIVED_KEYS`] flies on these.
 //!
 //! The rule, step by step (SI units throughout; `n` agents):
 //!
@@ -10,7 +11,12 @@
 //!    its actuators lag `τ_l` (first order); `a` is the rate at which they cost
 //!    [`PHASE_BUDGET`] of phase, `atan(a τ_l) + a τ_d = φ`, capped at [`RATE_CAP`] and at the
 //!    rate whose correction of an [`ERROR_SCALE`] error, `a β e ≈ a² e / 8`, fits in the team's
-//!    spare acceleration at the design mass, `F / M_d − (Y − MARGIN_ACCELERATION)`.
+//!    spare acceleration at the design mass, `F / M_d − (Y − MARGIN_ACCELERATION)`, and at the
+//!    rate whose response to measurement noise fits: the damping turns the noise of `s`
+//!    (`σ_v + β σ_p + ℓ (σ_ω + β σ_R)` at a grasp, `β` at [`BETA_CAP`]) into the force
+//!    `a m_v σ` per agent and `σ_ω + β σ_R` into the local torque `K_τ σ`; their
+//!    [`NOISE_SIGMAS`] spread stays within half the spare acceleration and half the torque
+//!    authority.
 //! 2. **Damping** per agent, for the lightest composite (no payload, so any payload only slows
 //!    the loop): `K_f = a m_v` (N s/m, `m_v` the team's mean vehicle mass); torque
 //!    `K_τ = a J_v` (N m s/rad, `J_v` the mean largest principal inertia of a vehicle) under
@@ -66,6 +72,8 @@ pub const BETA_CAP: f64 = 2.0;
 pub const MARGIN_ACCELERATION: f64 = 0.1;
 /// The error the loop should correct without running out of spare authority, m.
 pub const ERROR_SCALE: f64 = 0.1;
+/// Standard deviations of the measurement noise the loop's response to it must fit in.
+pub const NOISE_SIGMAS: f64 = 3.0;
 /// The grasp estimates' mode, as a fraction of the loop rate `a` (dimensionless).
 pub const GRASP_RATE: f64 = 0.2;
 /// Samples of the reference over the mission when finding its peak acceleration.
@@ -117,7 +125,15 @@ pub struct Derivation {
 }
 
 /// The controller keys the rule fills, in file order.
-pub const DERIVED_KEYS: [&str; 5] = ["beta", "k", "gamma_a", "gamma_d", "initial_a"];
+pub const DERIVED_KEYS: [&str; 7] = [
+    "beta",
+    "k",
+    "gamma_a",
+    "gamma_d",
+    "initial_a",
+    "mass_max",
+    "grasp_error_max",
+];
 
 /// What the team's vehicles can do, per agent.
 struct Authority {
@@ -188,6 +204,54 @@ pub fn capacity(scenario: &Scenario) -> Result<f64, SimError> {
     Ok((force / y - own).max(0.0))
 }
 
+/// Standard deviation of the noise of `s` per axis (β at [`BETA_CAP`]): `force`, m/s, at a
+/// grasp `ℓ` from `P_s` (`σ_v + β σ_p + ℓ (σ_ω + β σ_R)`), and `torque`, rad/s
+/// (`σ_ω + β σ_R`). Infinite rates follow from zero noise.
+struct SNoise {
+    force: f64,
+    torque: f64,
+}
+
+fn noise_of_s(scenario: &Scenario, radius: f64) -> SNoise {
+    let n = &scenario.noise;
+    let torque = n.angular_velocity + BETA_CAP * n.attitude;
+    SNoise {
+        force: n.velocity + BETA_CAP * n.position + radius * torque,
+        torque,
+    }
+}
+
+/// The largest mass share an agent's estimate is projected to, kg
+/// ([`crate::scenario::ControllerSpec::mass_max`]): the team's vehicles plus the payload mass
+/// bound (`controller.payload_mass_bound`, or else the team's [`capacity`]), so one agent may
+/// carry the whole composite and the proof's condition holds after any loss.
+pub fn mass_max(scenario: &Scenario) -> Result<f64, SimError> {
+    let own: f64 = authority(scenario)?.mass.iter().sum();
+    let bound = match scenario.controller.payload_mass_bound {
+        Some(b) => b,
+        None => capacity(scenario)?,
+    };
+    Ok(round(own + bound))
+}
+
+/// The keys of [`DERIVED_KEYS`] that bound the estimates rather than set a gain: derived
+/// without the rule's loop rate, so even for a team that has no spare authority.
+pub const BOUND_KEYS: [&str; 2] = ["mass_max", "grasp_error_max"];
+
+/// How far an agent's point may lie from its first estimate, m
+/// ([`crate::scenario::ControllerSpec::grasp_error_max`]): the team's mean grasp distance from
+/// `P_s`, the size of its footprint.
+pub fn grasp_error_max(scenario: &Scenario) -> f64 {
+    let n = scenario.agents.len().max(1) as f64;
+    let mean = scenario
+        .agents
+        .iter()
+        .map(|a| Vector3::from(a.grasp).norm())
+        .sum::<f64>()
+        / n;
+    round(mean)
+}
+
 /// The rate `a` at which `atan(a τ_l) + a τ_d = φ`, capped at [`RATE_CAP`], 1/s.
 pub fn loop_rate(delay: f64, lag: f64) -> f64 {
     let phase = |a: f64| (a * lag).atan() + a * delay;
@@ -236,21 +300,6 @@ pub fn derive(scenario: &Scenario) -> Result<Derivation, SimError> {
     let design_mass = (own * (own + bound)).sqrt();
     let delay = 1.5 * scenario.control_period;
     let lag = scenario.actuators.lag;
-    // Spare acceleration at the design mass; the loop's correction of an ERROR_SCALE error,
-    // about `a β e = a² e / 8`, stays within it.
-    let spare = (force_team / design_mass - y + MARGIN_ACCELERATION).max(0.0);
-    let authority_rate = (8.0 * spare / ERROR_SCALE).sqrt();
-    let rate = loop_rate(delay, lag).min(authority_rate);
-    if !(rate > 0.0) {
-        return Err(SimError::invalid(
-            "controller",
-            format!(
-                "no gains can be derived: the team has no spare force authority at its design \
-                 mass {design_mass:.3} kg (force authority {force_team:.3} N)"
-            ),
-        ));
-    }
-
     // Torque authority at each agent's share of the design thrust, about its own axes.
     let thrust = design_mass * g / nf;
     let mut torque = 0.0;
@@ -269,6 +318,34 @@ pub fn derive(scenario: &Scenario) -> Result<Derivation, SimError> {
         }
         torque += least.max(0.0) / nf;
     }
+    // Spare acceleration at the design mass; the loop's correction of an ERROR_SCALE error,
+    // about `a β e = a² e / 8`, stays within it.
+    let spare = (force_team / design_mass - y + MARGIN_ACCELERATION).max(0.0);
+    let authority_rate = (8.0 * spare / ERROR_SCALE).sqrt();
+    // Measurement noise: the damping turns the noise of `s` into force and torque; their
+    // NOISE_SIGMAS spread stays within half the spare acceleration and half the torque
+    // authority.
+    let noise = noise_of_s(scenario, radius);
+    let noise_rate = {
+        let force = spare * design_mass / (2.0 * NOISE_SIGMAS * noise.force * own);
+        let inertia = match scenario.controller.feedback {
+            Feedback::MeasurementPoint => j_v + m_v * radius * radius,
+            Feedback::OwnPoint | Feedback::MarginAware => j_v,
+        };
+        let torque = torque / (2.0 * NOISE_SIGMAS * noise.torque * inertia);
+        force.min(torque)
+    };
+    let rate = loop_rate(delay, lag).min(authority_rate).min(noise_rate);
+    if rate.is_nan() || rate <= 0.0 {
+        return Err(SimError::invalid(
+            "controller",
+            format!(
+                "no gains can be derived: the team has no spare force authority at its design \
+                 mass {design_mass:.3} kg (force authority {force_team:.3} N)"
+            ),
+        ));
+    }
+
     let force = force_team / nf;
     let lever_floor = 1e-3 * radius.max(0.1);
     let torque_lever = if force > 0.0 {
@@ -319,15 +396,7 @@ pub fn derive(scenario: &Scenario) -> Result<Derivation, SimError> {
         beta,
         k: [k_f, k_f, k_f, k_tau, k_tau, k_tau],
         gamma_a: [
-            gamma_m,
-            gamma_h,
-            gamma_h,
-            gamma_h,
-            gamma_j,
-            gamma_jo,
-            gamma_jo,
-            gamma_j,
-            gamma_jo,
+            gamma_m, gamma_h, gamma_h, gamma_h, gamma_j, gamma_jo, gamma_jo, gamma_j, gamma_jo,
             gamma_j,
         ],
         gamma_d: [gamma_d; 3],
@@ -360,7 +429,13 @@ fn first_estimate(
     }
     let mean = sum / nf;
     let scale = mean.amax();
-    let mean = mean.map(|x| if x.abs() <= 1e-9 * scale { 0.0 } else { round(x) });
+    let mean = mean.map(|x| {
+        if x.abs() <= 1e-9 * scale {
+            0.0
+        } else {
+            round(x)
+        }
+    });
     // Round-off aside it is a body; keep it one.
     InertialParams::from_vector(&mean)
         .map_err(|e| SimError::invalid("controller.initial_a", e.to_string()))?;
@@ -434,12 +509,20 @@ mod tests {
 
     #[test]
     fn the_loop_rate_spends_the_phase_budget_or_is_capped() {
-        for (delay, lag) in [(0.0015, 0.0), (0.015, 0.0), (0.015, 0.02), (0.003, 0.05), (0.1, 0.1)]
-        {
+        for (delay, lag) in [
+            (0.0015, 0.0),
+            (0.015, 0.0),
+            (0.015, 0.02),
+            (0.003, 0.05),
+            (0.1, 0.1),
+        ] {
             let a = loop_rate(delay, lag);
             let phase = (a * lag).atan() + a * delay;
             if a < RATE_CAP {
-                assert!((phase - PHASE_BUDGET).abs() < 1e-9, "{delay} {lag}: {phase}");
+                assert!(
+                    (phase - PHASE_BUDGET).abs() < 1e-9,
+                    "{delay} {lag}: {phase}"
+                );
             } else {
                 assert!(phase <= PHASE_BUDGET, "{delay} {lag}: {phase}");
             }
@@ -466,14 +549,50 @@ mod tests {
             // The grasp mode at GRASP_RATE of the loop rate.
             let f = d.design_mass / n * d.excitation;
             let mode = n * d.gamma_d[0] * f * f / (d.design_mass * d.radius * d.radius);
-            assert!(rel(mode, (GRASP_RATE * d.rate).powi(2)) < 2e-3, "{name}: {mode}");
+            assert!(
+                rel(mode, (GRASP_RATE * d.rate).powi(2)) < 2e-3,
+                "{name}: {mode}"
+            );
             assert!(rel(d.gamma_a[1], d.gamma_a[0] * d.torque_lever.powi(2)) < 2e-3);
             assert!(rel(d.k[0], d.rate * d.vehicle_mass) < 1e-3, "{name}");
             assert!(d.beta <= BETA_CAP && rel(d.beta, (d.rate / 8.0).min(BETA_CAP)) < 1e-3);
             // Every gain positive, so a scenario can fly on them.
-            assert!(d.k.iter().chain(&d.gamma_a).chain(&d.gamma_d).all(|g| *g > 0.0));
+            assert!(
+                d.k.iter()
+                    .chain(&d.gamma_a)
+                    .chain(&d.gamma_d)
+                    .all(|g| *g > 0.0)
+            );
             s.with_derived_gains().unwrap();
         }
+    }
+
+    /// Noise slows the loop until the damping's response to it, at NOISE_SIGMAS, takes half
+    /// the spare acceleration or half the torque authority, whichever binds first.
+    #[test]
+    fn measurement_noise_slows_the_loop_until_its_response_fits() {
+        let mut s = Scenario::from_toml(&without_gains(DEFAULT)).unwrap();
+        let quiet = derive(&s).unwrap();
+        // Ten times motion capture's: 1 cm, 5°, 5 cm/s, 5°/s.
+        let deg = std::f64::consts::PI / 180.0;
+        s.noise.position = 1e-2;
+        s.noise.attitude = 5.0 * deg;
+        s.noise.velocity = 5e-2;
+        s.noise.angular_velocity = 5.0 * deg;
+        let d = derive(&s).unwrap();
+        assert!(d.rate < 0.5 * quiet.rate, "{} vs {}", d.rate, quiet.rate);
+        let n = d.agents as f64;
+        let spare = n * d.force_authority / d.design_mass - d.excitation + MARGIN_ACCELERATION;
+        let sigma_w = s.noise.angular_velocity + BETA_CAP * s.noise.attitude;
+        let sigma_f = s.noise.velocity + BETA_CAP * s.noise.position + d.radius * sigma_w;
+        let force = NOISE_SIGMAS * d.rate * sigma_f * n * d.vehicle_mass / d.design_mass;
+        let torque = NOISE_SIGMAS * d.rate * sigma_w * d.vehicle_inertia;
+        let (f_cap, t_cap) = (spare / 2.0, d.torque_authority / 2.0);
+        assert!(force <= f_cap * (1.0 + 1e-9) && torque <= t_cap * (1.0 + 1e-9));
+        assert!(
+            rel(force, f_cap) < 1e-9 || rel(torque, t_cap) < 1e-9,
+            "neither binds: {force} of {f_cap} m/s², {torque} of {t_cap} N m"
+        );
     }
 
     /// The capacity against its closed form for the hexarotor team: each of the six rotors
@@ -519,7 +638,11 @@ mod tests {
         );
         let text = s.to_toml().unwrap();
         assert!(text.contains("# Gains derived from the team"), "{text}");
-        assert_eq!(text.matches("  # derived").count(), 5, "{text}");
+        assert_eq!(
+            text.matches("  # derived").count(),
+            DERIVED_KEYS.len(),
+            "{text}"
+        );
         // Read back, the numbers are the file's own, and the same.
         let again = Scenario::from_toml(&text).unwrap();
         assert!(again.controller.derived.is_empty());
@@ -559,10 +682,8 @@ mod tests {
 
     #[test]
     fn a_bad_mass_bound_is_refused_naming_the_field() {
-        let text = without_gains(DEFAULT).replace(
-            "[controller]",
-            "[controller]\npayload_mass_bound = -1.0",
-        );
+        let text = without_gains(DEFAULT)
+            .replace("[controller]", "[controller]\npayload_mass_bound = -1.0");
         let e = Scenario::from_toml(&text).unwrap_err().to_string();
         assert!(e.starts_with("controller.payload_mass_bound:"), "{e}");
         assert!(!e.contains('\n'), "{e}");

@@ -139,8 +139,9 @@ pub struct AgentSpec {
 /// Gains (diagonals) and the initial parameter estimate, shared by the team, and the two
 /// choices of MODEL.md §7: how the parameters are shared and where the damping acts.
 ///
-/// Any of `beta`, `k`, `gamma_a`, `gamma_d`, `initial_a` left out of the file is derived from
-/// the team by [`crate::tuning::derive`] (docs/tuning.md); [`ControllerSpec::derived`] lists
+/// Any of [`crate::tuning::DERIVED_KEYS`] left out of the file is derived from the team by
+/// [`crate::tuning::derive`], [`crate::tuning::mass_max`] and
+/// [`crate::tuning::grasp_error_max`] (docs/tuning.md); [`ControllerSpec::derived`] lists
 /// which, and the scenario written back holds the numbers with a comment saying so.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(from = "RawController")]
@@ -172,13 +173,23 @@ pub struct ControllerSpec {
     /// every agent: `[m, m c_x, m c_y, m c_z, J_xx, J_xy, J_xz, J_yy, J_yz, J_zz]` (kg, kg m,
     /// kg m²).
     pub initial_a: [f64; 10],
+    /// The largest mass share an agent's estimate may hold, kg: after each step its estimate
+    /// is projected onto `0 ≤ m̂_i ≤ mass_max` in the Lyapunov function's metric, which keeps
+    /// the proof while `mass_max` bounds the composite's mass (MODEL.md §8; derived: the team's
+    /// vehicles plus the payload mass bound). It stops the mass estimate winding up while the
+    /// actuators cannot deliver. Not used under centralized sharing.
+    pub mass_max: f64,
+    /// How far an agent's point may lie from its `initial_d`, m: its estimate `d̂_i` is projected
+    /// onto that ball (in `Γ_d⁻¹`'s metric), which keeps the proof while the true point lies
+    /// in it (derived: the team's mean grasp distance from `P_s`).
+    pub grasp_error_max: f64,
     /// Adaptation deadband on `|s|` (0: off; a departure from the proof).
     pub deadband: f64,
     /// The heaviest payload the derived gains are designed for, kg; only read when gains are
     /// derived (default: the team's capacity, [`crate::tuning::capacity`]).
     #[serde(skip_serializing_if = "Option::is_none")]
     pub payload_mass_bound: Option<f64>,
-    /// Which of `beta`, `k`, `gamma_a`, `gamma_d`, `initial_a` the file left out, so were
+    /// Which of [`crate::tuning::DERIVED_KEYS`] the file left out, so were
     /// derived from the team (in [`crate::tuning::DERIVED_KEYS`] order). Not a key of the file.
     #[serde(skip)]
     pub derived: Vec<&'static str>,
@@ -199,6 +210,8 @@ struct RawController {
     gamma_a: Option<[f64; 10]>,
     gamma_d: Option<[f64; 3]>,
     initial_a: Option<[f64; 10]>,
+    mass_max: Option<f64>,
+    grasp_error_max: Option<f64>,
     #[serde(default)]
     deadband: f64,
     payload_mass_bound: Option<f64>,
@@ -212,6 +225,8 @@ impl From<RawController> for ControllerSpec {
             raw.gamma_a.is_some(),
             raw.gamma_d.is_some(),
             raw.initial_a.is_some(),
+            raw.mass_max.is_some(),
+            raw.grasp_error_max.is_some(),
         ];
         let derived = crate::tuning::DERIVED_KEYS
             .iter()
@@ -229,6 +244,8 @@ impl From<RawController> for ControllerSpec {
             gamma_a: raw.gamma_a.unwrap_or([0.0; 10]),
             gamma_d: raw.gamma_d.unwrap_or([0.0; 3]),
             initial_a: raw.initial_a.unwrap_or([0.0; 10]),
+            mass_max: raw.mass_max.unwrap_or(0.0),
+            grasp_error_max: raw.grasp_error_max.unwrap_or(0.0),
             deadband: raw.deadband,
             payload_mass_bound: raw.payload_mass_bound,
             derived,
@@ -542,6 +559,17 @@ impl Scenario {
     /// Puts the rule's numbers ([`crate::tuning::derive`]) in the keys
     /// [`ControllerSpec::derived`] lists.
     fn derive_gains(&mut self) -> Result<(), SimError> {
+        let derived = &self.controller.derived;
+        if derived.contains(&"mass_max") {
+            self.controller.mass_max = crate::tuning::mass_max(self)?;
+        }
+        if self.controller.derived.contains(&"grasp_error_max") {
+            self.controller.grasp_error_max = crate::tuning::grasp_error_max(self);
+        }
+        let bounds = crate::tuning::BOUND_KEYS;
+        if self.controller.derived.iter().all(|k| bounds.contains(k)) {
+            return Ok(());
+        }
         let d = crate::tuning::derive(self)?;
         let c = &mut self.controller;
         for key in &c.derived {
@@ -550,7 +578,8 @@ impl Scenario {
                 "k" => c.k = d.k,
                 "gamma_a" => c.gamma_a = d.gamma_a,
                 "gamma_d" => c.gamma_d = d.gamma_d,
-                _ => c.initial_a = d.initial_a,
+                "initial_a" => c.initial_a = d.initial_a,
+                _ => {}
             }
         }
         Ok(())
@@ -611,7 +640,16 @@ impl Scenario {
         if self.controller.derived.is_empty() {
             return Ok(text);
         }
-        let comment = crate::tuning::derive(self)?.comment();
+        let by_rule = self
+            .controller
+            .derived
+            .iter()
+            .any(|k| !crate::tuning::BOUND_KEYS.contains(k));
+        let comment = if by_rule {
+            crate::tuning::derive(self)?.comment()
+        } else {
+            "# The estimates' bounds derived from the team (docs/tuning.md):\n".to_owned()
+        };
         Ok(mark_derived(&text, &comment, &self.controller.derived))
     }
 

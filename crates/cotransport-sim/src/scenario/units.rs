@@ -117,6 +117,8 @@ pub fn field_unit(path: &str) -> Option<&'static str> {
         )?,
         // |s| mixes the two halves of the composite error.
         "controller.deadband" => "m/s, rad/s",
+        "controller.mass_max" => "kg",
+        "controller.grasp_error_max" => "m",
         "allocation.weights.axis" => by_index(
             &["1/N", "1/N", "1/N", "1/(N m)", "1/(N m)", "1/(N m)"],
             "1/N (forces), 1/(N m) (torques)",

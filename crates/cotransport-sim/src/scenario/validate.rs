@@ -151,6 +151,12 @@ impl Scenario {
         if given("initial_a") {
             finite("controller.initial_a", &c.initial_a)?;
         }
+        if given("mass_max") {
+            positive("controller.mass_max", c.mass_max)?;
+        }
+        if given("grasp_error_max") {
+            positive("controller.grasp_error_max", c.grasp_error_max)?;
+        }
         if let Some(b) = c.payload_mass_bound
             && !(b.is_finite() && b >= 0.0)
         {

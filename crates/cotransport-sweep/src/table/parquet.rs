@@ -136,9 +136,9 @@ path = "events[0].at"
 kind = "grid"
 values = [0.5]
 [[vary]]
-path = "controller.k"
+path = "initial.angular_velocity"
 kind = "grid"
-values = [[250.0, 250.0, 250.0, 250.0, 250.0, 250.0], [1e6, 1e6, 1e6, 1e6, 1e6, 1e6]]
+values = [[0.0, 0.0, 0.0], [2e3, 3e3, 1e3]]
 "#,
         )
         .unwrap();
