@@ -4,7 +4,10 @@
 //!   output file written into a temporary folder. Targets: ≥ 300× real time with the active
 //!   set, ≥ 10× with Clarabel (real-time factor = 30 s / median).
 //! - `closed_loop/<n>`: 2 s of a team of `n` space tugs around the paper's payload (grasp points
-//!   on a 1.2 m circle), no outputs: the cost per simulated second should grow linearly in `n`.
+//!   on a 1.2 m circle), no outputs, n = 4, 16, 64, 256, 1000: the cost per simulated second
+//!   should grow linearly in `n`, and 1000 agents run at least in real time.
+//! - `mission_throughput/paper-hexarotor`: the default 30 s mission's closed loop as a sweep
+//!   runs it (no files, oracle off): the target is ≥ 30 runs/s per core (≤ 33 ms).
 //! - `plant/<rigid|mujoco>` (feature `mujoco`): the `paper-tug` closed loop on each plant.
 //! - `decentralization/<law>/<oracle>`: the default mission's 30 s closed loop (no files) under
 //!   own-point feedback and margin-aware damping, each with the team oracle off and on; agent 1
@@ -62,7 +65,7 @@ fn ring(n: usize) -> Scenario {
 fn closed_loop(c: &mut Criterion) {
     let mut group = c.benchmark_group("closed_loop");
     group.sample_size(10);
-    for n in [4, 16, 64] {
+    for n in [4, 16, 64, 256, 1000] {
         let scenario = ring(n);
         group.bench_with_input(BenchmarkId::from_parameter(n), &scenario, |b, s| {
             b.iter(|| {
@@ -74,6 +77,23 @@ fn closed_loop(c: &mut Criterion) {
             })
         });
     }
+    group.finish();
+}
+
+fn mission_throughput(c: &mut Criterion) {
+    let mut group = c.benchmark_group("mission_throughput");
+    group.sample_size(10);
+    let mut scenario = Scenario::builtin("paper-hexarotor").expect("built-in");
+    scenario.analysis.oracle = false;
+    group.bench_function("paper-hexarotor", |b| {
+        b.iter(|| {
+            let outcome = Mission::new(black_box(&scenario))
+                .expect("valid")
+                .run(&mut |_, _| {})
+                .expect("the mission runs");
+            black_box(outcome.ticks.len())
+        })
+    });
     group.finish();
 }
 
@@ -189,6 +209,7 @@ criterion_group!(
     benches,
     end_to_end,
     closed_loop,
+    mission_throughput,
     plants,
     decentralization,
     team_oracle

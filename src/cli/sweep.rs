@@ -13,7 +13,7 @@ pub struct SweepArgs {
     /// `merge` or `show`; without one, runs the sweep.
     #[command(subcommand)]
     pub command: Option<SweepCommand>,
-    /// A built-in sweep (paper-hexarotor-losses) or a sweep TOML file.
+    /// A built-in sweep (paper-hexarotor-losses, random-missions) or a sweep TOML file.
     #[arg(required = true)]
     pub sweep: Option<String>,
     /// Output folder (default: runs/sweep-<name>). Rows already in its journal are not run

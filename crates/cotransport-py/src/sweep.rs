@@ -138,7 +138,7 @@ impl PySweep {
                 ));
             }
             let sweep = &self.sweep;
-            let (expected, _) = guarded(|| sweep.overrides(i).map_err(|e| refused(&at, e)))?;
+            let expected = guarded(|| sweep.parameters(i).map_err(|e| refused(&at, e)))?;
             if row.parameters != expected {
                 return Err(refused(
                     &format!("{at}.parameters"),
@@ -303,6 +303,35 @@ impl PySweep {
         let sweep = &self.sweep;
         let row = py.detach(|| guarded(|| Ok(run_one(sweep, i))))?;
         self.row_to_python(py, &row)
+    }
+
+    /// Runs the runs `start, start + 1, …, stop − 1` one after another on this thread (no
+    /// files), without the GIL, and returns their rows as `run_one` does: one task's batch
+    /// when the runs are spread over a cluster. A range outside the sweep is refused.
+    fn run_batch<'py>(
+        &self,
+        py: Python<'py>,
+        start: &Bound<'py, PyAny>,
+        stop: &Bound<'py, PyAny>,
+    ) -> PyResult<Bound<'py, PyList>> {
+        let a = self.index(start, "start")?;
+        let b: usize = stop
+            .extract()
+            .map_err(|_| refused("stop", "must be a whole number"))?;
+        if b <= a || b > self.sweep.len() {
+            return Err(refused(
+                "stop",
+                format!(
+                    "must be in ({a}, {}] (the sweep has {} runs), got {b}",
+                    self.sweep.len(),
+                    self.sweep.len()
+                ),
+            ));
+        }
+        let sweep = &self.sweep;
+        let rows =
+            py.detach(|| guarded(|| Ok((a..b).map(|i| run_one(sweep, i)).collect::<Vec<_>>())))?;
+        self.rows_to_python(py, &rows)
     }
 
     /// Runs the sweep here on `jobs` threads (default: every core), without the GIL, and

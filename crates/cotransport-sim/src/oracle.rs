@@ -204,15 +204,20 @@ pub struct HoverCheck {
     /// The wrench that holds the composite against gravity at the reference's first attitude,
     /// payload frame, about `P_s`, N and N m: `[m g Rᵀe_z; (m c) × (g Rᵀe_z)]`.
     pub demand: [f64; 6],
-    /// The team's least relative shortfall at hover (0 in zero gravity).
+    /// The team's least relative shortfall at hover (0 in zero gravity), the worst of the
+    /// whole team's and, after each scheduled agent loss, the survivors'.
     pub shortfall: f64,
-    /// Whether every living actuator together can hold it: `shortfall` within
-    /// [`REALISED_RTOL`].
+    /// Whether every living actuator together can hold it, at the start and after each
+    /// scheduled agent loss: `shortfall` within [`REALISED_RTOL`].
     pub carriable: bool,
+    /// When it first cannot be held: the time of the loss after which the survivors cannot
+    /// (s); `None` if the whole team cannot, or if it can throughout.
+    pub short_after: Option<f64>,
 }
 
-/// The hover test of `scenario`'s whole team: can its vehicles together hold the composite
-/// (payload and vehicles) still at the attitude the reference starts at?
+/// The hover test of `scenario`'s team: can its vehicles together hold the composite (payload and
+/// vehicles) still at the attitude the reference starts at — the whole team, and the survivors
+/// after each agent loss the scenario schedules (a lost vehicle's mass stays on)?
 pub fn hover(scenario: &Scenario) -> Result<HoverCheck, SimError> {
     let team = scenario.team()?;
     let mut vehicles = Vec::with_capacity(team.len());
@@ -243,7 +248,30 @@ pub fn hover(scenario: &Scenario) -> Result<HoverCheck, SimError> {
     let force = up * params.mass();
     let torque = (params.com() * params.mass()).cross(&up);
     let demand = stack(&force, &torque);
-    let check = TeamAllocation::oracle(&vehicles)?.check(&demand);
+    let mut check = TeamAllocation::oracle(&vehicles)?.check(&demand);
+    let mut short_after = None;
+    let mut losses: Vec<(f64, usize)> = scenario
+        .events
+        .iter()
+        .filter_map(|e| match e.kind {
+            crate::scenario::EventKind::AgentLoss { agent } => Some((e.at, agent)),
+            _ => None,
+        })
+        .collect();
+    losses.sort_by(|a, b| a.0.total_cmp(&b.0));
+    for (at, agent) in losses {
+        if check.short {
+            break;
+        }
+        vehicles[agent].alive = false;
+        let after = TeamAllocation::oracle(&vehicles)?.check(&demand);
+        if after.shortfall > check.shortfall {
+            if after.short {
+                short_after = Some(at);
+            }
+            check = after;
+        }
+    }
     Ok(HoverCheck {
         demand: [
             linear(&demand)[0],
@@ -255,5 +283,6 @@ pub fn hover(scenario: &Scenario) -> Result<HoverCheck, SimError> {
         ],
         shortfall: check.shortfall,
         carriable: !check.short,
+        short_after,
     })
 }

@@ -130,6 +130,7 @@ pub mod execute;
 pub mod figures;
 pub mod journal;
 pub mod output;
+pub mod random;
 pub mod row;
 pub mod shard;
 pub mod spec;

@@ -54,6 +54,8 @@ pub struct Counts {
     pub diverged: u64,
     /// Refused.
     pub refused: u64,
+    /// Uncarriable (the hover test: not flown).
+    pub uncarriable: u64,
 }
 
 impl Counts {
@@ -66,6 +68,7 @@ impl Counts {
             lost: c(Status::Lost),
             diverged: c(Status::Diverged),
             refused: c(Status::Refused),
+            uncarriable: c(Status::Uncarriable),
         }
     }
 
@@ -144,7 +147,9 @@ pub fn criterion(sweep: &Sweep) -> String {
     format!(
         "held: the run finished, and at the end of the mission |p - p_d| <= {} m and |e_R| <= \
          {} rad{}; lost: finished otherwise; diverged: stopped on the way; refused: scenario \
-         refused before it ran. Held rate = held / (runs - refused).",
+         refused before it ran; uncarriable: not flown, the team oracle's hover test says no \
+         split of the living actuators can hold the composite still (at the start or after a \
+         scheduled loss). Held rate = held / (runs - refused - uncarriable).",
         h.position,
         h.attitude,
         if h.feasible {
@@ -161,6 +166,68 @@ fn write(dir: &Path, name: &str, bytes: &[u8]) -> Result<PathBuf, SweepError> {
     cotransport_alloc::saturation::write_atomic(&path, bytes)
         .map_err(|e| SweepError::invalid(name, e.to_string()))?;
     Ok(path)
+}
+
+/// How many of the worst runs [`write_worst`] writes out.
+pub const WORST: usize = 10;
+
+/// Writes `worst/run-<i>.toml`, the scenario of each of the [`WORST`] worst runs that flew
+/// (diverged first, then by final position error over the criterion's, plus attitude over its),
+/// with a comment saying what became of it: `cotransport run worst/run-<i>.toml` flies it again.
+fn write_worst(dir: &Path, sweep: &Sweep, rows: &[Row]) -> Result<Vec<PathBuf>, SweepError> {
+    let h = &sweep.file().held;
+    let badness = |r: &Row| match (&r.status, &r.metrics) {
+        (Status::Diverged, _) => f64::INFINITY,
+        (_, Some(m)) => {
+            let x = m.end_position_final_m / h.position + m.end_attitude_final_rad / h.attitude;
+            if x.is_finite() { x } else { f64::INFINITY }
+        }
+        _ => f64::NEG_INFINITY,
+    };
+    let mut flown: Vec<&Row> = rows
+        .iter()
+        .filter(|r| matches!(r.status, Status::Held | Status::Lost | Status::Diverged))
+        .collect();
+    flown.sort_by(|a, b| badness(b).total_cmp(&badness(a)).then(a.run.cmp(&b.run)));
+    let worst = dir.join("worst");
+    if flown.is_empty() {
+        return Ok(Vec::new());
+    }
+    std::fs::create_dir_all(&worst).map_err(|e| SweepError::io(&worst, "create", e))?;
+    let mut files = Vec::new();
+    for r in flown.into_iter().take(WORST) {
+        let scenario = sweep.scenario(r.run as usize)?;
+        let what = match &r.metrics {
+            Some(m) => format!(
+                "{}: final |p - p_d| = {:.4} m, |e_R| = {:.4} rad, {} ticks short after the first second",
+                r.status.name(),
+                m.end_position_final_m,
+                m.end_attitude_final_rad,
+                m.ticks_short
+            ),
+            None => format!(
+                "{}: {}",
+                r.status.name(),
+                r.error.as_deref().unwrap_or_default()
+            ),
+        };
+        let text = format!(
+            "# Run {} of sweep {} ({}), one of its {WORST} worst.\n# {what}\n# Fly it again: cotransport run worst/run-{}.toml\n{}",
+            r.run,
+            sweep.name(),
+            sweep.hash(),
+            r.run,
+            scenario
+                .to_toml()
+                .map_err(|e| SweepError::invalid("worst", e.to_string()))?
+        );
+        files.push(write(
+            &worst,
+            &format!("run-{}.toml", r.run),
+            text.as_bytes(),
+        )?);
+    }
+    Ok(files)
 }
 
 /// `summary.json`.
@@ -214,7 +281,7 @@ pub fn write_all(
     let summary = SummaryJson {
         hash: sweep.hash(),
         criterion: criterion(sweep),
-        confidence: "95 % Wilson score interval of held / (runs - refused)",
+        confidence: "95 % Wilson score interval of held / (runs - refused - uncarriable)",
         all: &all,
         by_parameter: &by,
     };
@@ -236,6 +303,7 @@ pub fn write_all(
         "final-errors.svg",
         figures::final_errors_svg(sweep, &rows)?.as_bytes(),
     )?);
+    files.extend(write_worst(dir, sweep, &rows)?);
     let mut timing = String::from("run,wall_s\n");
     for r in &rows {
         timing += &format!("{},{}\n", r.run, ryu::Buffer::new().format(r.wall_s));

@@ -20,16 +20,21 @@ pub enum Status {
     Diverged,
     /// Its scenario was refused before it ran (a drawn value out of range, say).
     Refused,
+    /// Never flown: no split of the living actuators can hold the composite still, at the
+    /// start or after a scheduled agent loss (the team oracle's hover test,
+    /// [`cotransport_sim::oracle::hover`]). A fact of physics, not a failure of the law.
+    Uncarriable,
 }
 
 impl Status {
-    /// `held`, `lost`, `diverged`, `refused`.
+    /// `held`, `lost`, `diverged`, `refused`, `uncarriable`.
     pub fn name(self) -> &'static str {
         match self {
             Self::Held => "held",
             Self::Lost => "lost",
             Self::Diverged => "diverged",
             Self::Refused => "refused",
+            Self::Uncarriable => "uncarriable",
         }
     }
 }
@@ -182,11 +187,12 @@ impl Row {
 }
 
 /// Runs run `index` of `sweep` (no files) and returns its row. Never fails: a scenario the
-/// overrides make invalid is a `refused` row, a mission that stops on the way a `diverged` one,
+/// overrides make invalid is a `refused` row, one the oracle's hover test says no team split
+/// could hold an `uncarriable` one (not flown), a mission that stops on the way a `diverged` one,
 /// each with its error; a panic inside the mission is caught and reported as `diverged` too.
 pub fn run_one(sweep: &Sweep, index: usize) -> Row {
     let start = Instant::now();
-    let parameters = sweep.overrides(index).map(|(p, _)| p).unwrap_or_default();
+    let parameters = sweep.parameters(index).unwrap_or_default();
     let row = |status, metrics, error| Row {
         run: index as u64,
         parameters: parameters.clone(),
@@ -199,6 +205,23 @@ pub fn run_one(sweep: &Sweep, index: usize) -> Row {
         Ok(s) => s,
         Err(e) => return row(Status::Refused, None, Some(e.to_string())),
     };
+    match cotransport_sim::oracle::hover(&scenario) {
+        Ok(h) if !h.carriable => {
+            return row(
+                Status::Uncarriable,
+                None,
+                Some(format!(
+                    "uncarriable: the team's least relative shortfall at hover is {:.4}{}",
+                    h.shortfall,
+                    h.short_after
+                        .map(|t| format!(" (after the loss at {t} s)"))
+                        .unwrap_or_default()
+                )),
+            );
+        }
+        Ok(_) => {}
+        Err(e) => return row(Status::Refused, None, Some(e.to_string())),
+    }
     let result = std::panic::catch_unwind(|| cotransport_sim::run(&scenario, None, &mut |_, _| {}));
     match result {
         Ok(Ok(run)) => match Metrics::from_summary(&run.summary) {

@@ -15,6 +15,7 @@ use serde::{Deserialize, Serialize};
 use sha2::{Digest, Sha256};
 
 use crate::error::SweepError;
+use crate::random::{self, RandomMissions};
 
 /// The sweep file as written (comments aside). `deny_unknown_fields` at every level.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -46,6 +47,11 @@ pub struct SweepFile {
     /// `analysis.oracle`.
     #[serde(default)]
     pub oracle: bool,
+    /// Random missions: when given, each run draws its whole mission by these rules
+    /// ([`crate::random`]) on top of `base` (which then gives the duration, physics step, law
+    /// and allocator), and the `vary` entries apply to the drawn mission.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub random: Option<RandomMissions>,
 }
 
 fn one() -> usize {
@@ -235,12 +241,55 @@ pub(crate) fn param(value: &toml::Value, t: ParamType) -> Param {
     }
 }
 
+/// How a parameter column's runs are grouped in the success tables and figures.
+#[derive(Debug, Clone, PartialEq)]
+pub enum Grouping {
+    /// One group per value, in this order, whether or not a run drew it.
+    Values(Vec<Param>),
+    /// Equal bins of a real over `range` (`None`: the drawn values' span).
+    Bins {
+        /// `[low, high]`, or `None` for the span of the values drawn.
+        range: Option<[f64; 2]>,
+        /// How many.
+        bins: usize,
+    },
+    /// Not grouped (a value that identifies rather than classifies).
+    None,
+}
+
+/// One parameter column of the table: a `vary` entry's, or one a random mission draws.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ParamColumn {
+    /// Its name.
+    pub name: String,
+    /// Its type.
+    pub ty: ParamType,
+    /// Its unit ("" if none).
+    pub unit: String,
+    /// What it holds, for the data dictionary (`parameter: …`, `random mission: …`).
+    pub description: String,
+    /// How its runs are grouped.
+    pub grouping: Grouping,
+    /// Whether it is a grid axis (multiplies the run count).
+    pub grid: bool,
+}
+
+/// The code the runs were made with: the package version and, when built from a git checkout,
+/// its commit (with a digest of uncommitted changes). Part of the sweep's hash, so shards made
+/// by different builds are refused when merged.
+pub const CODE_VERSION: &str = env!("COTRANSPORT_CODE_VERSION");
+
 /// What the canonical text holds: the sweep file and the base scenario it resolved to, so the
 /// hash changes when a base scenario file does.
 #[derive(Serialize, Deserialize)]
 struct Canonical {
     sweep: SweepFile,
     base_scenario: Scenario,
+    /// The base's controller keys derived from its team (they stay derived under overrides).
+    #[serde(default)]
+    base_derived: Vec<String>,
+    /// [`CODE_VERSION`].
+    code: String,
 }
 
 /// A validated sweep: the file, its base scenario, and the canonical text and hash.
@@ -250,7 +299,7 @@ pub struct Sweep {
     base: Scenario,
     canonical: String,
     hash: String,
-    types: Vec<ParamType>,
+    columns: Vec<ParamColumn>,
     grid: Vec<usize>,
 }
 
@@ -313,8 +362,23 @@ impl Sweep {
     pub fn from_canonical(text: &str) -> Result<Self, SweepError> {
         let c: Canonical =
             toml::from_str(text).map_err(|e| SweepError::invalid("canonical", e.message()))?;
-        c.base_scenario.validate()?;
-        Self::new(c.sweep, c.base_scenario)
+        if c.code != CODE_VERSION {
+            return Err(SweepError::invalid(
+                "canonical",
+                format!(
+                    "made by another build ({}; this one is {CODE_VERSION})",
+                    c.code
+                ),
+            ));
+        }
+        let mut base = c.base_scenario;
+        base.validate()?;
+        base.controller.derived = cotransport_sim::tuning::DERIVED_KEYS
+            .iter()
+            .copied()
+            .filter(|k| c.base_derived.iter().any(|d| d == k))
+            .collect();
+        Self::new(c.sweep, base)
     }
 
     /// Validates `file` against `base`: distributions, paths (run 0's overrides and every grid
@@ -339,11 +403,14 @@ impl Sweep {
                 format!("must be a positive angle in rad, got {}", h.attitude),
             ));
         }
-        let mut types = Vec::new();
+        let mut columns: Vec<ParamColumn> = Vec::new();
+        if let Some(rules) = &file.random {
+            random::check(rules, &base)?;
+            columns.extend(random::columns(rules));
+        }
         let mut grid = Vec::new();
-        let mut columns: Vec<String> = Vec::new();
         for (i, v) in file.vary.iter().enumerate() {
-            types.push(check_entry(i, v)?);
+            let ty = check_entry(i, v)?;
             if v.kind.is_grid() {
                 grid.push(match v.kind {
                     Kind::Cases => v.cases.as_ref().map_or(0, Vec::len),
@@ -351,13 +418,14 @@ impl Sweep {
                 });
             }
             let column = v.column();
-            if FIXED_COLUMNS.contains(&column.as_str()) || columns.contains(&column) {
+            if FIXED_COLUMNS.contains(&column.as_str()) || columns.iter().any(|c| c.name == column)
+            {
                 return Err(SweepError::invalid(
                     at(i, "name"),
                     format!("column {column:?} is already taken; give the entry another name"),
                 ));
             }
-            columns.push(column);
+            columns.push(vary_column(i, v, ty, column));
         }
         let runs = grid
             .iter()
@@ -370,6 +438,13 @@ impl Sweep {
         let canonical = toml::to_string(&Canonical {
             sweep: file.clone(),
             base_scenario: base.clone(),
+            base_derived: base
+                .controller
+                .derived
+                .iter()
+                .map(|k| (*k).to_owned())
+                .collect(),
+            code: CODE_VERSION.to_owned(),
         })
         .map_err(|e| SweepError::invalid("sweep", e.to_string()))?;
         let digest = Sha256::digest(canonical.as_bytes());
@@ -385,7 +460,7 @@ impl Sweep {
             base,
             canonical,
             hash,
-            types,
+            columns,
             grid,
         };
         sweep.dry_check()?;
@@ -528,14 +603,25 @@ impl Sweep {
         self.len() == 0
     }
 
-    /// The type of each parameter column, in `vary` order.
-    pub fn param_types(&self) -> &[ParamType] {
-        &self.types
+    /// The parameter columns: a random mission's ([`crate::random::columns`]), then one per
+    /// `vary` entry in order.
+    pub fn columns(&self) -> &[ParamColumn] {
+        &self.columns
     }
 
-    /// The parameter column names, in `vary` order.
+    /// The type of each parameter column.
+    pub fn param_types(&self) -> Vec<ParamType> {
+        self.columns.iter().map(|c| c.ty).collect()
+    }
+
+    /// The parameter column names.
     pub fn param_columns(&self) -> Vec<String> {
-        self.file.vary.iter().map(Vary::column).collect()
+        self.columns.iter().map(|c| c.name.clone()).collect()
+    }
+
+    /// How many parameter columns come before the `vary` entries' (a random mission's).
+    fn drawn_columns(&self) -> usize {
+        self.columns.len() - self.file.vary.len()
     }
 
     /// Run `index`'s grid point and draw. Runs are numbered with the draw fastest, then the
@@ -575,7 +661,14 @@ impl Sweep {
         let mut params = Vec::with_capacity(self.file.vary.len());
         let mut entries = Vec::with_capacity(self.file.vary.len());
         let mut g = point.iter();
-        for (i, (v, t)) in self.file.vary.iter().zip(&self.types).enumerate() {
+        let types = &self.columns[self.drawn_columns()..];
+        for (i, (v, t)) in self
+            .file
+            .vary
+            .iter()
+            .zip(types.iter().map(|c| &c.ty))
+            .enumerate()
+        {
             let path = || v.path.clone().unwrap_or_default();
             let bad = |f: &str, e: String| SweepError::invalid(at(i, f), e);
             let mut overrides = Vec::new();
@@ -620,11 +713,34 @@ impl Sweep {
         Ok((params, entries))
     }
 
-    /// Run `index`'s scenario: the base with the run's overrides applied in `vary` order, then
-    /// validated as a scenario file would be. Its name is `<sweep name>#<index>`.
+    /// Run `index`'s parameters, one per column ([`Sweep::columns`]): its random mission's, then
+    /// its `vary` entries'.
+    pub fn parameters(&self, index: usize) -> Result<Vec<Param>, SweepError> {
+        let (drawn, _) = self.mission(index)?;
+        let (params, _) = self.overrides(index)?;
+        Ok(drawn.into_iter().chain(params).collect())
+    }
+
+    /// Run `index`'s random mission (its column values and scenario), or the base with none.
+    /// Its draws come from ChaCha8 on the sweep's seed, stream `2⁶³ + draw`: apart from the
+    /// `vary` entries' (stream `draw`), and the same for every grid point.
+    fn mission(&self, index: usize) -> Result<(Vec<Param>, Scenario), SweepError> {
+        let Some(rules) = &self.file.random else {
+            return Ok((Vec::new(), self.base.clone()));
+        };
+        let (_, draw) = self.split(index);
+        let mut rng = ChaCha8Rng::seed_from_u64(self.file.seed);
+        rng.set_stream((1 << 63) | draw as u64);
+        let (scenario, params) = random::draw(rules, &self.base, &mut rng)?;
+        Ok((params, scenario))
+    }
+
+    /// Run `index`'s scenario: the base (or its random mission) with the run's overrides applied
+    /// in `vary` order, then validated as a scenario file would be, and the controller keys it
+    /// leaves out derived from its team. Its name is `<sweep name>#<index>`.
     pub fn scenario(&self, index: usize) -> Result<Scenario, SweepError> {
         let (_, overrides) = self.overrides(index)?;
-        let mut base = self.base.clone();
+        let (_, mut base) = self.mission(index)?;
         base.analysis.oracle = self.file.oracle;
         let mut s = base.with_overrides(overrides.iter().map(|(p, v)| (p.as_str(), v.clone())))?;
         s.name = format!("{}#{index}", self.file.name);
@@ -677,6 +793,65 @@ pub const FIXED_COLUMNS: [&str; 34] = [
 
 /// Most runs a sweep may have.
 pub const MAX_RUNS: usize = 100_000_000;
+
+/// The column of `vary` entry `i`.
+fn vary_column(i: usize, v: &Vary, ty: ParamType, name: String) -> ParamColumn {
+    let what = match v.kind {
+        Kind::Grid => "grid value of",
+        Kind::Choice => "value drawn (choice) of",
+        Kind::Uniform => "value drawn (uniform) of",
+        Kind::Normal => "value drawn (normal) of",
+        Kind::Cases => "label of the case of",
+    };
+    let field = match v.kind {
+        Kind::Cases => format!("vary[{i}] ({name})"),
+        _ => format!("scenario field {}", v.path.as_deref().unwrap_or_default()),
+    };
+    // The varied field's unit; a case's column holds its label.
+    let unit = match v.kind {
+        Kind::Cases => "",
+        _ => v
+            .path
+            .as_deref()
+            .and_then(cotransport_sim::scenario::units::field_unit)
+            .unwrap_or(""),
+    };
+    let grouping = match v.kind {
+        Kind::Cases => Grouping::Values(
+            v.cases
+                .iter()
+                .flatten()
+                .map(|c| Param::Text(c.label.clone()))
+                .collect(),
+        ),
+        Kind::Grid | Kind::Choice => {
+            // Every value of the file, in its order, once each.
+            let mut values: Vec<Param> = Vec::new();
+            for p in v.values.iter().flatten().map(|x| param(x, ty)) {
+                if !values.contains(&p) {
+                    values.push(p);
+                }
+            }
+            Grouping::Values(values)
+        }
+        Kind::Uniform => Grouping::Bins {
+            range: Some([v.low.unwrap_or(0.0), v.high.unwrap_or(1.0)]),
+            bins: v.bins.unwrap_or(5),
+        },
+        Kind::Normal => Grouping::Bins {
+            range: None,
+            bins: v.bins.unwrap_or(5),
+        },
+    };
+    ParamColumn {
+        name,
+        ty,
+        unit: unit.to_owned(),
+        description: format!("parameter: {what} {field}"),
+        grouping,
+        grid: v.kind.is_grid(),
+    }
+}
 
 /// Parses the sweep file's TOML, naming the field (and line) of a bad key or value.
 fn parse_file(text: &str) -> Result<SweepFile, SweepError> {

@@ -1,12 +1,13 @@
 //! Success rates per parameter value or bin, with Wilson score intervals.
 //!
-//! The rate of a group is `held / (runs − refused)`: a refused run never flew, so it says
-//! nothing about holding the payload; a diverged run counts as lost.
+//! The rate of a group is `held / (runs − refused − uncarriable)`: a refused run never flew, nor
+//! did one the hover test found uncarriable, so neither says anything about holding the payload;
+//! a diverged run counts as lost.
 
 use serde::Serialize;
 
 use crate::row::{Metrics, Row, Status};
-use crate::spec::{self, Kind, Param, Sweep};
+use crate::spec::{Grouping, Param, Sweep};
 
 /// The normal quantile of a two-sided 95 % interval, `Φ⁻¹(0.975)`.
 pub const Z95: f64 = 1.959_963_984_540_054;
@@ -44,10 +45,16 @@ pub struct Group {
     pub diverged: u64,
     /// Of which refused (not counted in the rate).
     pub refused: u64,
+    /// Of which uncarriable by the hover test (not flown, not counted in the rate).
+    pub uncarriable: u64,
     /// Of the finished runs, those with a feasible saturation verdict.
     pub feasible: u64,
-    /// `held / (runs − refused)`; `None` if every run was refused.
+    /// `held / (runs − refused − uncarriable)`; `None` if no run flew.
     pub rate: Option<f64>,
+    /// `feasible / (runs − refused − uncarriable)`; `None` if no run flew.
+    pub feasible_rate: Option<f64>,
+    /// 95 % Wilson interval of the feasible rate.
+    pub feasible_wilson95: [f64; 2],
     /// Finished runs in which an event happened (an agent lost, say), and of those the ones
     /// with a feasible verdict.
     pub with_event: [u64; 2],
@@ -86,7 +93,8 @@ fn group(value: String, bin: Option<[f64; 2]>, rows: &[&Row]) -> Group {
         count(Status::Diverged),
         count(Status::Refused),
     );
-    let tried = rows.len() as u64 - refused;
+    let uncarriable = count(Status::Uncarriable);
+    let tried = rows.len() as u64 - refused - uncarriable;
     let feasible = rows
         .iter()
         .filter(|r| r.metrics.as_ref().is_some_and(|m| m.feasible))
@@ -122,37 +130,44 @@ fn group(value: String, bin: Option<[f64; 2]>, rows: &[&Row]) -> Group {
         lost,
         diverged,
         refused,
+        uncarriable,
         feasible,
         rate: (tried > 0).then(|| held as f64 / tried as f64),
+        feasible_rate: (tried > 0).then(|| feasible as f64 / tried as f64),
+        feasible_wilson95: wilson(feasible, tried, Z95),
         wilson95: wilson(held, tried, Z95),
     }
 }
 
-/// The whole sweep as one group, then per varied entry.
+/// A bin edge as text: shortest round-trip form, at most 6 significant figures.
+fn short(x: f64) -> String {
+    let r = format!("{x:.6e}").parse::<f64>().unwrap_or(x);
+    ryu::Buffer::new()
+        .format(r)
+        .trim_end_matches(".0")
+        .to_owned()
+}
+
+/// The whole sweep as one group, then per parameter column (those not grouped left out).
 pub fn breakdowns(sweep: &Sweep, rows: &[Row]) -> (Group, Vec<Breakdown>) {
     let all: Vec<&Row> = rows.iter().collect();
     let total = group("all".into(), None, &all);
     let mut out = Vec::new();
-    for (k, (v, name)) in sweep
-        .file()
-        .vary
-        .iter()
-        .zip(sweep.param_columns())
-        .enumerate()
-    {
+    for (k, column) in sweep.columns().iter().enumerate() {
         let param = |r: &Row| r.parameters.get(k).cloned();
-        let groups = match v.kind {
-            Kind::Uniform | Kind::Normal => {
+        let groups = match &column.grouping {
+            Grouping::None => continue,
+            Grouping::Bins { range, bins } => {
                 let xs: Vec<f64> = rows.iter().filter_map(|r| param(r)?.as_f64()).collect();
-                let (lo, hi) = match v.kind {
-                    Kind::Uniform => (v.low.unwrap_or(0.0), v.high.unwrap_or(1.0)),
-                    _ => xs
+                let (lo, hi) = match range {
+                    Some([lo, hi]) => (*lo, *hi),
+                    None => xs
                         .iter()
                         .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), x| {
                             (a.min(*x), b.max(*x))
                         }),
                 };
-                let bins = v.bins.unwrap_or(5);
+                let bins = *bins;
                 if !(lo.is_finite() && hi.is_finite()) {
                     Vec::new()
                 } else {
@@ -180,51 +195,31 @@ pub fn breakdowns(sweep: &Sweep, rows: &[Row]) -> (Group, Vec<Breakdown>) {
                                 })
                                 .collect();
                             let label = if last {
-                                format!("[{a}, {z}]")
+                                format!("[{}, {}]", short(a), short(z))
                             } else {
-                                format!("[{a}, {z})")
+                                format!("[{}, {})", short(a), short(z))
                             };
                             group(label, Some([a, z]), &members)
                         })
                         .collect()
                 }
             }
-            _ => {
-                let values: Vec<Param> = match v.kind {
-                    Kind::Cases => v
-                        .cases
+            // Every declared value, in its order, whether or not a run drew it (as every case
+            // is listed): a value no run drew shows 0 runs.
+            Grouping::Values(values) => values
+                .iter()
+                .map(|value| {
+                    let members: Vec<&Row> = rows
                         .iter()
-                        .flatten()
-                        .map(|c| Param::Text(c.label.clone()))
-                        .collect(),
-                    _ => {
-                        // Every value of the file, in its order, once each, whether or not a run
-                        // drew it (as every case is listed): a value no run drew shows 0 runs.
-                        let t = sweep.param_types()[k];
-                        let mut values: Vec<Param> = Vec::new();
-                        for p in v.values.iter().flatten().map(|x| spec::param(x, t)) {
-                            if !values.contains(&p) {
-                                values.push(p);
-                            }
-                        }
-                        values
-                    }
-                };
-                values
-                    .into_iter()
-                    .map(|value| {
-                        let members: Vec<&Row> = rows
-                            .iter()
-                            .filter(|r| param(r).as_ref() == Some(&value))
-                            .collect();
-                        group(value.text(), None, &members)
-                    })
-                    .collect()
-            }
+                        .filter(|r| param(r).as_ref() == Some(value))
+                        .collect();
+                    group(value.text(), None, &members)
+                })
+                .collect(),
         };
         out.push(Breakdown {
-            parameter: name,
-            binned: matches!(v.kind, Kind::Uniform | Kind::Normal),
+            parameter: column.name.clone(),
+            binned: matches!(column.grouping, Grouping::Bins { .. }),
             groups,
         });
     }
@@ -233,21 +228,27 @@ pub fn breakdowns(sweep: &Sweep, rows: &[Row]) -> (Group, Vec<Breakdown>) {
 
 /// The success table as Markdown: one section per varied entry.
 pub fn markdown(sweep: &Sweep, total: &Group, breakdowns: &[Breakdown]) -> String {
-    let pct = |g: &Group| {
-        g.rate.map_or("–".to_owned(), |r| {
+    let rate = |r: Option<f64>, w: [f64; 2]| {
+        r.map_or("–".to_owned(), |r| {
             format!(
                 "{:.1} % [{:.1}, {:.1}]",
                 100.0 * r,
-                100.0 * g.wilson95[0],
-                100.0 * g.wilson95[1]
+                100.0 * w[0],
+                100.0 * w[1]
             )
         })
     };
+    let pct = |g: &Group| rate(g.rate, g.wilson95);
+    let fpct = |g: &Group| rate(g.feasible_rate, g.feasible_wilson95);
     let h = &sweep.file().held;
     let mut s = format!(
         "# {}\n\n{}\n\nheld: finished with final |p − p_d| ≤ {} m and |e_R| ≤ {} rad{}. Rate: \
-         held / (runs − refused), 95 % Wilson interval in brackets.\n\n\
-         {} runs: {} held, {} lost, {} diverged, {} refused; rate {}\n",
+         held / (runs − refused − uncarriable), 95 % Wilson interval in brackets; \
+         uncarriable: not flown, the hover test says no split of the living actuators can hold \
+         the composite still. Feasible: every wrench realised after the first second (an \
+         event's transient within 1 % for 2 s), rate over the same runs.\n\n\
+         {} runs: {} held, {} lost, {} diverged, {} refused, {} uncarriable; held rate {}; \
+         feasible rate {}\n",
         sweep.name(),
         sweep.file().description,
         h.position,
@@ -262,27 +263,31 @@ pub fn markdown(sweep: &Sweep, total: &Group, breakdowns: &[Breakdown]) -> Strin
         total.lost,
         total.diverged,
         total.refused,
-        pct(total)
+        total.uncarriable,
+        pct(total),
+        fpct(total)
     );
     for b in breakdowns {
         s.push_str(&causes_markdown(b));
     }
     for b in breakdowns {
         s.push_str(&format!(
-            "\n| {} | runs | held | lost | diverged | refused | feasible | held rate [95 % CI] |\n|---|---|---|---|---|---|---|---|\n",
+            "\n| {} | runs | held | lost | diverged | refused | uncarriable | feasible | held rate [95 % CI] | feasible rate [95 % CI] |\n|---|---|---|---|---|---|---|---|---|---|\n",
             b.parameter
         ));
         for g in &b.groups {
             s.push_str(&format!(
-                "| {} | {} | {} | {} | {} | {} | {} | {} |\n",
+                "| {} | {} | {} | {} | {} | {} | {} | {} | {} | {} |\n",
                 g.value,
                 g.runs,
                 g.held,
                 g.lost,
                 g.diverged,
                 g.refused,
+                g.uncarriable,
                 g.feasible,
-                pct(g)
+                pct(g),
+                fpct(g)
             ));
         }
     }
@@ -324,13 +329,11 @@ fn causes_markdown(b: &Breakdown) -> String {
 /// rows `| value | value | … | runs | held | rate [CI] |`; empty when nothing is a grid.
 pub fn grid_markdown(sweep: &Sweep, rows: &[Row]) -> String {
     let grid: Vec<(usize, String)> = sweep
-        .file()
-        .vary
+        .columns()
         .iter()
-        .zip(sweep.param_columns())
         .enumerate()
-        .filter(|(_, (v, _))| v.kind.is_grid())
-        .map(|(k, (_, n))| (k, n))
+        .filter(|(_, c)| c.grid)
+        .map(|(k, c)| (k, c.name.clone()))
         .collect();
     if grid.len() < 2 {
         return String::new();

@@ -2,9 +2,10 @@
 
 Each run's row depends on the sweep and its index alone (crates/cotransport-sweep), so the
 runs can be computed anywhere and in any order: ``sweep(spec)`` runs them in Rust on every
-core; ``sweep(spec, client=client)`` maps the run indices over a Dask cluster, each worker
-process rebuilding the sweep once from its canonical text (``_run_one``), and gathers the
-rows. Either way the rows make the same table, and with ``out`` the same folder, as
+core; ``sweep(spec, client=client)`` maps batches of consecutive runs over a Dask cluster
+(one task per batch, not per run: a 30 s mission takes tens of milliseconds, about what a task
+costs the scheduler), each worker process rebuilding the sweep once from its canonical text
+(``_run_batch``), and gathers the rows. Either way the rows make the same table, and with ``out`` the same folder, as
 ``cotransport sweep --out`` writes (``runs.parquet`` and ``runs.csv`` byte for byte).
 """
 
@@ -20,7 +21,7 @@ import numpy as np
 
 from cotransport._cotransport import Sweep
 
-STATUSES = ("held", "lost", "diverged", "refused")
+STATUSES = ("held", "lost", "diverged", "refused", "uncarriable")
 
 
 @functools.lru_cache(maxsize=8)
@@ -29,13 +30,21 @@ def _sweep_of(canonical: str) -> Sweep:
     return Sweep.from_canonical(canonical)
 
 
-def _run_one(canonical: str, index: int) -> dict[str, Any]:
-    """Run ``index`` of the sweep whose canonical text is ``canonical``: its row dict.
+def _run_batch(canonical: str, start: int, stop: int) -> list[dict[str, Any]]:
+    """Runs ``start`` to ``stop - 1`` of the sweep whose canonical text is ``canonical``: their
+    row dicts.
 
     Module-level, so that Dask pickles it by reference; the sweep is rebuilt once per worker
-    process and kept (``_sweep_of``). The mission runs without the GIL.
+    process and kept (``_sweep_of``). The missions run without the GIL.
     """
-    return _sweep_of(canonical).run_one(index)
+    return _sweep_of(canonical).run_batch(start, stop)
+
+
+def batches(runs: int, batch: int) -> list[tuple[int, int]]:
+    """``[start, stop)`` ranges of at most ``batch`` consecutive runs covering ``range(runs)``."""
+    if batch < 1:
+        raise ValueError(f"batch: must be at least 1, got {batch}")
+    return [(a, min(a + batch, runs)) for a in range(0, runs, batch)]
 
 
 @dataclass
@@ -57,8 +66,8 @@ class SweepResult:
     out: Optional[pathlib.Path] = None
 
     def held_rate(self) -> float:
-        """Held runs over runs that were not refused (NaN if every run was refused)."""
-        ran = self.counts["runs"] - self.counts["refused"]
+        """Held runs over runs that flew: not refused, not uncarriable (NaN if none flew)."""
+        ran = self.counts["runs"] - self.counts["refused"] - self.counts["uncarriable"]
         return self.counts["held"] / ran if ran else float("nan")
 
     def __len__(self) -> int:
@@ -77,28 +86,42 @@ def sweep(
     out: Union[str, os.PathLike[str], None] = None,
     client: Any = None,
     jobs: Optional[int] = None,
+    batch: Optional[int] = None,
 ) -> SweepResult:
     """Runs a sweep and returns its table (``SweepResult``).
 
     ``spec``: a ``Sweep``, a built-in sweep's name (``SWEEPS``) or a sweep TOML file's path.
     With ``client=None`` the runs go on ``jobs`` threads here (default: every core), in Rust
     without the GIL; with ``out`` exactly as ``cotransport sweep SPEC --out OUT`` (journal,
-    resuming). With a ``dask.distributed.Client``, the run indices are mapped over its
-    workers (``client.map`` of ``_run_one``; the canonical text is scattered once) and the
-    gathered rows are written into ``out`` as one folder. Both give the same table, row for
-    row. Refusals raise ``ValueError`` naming the field.
+    resuming). With a ``dask.distributed.Client``, batches of ``batch`` consecutive runs
+    (default: the runs split into four batches per worker thread, at most 200 runs each) are
+    mapped over its workers (``client.map`` of ``_run_batch``; the canonical text is scattered
+    once) and the gathered rows are written into ``out`` as one folder. Both give the same
+    table, row for row. Refusals raise ``ValueError`` naming the field.
     """
     sw = spec if isinstance(spec, Sweep) else Sweep(spec)
     target = None if out is None else pathlib.Path(out)
     if client is None:
+        if batch is not None:
+            raise ValueError("batch: only used with a Dask client (runs here share one pool)")
         rows = sw.run(out=target, jobs=jobs)
         files = sorted(target.iterdir()) if target is not None else []
     else:
         if jobs is not None:
             raise ValueError("jobs: not used with a Dask client (the cluster's workers run the runs)")
+        if batch is None:
+            threads = max(1, sum(client.nthreads().values()))
+            batch = max(1, min(200, -(-len(sw) // (4 * threads))))
+        ranges = batches(len(sw), batch)
         text = client.scatter(sw.canonical, broadcast=True)
-        futures = client.map(_run_one, [text] * len(sw), range(len(sw)), pure=False)
-        rows = sorted(client.gather(futures), key=lambda r: r["run"])
+        futures = client.map(
+            _run_batch,
+            [text] * len(ranges),
+            [a for a, _ in ranges],
+            [b for _, b in ranges],
+            pure=False,
+        )
+        rows = sorted((r for rs in client.gather(futures) for r in rs), key=lambda r: r["run"])
         files = sw.write(target, rows) if target is not None else []
     return SweepResult(
         sweep=sw,

@@ -142,7 +142,7 @@ def test_the_tables_are_equal_row_for_row(local: ct.SweepResult, on_dask) -> Non
     strip = lambda rows: [{k: v for k, v in r.items() if k != "wall_s"} for r in rows]  # noqa: E731
     assert strip(local.rows) == strip(dask_result.rows)
     assert local.counts == dask_result.counts
-    assert local.counts["runs"] == 6 == sum(local.counts[s] for s in ("held", "lost", "diverged", "refused"))
+    assert local.counts["runs"] == 6 == sum(local.counts[s] for s in ("held", "lost", "diverged", "refused", "uncarriable"))
     assert local.columns == dask_result.columns
 
 
@@ -183,7 +183,7 @@ def test_the_sweep_object(spec: pathlib.Path, by_cli: pathlib.Path, local: ct.Sw
 
 
 def test_refusals_name_the_field(tmp_path: pathlib.Path) -> None:
-    with pytest.raises(ValueError, match=r"^sweep: .*missing\.toml.* is neither a built-in sweep \(paper-hexarotor-losses\) nor a file"):
+    with pytest.raises(ValueError, match=r"^sweep: .*missing\.toml.* is neither a built-in sweep \(paper-hexarotor-losses, random-missions\) nor a file"):
         ct.sweep(str(tmp_path / "missing.toml"))
     with pytest.raises(ValueError, match=r"missing\.toml: cannot be read: "):
         ct.sweep(tmp_path / "missing.toml")
@@ -250,3 +250,50 @@ def test_the_cluster_leaves_no_process(on_dask) -> None:
         time.sleep(0.1)
     assert left_behind() == []
     print(f"dask sweep (cluster start, 6 runs, close): {seconds:.1f} s")
+
+
+RANDOM = """
+name = "random-small"
+base = "base.toml"
+seed = 3
+draws = 7
+
+[random]
+team_sizes = [3, 4]
+"""
+
+
+def test_random_missions_over_dask_in_batches(tmp_path: pathlib.Path) -> None:
+    """Random missions spread over two worker processes in batches of 3 runs (3 tasks for 7
+    runs) give the folder a local run gives, byte for byte; batches cover every run once."""
+    from distributed import Client, LocalCluster
+
+    from cotransport._sweep import batches
+
+    assert batches(7, 3) == [(0, 3), (3, 6), (6, 7)]
+    assert batches(6, 6) == [(0, 6)]
+    with pytest.raises(ValueError, match=r"^batch: must be at least 1"):
+        batches(6, 0)
+    base = ct.Scenario("paper-hexarotor").with_overrides({"duration": 2.0, "events": []})
+    (tmp_path / "base.toml").write_text(base.to_toml())
+    spec = tmp_path / "random.toml"
+    spec.write_text(RANDOM)
+    local = ct.sweep(spec, out=tmp_path / "local")
+    assert set(local.table["team_size"].tolist()) <= {3.0, 4.0}
+    assert local.table["gravity"] and set(local.table["gravity"]) <= {"earth", "zero"}
+    with LocalCluster(
+        n_workers=2, threads_per_worker=1, processes=True, dashboard_address=None, silence_logs=40
+    ) as cluster, Client(cluster) as client:
+        dask = ct.sweep(spec, client=client, out=tmp_path / "dask", batch=3)
+        with pytest.raises(ValueError, match=r"^jobs: not used with a Dask client"):
+            ct.sweep(spec, client=client, jobs=2)
+    for name in SAME:
+        assert (tmp_path / "dask" / name).read_bytes() == (tmp_path / "local" / name).read_bytes(), name
+    assert [r["run"] for r in dask.rows] == list(range(7))
+    assert local.counts == dask.counts
+    with pytest.raises(ValueError, match=r"^batch: only used with a Dask client"):
+        ct.sweep(spec, batch=2)
+    with pytest.raises(ValueError, match=r"^stop: must be in"):
+        local.sweep.run_batch(5, 9)
+    rows = local.sweep.run_batch(2, 4)
+    assert [r["run"] for r in rows] == [2, 3]

@@ -11,7 +11,7 @@ use serde::Serialize;
 
 use crate::error::SweepError;
 use crate::row::{Metrics, Row};
-use crate::spec::{Kind, Param, ParamType, Sweep};
+use crate::spec::{Param, ParamType, Sweep};
 
 /// A column's values; `None` is a missing value (a run that did not finish).
 #[derive(Debug, Clone, PartialEq)]
@@ -144,27 +144,9 @@ impl Table {
             false,
             Data::Int(rows.iter().map(|r| Some(r.run as i64)).collect()),
         );
-        for (k, ((v, t), name)) in sweep
-            .file()
-            .vary
-            .iter()
-            .zip(sweep.param_types())
-            .zip(sweep.param_columns())
-            .enumerate()
-        {
-            let what = match v.kind {
-                Kind::Grid => "grid value of",
-                Kind::Choice => "value drawn (choice) of",
-                Kind::Uniform => "value drawn (uniform) of",
-                Kind::Normal => "value drawn (normal) of",
-                Kind::Cases => "label of the case of",
-            };
-            let field = match v.kind {
-                Kind::Cases => format!("vary[{k}] ({})", name),
-                _ => format!("scenario field {}", v.path.as_deref().unwrap_or_default()),
-            };
+        for (k, column) in sweep.columns().iter().enumerate() {
             let get = |r: &Row| r.parameters[k].clone();
-            let data = match t {
+            let data = match column.ty {
                 ParamType::Int => Data::Int(
                     rows.iter()
                         .map(|r| match get(r) {
@@ -184,19 +166,10 @@ impl Table {
                 ),
                 ParamType::Text => Data::Text(rows.iter().map(|r| Some(get(r).text())).collect()),
             };
-            // The varied field's unit; a case's column holds its label.
-            let unit = match v.kind {
-                Kind::Cases => "",
-                _ => v
-                    .path
-                    .as_deref()
-                    .and_then(cotransport_sim::scenario::units::field_unit)
-                    .unwrap_or(""),
-            };
             push(
-                &name,
-                unit,
-                format!("parameter: {what} {field}"),
+                &column.name,
+                &column.unit,
+                column.description.clone(),
                 false,
                 data,
             );
