@@ -282,3 +282,74 @@ fn merge_and_resume_refuse_another_sweep() {
     ]));
     assert!(e.contains("was written for shard 1/2, not 2/2"), "{e}");
 }
+
+/// Any run of a random-missions sweep, printed by `cotransport sweep scenario`, flies again
+/// through `cotransport run` to the final errors its row holds, bit for bit; a run out of range
+/// is refused in one line naming it.
+#[test]
+fn a_runs_printed_scenario_flies_as_its_row() {
+    let tmp = tempfile::tempdir().unwrap();
+    let dir = tmp.path();
+    let mut base = Scenario::builtin("paper-hexarotor").unwrap();
+    base.duration = 2.0;
+    base.events.clear();
+    base.analysis.oracle = false;
+    std::fs::write(dir.join("base.toml"), base.to_toml().unwrap()).unwrap();
+    let sweep = dir.join("random.toml");
+    std::fs::write(
+        &sweep,
+        "name = \"random-small\"\ndescription = \"test\"\nbase = \"base.toml\"\nseed = 3\n\
+         draws = 4\n\n[random]\nteam_sizes = [3, 4]\nloss_window = [0.3, 0.6]\n",
+    )
+    .unwrap();
+    let out = dir.join("out");
+    sweep_into(&sweep, &out, &["--jobs", "1"]);
+    // No field of these rows holds a comma (no run failed, so `error` is empty).
+    let text = std::fs::read_to_string(out.join("runs.csv")).unwrap();
+    let header: Vec<&str> = text.lines().next().unwrap().split(',').collect();
+    let col = |name: &str| header.iter().position(|h| *h == name).unwrap();
+    let rows = csv_rows(&out.join("runs.csv"));
+    assert_eq!(rows.len(), 4);
+    let flown: Vec<_> = rows
+        .iter()
+        .filter(|r| r[col("status")] != "uncarriable")
+        .collect();
+    assert!(!flown.is_empty());
+    for row in flown {
+        let run = &row[col("run")];
+        let text = ok(cotransport(&[
+            "sweep",
+            "scenario",
+            sweep.to_str().unwrap(),
+            run,
+        ]));
+        let file = dir.join(format!("run-{run}.toml"));
+        std::fs::write(&file, text).unwrap();
+        let flown = dir.join(format!("flown-{run}"));
+        ok(cotransport(&[
+            "run",
+            file.to_str().unwrap(),
+            "--quiet",
+            "--out",
+            flown.to_str().unwrap(),
+        ]));
+        let summary: serde_json::Value =
+            serde_json::from_str(&std::fs::read_to_string(flown.join("summary.json")).unwrap())
+                .unwrap();
+        let last = summary["phases"].as_array().unwrap().last().unwrap();
+        for (column, key) in [
+            ("end_position_final_m", "position_final"),
+            ("end_attitude_final_rad", "attitude_final"),
+        ] {
+            let in_row: f64 = row[col(column)].parse().unwrap();
+            assert_eq!(in_row, last[key].as_f64().unwrap(), "run {run}: {column}");
+        }
+    }
+    let e = refused(cotransport(&[
+        "sweep",
+        "scenario",
+        sweep.to_str().unwrap(),
+        "4",
+    ]));
+    assert!(e.contains("run: 4 is out of range"), "{e}");
+}

@@ -1,5 +1,6 @@
 //! `cotransport sweep`: a Monte-Carlo sweep on every core (or one shard of it), resumable;
-//! `cotransport sweep merge` joins shard folders; `cotransport sweep show` prints a built-in.
+//! `cotransport sweep merge` joins shard folders; `cotransport sweep show` prints a built-in;
+//! `cotransport sweep scenario` prints the scenario of one run.
 
 use std::path::PathBuf;
 
@@ -10,7 +11,7 @@ use indicatif::{ProgressBar, ProgressStyle};
 #[derive(clap::Args)]
 #[command(args_conflicts_with_subcommands = true, subcommand_negates_reqs = true)]
 pub struct SweepArgs {
-    /// `merge` or `show`; without one, runs the sweep.
+    /// `merge`, `show` or `scenario`; without one, runs the sweep.
     #[command(subcommand)]
     pub command: Option<SweepCommand>,
     /// A built-in sweep (paper-hexarotor-losses, random-missions) or a sweep TOML file.
@@ -49,6 +50,13 @@ pub enum SweepCommand {
         /// The sweep's name.
         name: String,
     },
+    /// Print the scenario one run of a sweep flies, as TOML (`cotransport run` flies it again).
+    Scenario {
+        /// A built-in sweep or a sweep TOML file.
+        sweep: String,
+        /// The run's index (the table's `run` column).
+        run: usize,
+    },
 }
 
 /// Runs the subcommand. `Ok(true)` when the sweep (or merge) completed, whatever its runs did.
@@ -66,6 +74,24 @@ pub fn run(args: &SweepArgs) -> Result<bool, String> {
                 )
             })?;
             super::emit(text.trim_end())?;
+            Ok(true)
+        }
+        Some(SweepCommand::Scenario { sweep, run }) => {
+            let sweep = Sweep::load(sweep).map_err(|e| e.to_string())?;
+            if *run >= sweep.len() {
+                return Err(format!(
+                    "run: {run} is out of range: the sweep has runs 0 to {}",
+                    sweep.len().saturating_sub(1)
+                ));
+            }
+            let scenario = sweep.scenario(*run).map_err(|e| e.to_string())?;
+            let text = scenario.to_toml().map_err(|e| e.to_string())?;
+            super::emit(&format!(
+                "# Run {run} of sweep {} ({}); fly it again with `cotransport run FILE`.\n{}",
+                sweep.name(),
+                sweep.hash(),
+                text.trim_end()
+            ))?;
             Ok(true)
         }
         None => run_sweep(args),
