@@ -168,7 +168,7 @@ fn write(dir: &Path, name: &str, bytes: &[u8]) -> Result<PathBuf, SweepError> {
     Ok(path)
 }
 
-/// How many of the worst runs [`write_worst`] writes out.
+/// How many of the worst runs a sweep folder holds as scenario files (`worst/run-<i>.toml`).
 pub const WORST: usize = 10;
 
 /// Writes `worst/run-<i>.toml`, the scenario of each of the [`WORST`] worst runs that flew
