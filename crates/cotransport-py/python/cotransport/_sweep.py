@@ -54,7 +54,8 @@ class SweepResult:
     ``table`` maps each column's name (in ``runs.csv``'s order) to its values: numbers as
     float64 arrays (NaN where a run has none), booleans and text as lists; ``columns`` is its
     data dictionary (``columns.json``); ``rows`` the row dicts in run order; ``counts`` the runs
-    per status; ``files`` what was written into ``out`` (empty without it).
+    per status; ``files`` the entries of ``out`` (its files and the ``worst/`` folder; empty
+    without it).
     """
 
     sweep: Sweep
@@ -122,7 +123,10 @@ def sweep(
             pure=False,
         )
         rows = sorted((r for rs in client.gather(futures) for r in rs), key=lambda r: r["run"])
-        files = sw.write(target, rows) if target is not None else []
+        if target is not None:
+            sw.write(target, rows)
+        # The folder's entries, as without a client (`worst/` is one entry).
+        files = sorted(target.iterdir()) if target is not None else []
     return SweepResult(
         sweep=sw,
         rows=rows,
