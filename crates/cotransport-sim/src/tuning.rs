@@ -242,14 +242,18 @@ pub const BOUND_KEYS: [&str; 2] = ["mass_max", "grasp_error_max"];
 /// ([`crate::scenario::ControllerSpec::grasp_error_max`]): the team's mean grasp distance from
 /// `P_s`, the size of its footprint.
 pub fn grasp_error_max(scenario: &Scenario) -> f64 {
+    round(grasp_radius(scenario))
+}
+
+/// The team's mean grasp distance from `P_s`, `ℓ`, m (0 for no agent).
+fn grasp_radius(scenario: &Scenario) -> f64 {
     let n = scenario.agents.len().max(1) as f64;
-    let mean = scenario
+    scenario
         .agents
         .iter()
         .map(|a| Vector3::from(a.grasp).norm())
         .sum::<f64>()
-        / n;
-    round(mean)
+        / n
 }
 
 /// The rate `a` at which `atan(a τ_l) + a τ_d = φ`, capped at [`RATE_CAP`], 1/s.
@@ -285,12 +289,7 @@ pub fn derive(scenario: &Scenario) -> Result<Derivation, SimError> {
         .map(|(v, _)| v.body.principal_moments()[2])
         .sum::<f64>()
         / nf;
-    let radius = scenario
-        .agents
-        .iter()
-        .map(|a| Vector3::from(a.grasp).norm())
-        .sum::<f64>()
-        / nf;
+    let radius = grasp_radius(scenario);
     let own: f64 = auth.mass.iter().sum();
     let force_team: f64 = auth.force.iter().sum();
     let (bound, bound_is_capacity) = match scenario.controller.payload_mass_bound {
