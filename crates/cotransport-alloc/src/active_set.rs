@@ -1,25 +1,38 @@
-//! The exact solver of the allocation QP: a primal active-set method on the stacked
-//! least-squares form `min ‖A u − b‖²`, `A = [W_w B; √ε W_u]`, `u_min ≤ u ≤ u_max`
-//! ([`crate::problem`]), as ActiveSetCtlAlloc and wls-alloc do. `H = AᵀA` is never formed.
+//! The exact solver of the allocation QP `min ‖A u − b‖²`, `A = [W_w B; √ε W_u]`,
+//! `u_min ≤ u ≤ u_max` ([`crate::problem`]): a closed form, a dual active-set method for solves
+//! unrelated to the last, a primal active-set method (as ActiveSetCtlAlloc and wls-alloc) for
+//! small changes, and a KKT test that every answer past the closed form passes.
 //!
 //! - **Closed form first**: the unconstrained minimizer solves `R₀ u = Q₀ᵀ b` for the QR
 //!   `A = Q₀ R₀` of setup, with `Q₀ᵀ b = G w + h` (`G = Q₀ᵀ[:, :6] W_w` and `h` precomputed): one
 //!   k×6 product and one triangular solve, backward stable. If it is inside the box, that is the
 //!   answer.
-//! - **Otherwise the active set**, warm-started from the last solve's working set: the commands
-//!   in the working set sit on their bounds, the free ones solve `min ‖A_F u_F − (b − A_W u_W)‖²`
-//!   through a QR `A_F = Q R` kept from solve to solve. A step toward that subspace minimizer
+//! - **After a jump** of the unconstrained minimizer (more than [`JUMP`] of a range; the first
+//!   solve), the **dual method** (`active_set/dual.rs`) solves from no bound at all on `H⁻¹ = R₀⁻¹ R₀⁻ᵀ`
+//!   formed at setup: each step adds the most violated bound and drops those whose multipliers
+//!   reach zero, a Cholesky factor of a principal submatrix of `H⁻¹` its only factorization. Its
+//!   answer carries `cond(H)` round-off, so it gets up to two steps of iterative
+//!   refinement from the gradient computed from the residual, and is accepted only if it passes
+//!   the KKT test below; otherwise the primal method finishes from its working set
+//!   ([`ActiveSet::fallbacks`] counts those: on the presets with the default weights, none).
+//! - **Otherwise the primal method**, warm-started from the last solve's working set: the
+//!   commands in the working set sit on their bounds, the free ones solve
+//!   `min ‖A_F u_F − (b − A_W u_W)‖²` through a QR `A_F = Q R` kept from solve to solve (moved by
+//!   column updates to the working set a dual solve left). A step toward that subspace minimizer
 //!   that meets a bound adds the bound (its column leaves `R`: Givens rotations restore the
 //!   triangle); at a subspace minimizer, a bound whose multiplier `g_j = a_jᵀ (A u − b)` has the
 //!   wrong sign beyond round-off is released (its column joins `R`: `Qᵀ a_j`, then Givens
-//!   rotations). The factorization is updated, never recomputed, when the working set changes.
+//!   rotations). `H` is never formed here, so the answer is as accurate as `A`'s conditioning
+//!   allows, not `H`'s.
 //! - **Optimality** is tested with each multiplier against its own round-off scale,
 //!   `tol_j = τ · 2⁻⁵² (6 + k) ‖a_j‖ (‖A‖_F ‖u‖ + ‖b‖)` (τ =
 //!   [`ActiveSet::optimality_tolerance`]): the round-off of `a_jᵀ (A u − b)` itself, so the test
-//!   does not depend on the units of the commands or the size of the wrench. A multiplier
-//!   within that scale of zero has no known sign; where the objective is nearly flat (a tiny
-//!   `ε W_u²`) such a bound can still hold the commands off the optimum, so it is released on
-//!   trial and kept free only if the objective drops by more than its own round-off.
+//!   does not depend on the units of the commands or the size of the wrench. The dual method's
+//!   answer must also have every free gradient within `tol_j` of zero. A multiplier within that
+//!   scale of zero has no known sign; where the objective is nearly flat (a tiny `ε W_u²`) such a
+//!   bound can still hold the commands off the optimum, so the primal method releases it on
+//!   trial and keeps it free only if the objective drops by more than its own round-off (and a
+//!   dual answer with such a bound goes to the primal method).
 //!
 //! When it stops, the KKT conditions hold to that tolerance, so the commands are the QP's unique
 //! minimizer up to round-off (`A` has full column rank). Everything lives on the stack; no
@@ -32,6 +45,8 @@
 use nalgebra::{DVector, Vector6};
 
 use crate::{AllocError, AllocationProblem, Allocator, BoundState, Status};
+
+mod dual;
 
 /// The most actuators the solver handles (it keeps its matrices on the stack).
 pub const MAX_ACTUATORS: usize = 16;
@@ -46,11 +61,27 @@ const ROWS: usize = 6 + M;
 pub const OPTIMALITY_TOLERANCE: f64 = 4.0;
 
 /// A jump of the unconstrained minimizer, as a fraction of an actuator's range, beyond which the
-/// last working set is no warm start: the solve then starts from the bounds the unconstrained
-/// minimizer violates. On the hexarotor's unrelated out-of-reach wrenches (`cargo bench --bench
-/// allocation`) that takes 2.7 active-set steps per solve where the last working set took 7.3;
-/// along a smooth sequence the last working set is already the answer or next to it.
-pub const JUMP: f64 = 0.25;
+/// last working set is no warm start: the dual method then solves from no bound at all, where
+/// below it the primal method goes on from the last working set. Along the allocation
+/// benchmark's tick sequences (64 ticks between two unrelated out-of-reach wrenches, steeper than
+/// a control loop's) the largest per-tick change is 0.022–0.036 of a range; between its unrelated
+/// wrenches it is 0.05–0.39 (attainable) and 0.36–3.2 (out of reach).
+pub const JUMP: f64 = 0.05;
+
+/// Steps of iterative refinement the dual method's answer gets before it is handed to the
+/// primal method ([`dual::Dual::refine`]).
+const REFINEMENTS: usize = 2;
+
+/// The verdict of the KKT test on a candidate answer.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum Kkt {
+    /// Every condition holds to the tolerance.
+    Holds,
+    /// A free gradient or a bound's multiplier is off beyond the tolerance.
+    Off,
+    /// The conditions hold, but a bound's multiplier is unsigned where a release could pay.
+    Unsigned,
+}
 
 /// The active-set allocator.
 #[derive(Debug, Clone)]
@@ -81,16 +112,20 @@ pub struct ActiveSet {
     /// The free commands, in the column order of `R`.
     free: [usize; M],
     nf: usize,
-    /// The working set the factorization is of: the last active-set solve's, the warm start of
-    /// the next.
+    /// The last active-set solve's working set, the warm start of the next.
     state: [BoundState; M],
+    /// The dual active-set method (the fast path past the closed form).
+    dual: dual::Dual,
+    /// Solves whose dual answer failed the KKT test and the primal method finished.
+    fallbacks: u64,
     /// Whether the last solve was the closed form (every command free, `state` kept as the warm
     /// start).
     closed_form: bool,
     /// The last solve's unconstrained minimizer, to tell a smooth sequence of wrenches from a
     /// jump ([`JUMP`]).
     last_unconstrained: [f64; M],
-    /// Iteration cap of the active-set loop (bounds added plus bounds released).
+    /// Iteration cap of each active-set loop, dual and primal (bounds added plus bounds dropped
+    /// or released).
     pub max_iterations: u32,
     /// `τ` of the multiplier test, in round-off units (see the module documentation). Default
     /// [`OPTIMALITY_TOLERANCE`]; larger values stop earlier with wrong-signed multipliers.
@@ -136,6 +171,8 @@ impl ActiveSet {
             free: [0; M],
             nf: 0,
             state: [BoundState::Free; M],
+            dual: dual::Dual::new(0, &[[0.0; M]; M], &[0.0; M], &[0.0; M]),
+            fallbacks: 0,
             closed_form: true,
             last_unconstrained: [f64::NAN; M],
             max_iterations: 8 * M as u32,
@@ -169,6 +206,7 @@ impl ActiveSet {
                 s.r0[c][cc] = s.r[c][cc];
             }
         }
+        s.dual = dual::Dual::new(k, &s.r0, &s.lower, &s.upper);
         Ok(s)
     }
 
@@ -194,6 +232,13 @@ impl ActiveSet {
         for j in 0..self.k {
             self.add_column(j);
         }
+    }
+
+    /// How many solves so far the dual method's answer failed the KKT test (or the method
+    /// stopped) and the primal method finished from its working set. Zero on ordinary
+    /// problems; the nearly flat ones (tiny `ε W_u²`) reach it.
+    pub fn fallbacks(&self) -> u64 {
+        self.fallbacks
     }
 
     /// Appends column `j` of `A` to the QR of the free columns: `Qᵀ a_j` becomes the new last
@@ -332,8 +377,7 @@ impl ActiveSet {
         self.closed_form = (0..k).all(|i| x[i] >= self.lower[i] && x[i] <= self.upper[i]);
         if self.closed_form {
             self.last_unconstrained[..k].copy_from_slice(&x[..k]);
-            // The closed form is the answer; the factorization of the last working set stays as
-            // the next warm start.
+            // The closed form is the answer; the last working set stays as the next warm start.
             return (Status::Solved, 0);
         }
         let jumped = (0..k).any(|i| {
@@ -342,39 +386,136 @@ impl ActiveSet {
             d.is_nan() || d > JUMP * (self.upper[i] - self.lower[i])
         });
         self.last_unconstrained[..k].copy_from_slice(&x[..k]);
-        if jumped {
-            // Start from the bounds the unconstrained minimizer violates: the factorization moves
-            // there from the last working set by column updates.
+        if !jumped {
+            // A small change: the primal method from the last working set, its factorization
+            // moved there by column updates (it is already there after a primal solve).
+            self.sync_factorization();
             for i in 0..k {
-                let want = if x[i] < self.lower[i] {
-                    BoundState::Lower
-                } else if x[i] > self.upper[i] {
-                    BoundState::Upper
-                } else {
-                    BoundState::Free
+                x[i] = match self.state[i] {
+                    BoundState::Lower => self.lower[i],
+                    BoundState::Upper => self.upper[i],
+                    BoundState::Free => x[i].clamp(self.lower[i], self.upper[i]),
                 };
-                let have = self.state[i];
-                if have != BoundState::Free && want == BoundState::Free {
-                    self.state[i] = BoundState::Free;
-                    self.add_column(i);
-                } else if have == BoundState::Free
-                    && want != BoundState::Free
-                    && let Some(c) = (0..self.nf).find(|&c| self.free[c] == i)
-                {
-                    self.remove_column(c);
+            }
+            return self.iterate(w, x);
+        }
+        // A jump: the dual method from no bound at all.
+        let unconstrained = *x;
+        let steps = self.dual.solve(&unconstrained, self.max_iterations, x);
+        self.dual.working_set_into(&mut self.state);
+        if let Some(steps) = steps {
+            let b = self.rhs(w);
+            let b_norm = b[..self.rows].iter().map(|v| v * v).sum::<f64>().sqrt();
+            let mut g = [0.0; M];
+            for _ in 0..=REFINEMENTS {
+                match self.kkt(&b, b_norm, x, &mut g) {
+                    Kkt::Holds => return (Status::Solved, steps),
+                    Kkt::Off => self.dual.refine(&g, x),
+                    Kkt::Unsigned => break,
                 }
-                self.state[i] = want;
             }
         }
-        // The working set at its bounds, the free commands clipped (feasible).
-        for i in 0..k {
-            x[i] = match self.state[i] {
-                BoundState::Lower => self.lower[i],
-                BoundState::Upper => self.upper[i],
-                BoundState::Free => x[i].clamp(self.lower[i], self.upper[i]),
+        // The primal method from the dual's working set, its free commands from the dual's
+        // answer (or the unconstrained minimizer's, clipped, if that stopped without one).
+        self.fallbacks += 1;
+        let guess = self.state;
+        let start = if steps.is_some() { *x } else { unconstrained };
+        self.primal_from(w, &guess, &start, x)
+    }
+
+    /// Moves the QR of the free columns to the working set `state` by column updates: a command
+    /// free in `state` but not in the factorization joins it, one on a bound leaves it.
+    fn sync_factorization(&mut self) {
+        for i in 0..self.k {
+            let at = (0..self.nf).find(|&c| self.free[c] == i);
+            match (self.state[i], at) {
+                (BoundState::Free, None) => self.add_column(i),
+                (BoundState::Lower | BoundState::Upper, Some(c)) => self.remove_column(c),
+                _ => {}
+            }
+        }
+    }
+
+    /// The primal method from the working set `guess` (its factorization built afresh) and the
+    /// free commands of `start` (clipped into their bounds), to the KKT conditions.
+    fn primal_from(
+        &mut self,
+        w: &Vector6<f64>,
+        guess: &[BoundState; M],
+        start: &[f64; M],
+        x: &mut [f64; M],
+    ) -> (Status, u32) {
+        let k = self.k;
+        self.reset();
+        for j in 0..k {
+            if guess[j] != BoundState::Free {
+                if let Some(c) = (0..self.nf).find(|&c| self.free[c] == j) {
+                    self.remove_column(c);
+                }
+                self.state[j] = guess[j];
+            }
+        }
+        self.closed_form = false;
+        for j in 0..k {
+            x[j] = match guess[j] {
+                BoundState::Lower => self.lower[j],
+                BoundState::Upper => self.upper[j],
+                BoundState::Free => start[j].clamp(self.lower[j], self.upper[j]),
             };
         }
         self.iterate(w, x)
+    }
+
+    /// How `x` (with `state` its working set) meets the KKT conditions to the multiplier test's
+    /// tolerance: the gradient `g_j = a_jᵀ (A x − b)` of every free command within `tol_j` of
+    /// zero and of every bound not wrong-signed beyond it; and whether a bound's multiplier is
+    /// unsigned where releasing it could pay ([`ActiveSet::release_that_pays`]'s screen). The
+    /// gradient goes into `g`.
+    fn kkt(&self, b: &[f64; ROWS], b_norm: f64, x: &[f64; M], g: &mut [f64; M]) -> Kkt {
+        let (k, rows) = (self.k, self.rows);
+        let mut res = [0.0; ROWS];
+        for i in 0..rows {
+            res[i] = -b[i];
+        }
+        let mut x_norm = 0.0;
+        for j in 0..k {
+            x_norm += x[j] * x[j];
+            for i in 0..rows {
+                res[i] += self.a[j][i] * x[j];
+            }
+        }
+        let n = rows as f64;
+        let dr = f64::EPSILON * n * (self.a_norm * x_norm.sqrt() + b_norm);
+        let scale = self.optimality_tolerance * dr;
+        let mut verdict = Kkt::Holds;
+        let mut noise = None;
+        for j in 0..k {
+            g[j] = (0..rows).map(|i| self.a[j][i] * res[i]).sum();
+            let tol = scale * self.col_norm[j];
+            let violation = match self.state[j] {
+                BoundState::Free => {
+                    if g[j].abs() > tol {
+                        verdict = Kkt::Off;
+                    }
+                    continue;
+                }
+                BoundState::Lower => -g[j],
+                BoundState::Upper => g[j],
+            };
+            if violation > tol {
+                verdict = Kkt::Off;
+            } else if violation.abs() <= tol && verdict == Kkt::Holds {
+                let noise = *noise.get_or_insert_with(|| {
+                    let now: f64 = res[..rows].iter().map(|r| r * r).sum();
+                    2.0 * now.sqrt() * n.sqrt() * dr + n * dr * dr
+                });
+                let reg = self.a[j][6 + j] * self.a[j][6 + j];
+                if tol * tol > reg * noise {
+                    return Kkt::Unsigned;
+                }
+            }
+        }
+        verdict
     }
 
     /// The active-set loop from the feasible `x`, whose commands in the working set sit on their
@@ -466,24 +607,11 @@ impl ActiveSet {
             let (status, it) = self.solve_into(w, &mut x);
             return (DVector::from_column_slice(&x[..k]), status, it);
         }
-        self.reset();
-        for j in 0..k {
-            if guess[j] != BoundState::Free {
-                if let Some(c) = (0..self.nf).find(|&c| self.free[c] == j) {
-                    self.remove_column(c);
-                }
-                self.state[j] = guess[j];
-            }
-        }
-        self.closed_form = false;
-        for j in 0..k {
-            x[j] = match guess[j] {
-                BoundState::Lower => self.lower[j],
-                BoundState::Upper => self.upper[j],
-                BoundState::Free => start[j].clamp(self.lower[j], self.upper[j]),
-            };
-        }
-        let (status, it) = self.iterate(w, &mut x);
+        let mut g = [BoundState::Free; M];
+        g[..k].copy_from_slice(guess);
+        let mut s = [0.0; M];
+        s[..k].copy_from_slice(start.as_slice());
+        let (status, it) = self.primal_from(w, &g, &s, &mut x);
         (DVector::from_column_slice(&x[..k]), status, it)
     }
 

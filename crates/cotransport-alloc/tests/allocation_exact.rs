@@ -309,7 +309,9 @@ enum Broken {
     Iterations(u32),
 }
 
-fn solve(c: &Case, broken: Option<Broken>) -> Result<(DVector<f64>, Status), TestCaseError> {
+/// The active set's answer to the case, its status, and whether its dual method's answer was
+/// handed to the primal method ([`ActiveSet::fallbacks`]).
+fn solve(c: &Case, broken: Option<Broken>) -> Result<(DVector<f64>, Status, bool), TestCaseError> {
     let p = AllocationProblem::new(c.effectiveness.clone(), &c.weights)
         .map_err(|e| TestCaseError::fail(e.to_string()))?;
     let mut s = ActiveSet::new(p).map_err(|e| TestCaseError::fail(e.to_string()))?;
@@ -321,15 +323,15 @@ fn solve(c: &Case, broken: Option<Broken>) -> Result<(DVector<f64>, Status), Tes
     let a = s
         .allocate(&c.wrench)
         .map_err(|e| TestCaseError::fail(e.to_string()))?;
-    Ok((a.commands, a.status))
+    Ok((a.commands, a.status, s.fallbacks() > 0))
 }
 
 /// Largest KKT ratio accepted, in round-off units: the solver's own test stops at 4 of them.
 const KKT_RATIO: f64 = 8.0;
 
-/// The KKT check; returns the case's ratio.
-fn kkt(c: &Case, broken: Option<Broken>) -> Result<f64, TestCaseError> {
-    let (u, status) = solve(c, broken)?;
+/// The KKT check; returns the case's ratio and whether the primal method finished it.
+fn kkt(c: &Case, broken: Option<Broken>) -> Result<(f64, bool), TestCaseError> {
+    let (u, status, fell_back) = solve(c, broken)?;
     prop_assert_eq!(status, Status::Solved);
     let ratio = kkt_ratio(c, &u);
     prop_assert!(
@@ -337,7 +339,7 @@ fn kkt(c: &Case, broken: Option<Broken>) -> Result<f64, TestCaseError> {
         "KKT violated: {ratio:.3e} round-off units ({}), u = {u}",
         kkt_detail(c, &u)
     );
-    Ok(ratio)
+    Ok((ratio, fell_back))
 }
 
 fn check_kkt(c: &Case, broken: Option<Broken>) -> Result<(), TestCaseError> {
@@ -345,7 +347,7 @@ fn check_kkt(c: &Case, broken: Option<Broken>) -> Result<(), TestCaseError> {
 }
 
 fn check_enumerated(c: &Case, broken: Option<Broken>) -> Result<(), TestCaseError> {
-    let (u, _) = solve(c, broken)?;
+    let (u, ..) = solve(c, broken)?;
     let (best, u_best) = enumerate(c);
     let j = objective(c, &u);
     let (a, b) = least_squares(c);
@@ -370,28 +372,76 @@ fn check_enumerated(c: &Case, broken: Option<Broken>) -> Result<(), TestCaseErro
 }
 
 /// KKT holds to round-off on redundant vehicles, boundary wrenches, small ε, large weights
-/// (the worst ratio is printed with `--nocapture`).
+/// (the worst ratio, and how many cases the primal method finished after the dual method's
+/// answer failed its KKT test, are printed with `--nocapture`).
 #[test]
 fn active_set_satisfies_kkt_everywhere() {
     let worst = std::cell::Cell::new(0.0f64);
     let tiny = std::cell::Cell::new(0usize);
+    let fell_back = std::cell::Cell::new(0usize);
     let mut runner = TestRunner::new(Config {
         source_file: Some(file!()),
         ..cases(10_000)
     });
     runner
         .run(&case(7..=12), |c| {
-            worst.set(worst.get().max(kkt(&c, None)?));
+            let (ratio, primal) = kkt(&c, None)?;
+            worst.set(worst.get().max(ratio));
             tiny.set(tiny.get() + usize::from(c.weights.regularization < 1e-12));
+            fell_back.set(fell_back.get() + usize::from(primal));
             Ok(())
         })
         .unwrap();
     eprintln!(
-        "worst KKT ratio over the cases: {:.3} round-off units; {} cases with ε < 1e-12",
+        "worst KKT ratio over the cases: {:.3} round-off units; {} cases with ε < 1e-12; {} \
+         finished by the primal method",
         worst.get(),
-        tiny.get()
+        tiny.get(),
+        fell_back.get()
     );
     assert!(tiny.get() > 500, "too few small-ε cases reached the solver");
+}
+
+/// A wrench `B u` of a preset with `u` from one range below to one above each range.
+fn preset_wrench(name: &'static str) -> impl Strategy<Value = (AllocationProblem, Vector6<f64>)> {
+    let vehicle = cotransport_alloc::presets::by_name(name).expect("preset");
+    let problem = AllocationProblem::new(vehicle.effectiveness().unwrap(), &Weights::default())
+        .expect("default weights");
+    let k = problem.len();
+    proptest::collection::vec(-1.0..2.0f64, k).prop_map(move |t| {
+        let e = &problem.effectiveness;
+        let u = DVector::from_fn(k, |i, _| e.lower[i] + t[i] * (e.upper[i] - e.lower[i]));
+        let w = &e.matrix * u;
+        (problem.clone(), w)
+    })
+}
+
+proptest! {
+    #![proptest_config(cases(500))]
+
+    /// The presets' cold solves are the dual method's (no hand-over to the primal method), and
+    /// they satisfy the KKT conditions: its accuracy is enough wherever `H = AᵀA` is as well
+    /// conditioned as these vehicles' with the default weights.
+    #[test]
+    fn the_presets_cold_solves_need_no_primal_method(
+        (problem, w) in prop_oneof![
+            preset_wrench("hexarotor"),
+            preset_wrench("space-tug"),
+            preset_wrench("space-tug-12"),
+        ]
+    ) {
+        let mut s = ActiveSet::new(problem.clone()).unwrap();
+        let a = s.allocate(&w).unwrap();
+        prop_assert_eq!(a.status, Status::Solved);
+        prop_assert_eq!(s.fallbacks(), 0, "handed to the primal method: {}", w);
+        let c = Case {
+            effectiveness: problem.effectiveness.clone(),
+            weights: Weights::default(),
+            wrench: w,
+        };
+        let ratio = kkt_ratio(&c, &a.commands);
+        prop_assert!(ratio <= KKT_RATIO, "KKT ratio {ratio:.2} ({})", kkt_detail(&c, &a.commands));
+    }
 }
 
 proptest! {
@@ -408,7 +458,7 @@ proptest! {
 /// `J − J* ≤ 1e-12 J* + 8 (2 ‖r‖ √n δr + n δr²)`, `δr = 2⁻⁵² (6 + k)(‖A‖‖u‖ + ‖b‖)` the
 /// round-off of a residual entry, `n` rows.
 fn check_enumerated_tightly(c: &Case) -> Result<(), TestCaseError> {
-    let (u, status) = solve(c, None)?;
+    let (u, status, _) = solve(c, None)?;
     prop_assert_eq!(status, Status::Solved);
     let (best, u_best) = enumerate(c);
     let (a, b) = least_squares(c);
