@@ -16,6 +16,7 @@ mod cli_run;
 mod cli_vehicle;
 mod cli_verify;
 mod closed_loop_linearization;
+mod component_replays_mission;
 mod lyapunov_decrease;
 mod lyapunov_from_files;
 mod mass_matrix_positive_definite;

@@ -1,6 +1,8 @@
 //! Missions end to end (MODEL.md §6): the truth plant, scenarios with events, the closed loop of
 //! controllers and allocators at their own rate, and the outputs a user reads.
 //!
+//! - [`component`]: each robot's onboard controller (law, estimates, allocator) as a component
+//!   a caller steps in its own loop, one robot or a team;
 //! - [`plant`]: the [`Plant`] trait and our rigid-body plant (RKMK4 on SO(3));
 //! - [`scenario`]: scenario files (TOML), the built-in missions, changes by field path;
 //! - [`mission`]: the closed loop, events and the per-tick record;
@@ -12,6 +14,7 @@
 //! - [`mjcf`]: a scenario as a MuJoCo scene (the MuJoCo plant that steps it is the crate
 //!   `cotransport-mujoco`).
 
+pub mod component;
 mod error;
 pub mod mission;
 pub mod mjcf;

@@ -16,21 +16,21 @@
 //! the desired and the realised wrench (mean over the tick) and the commands.
 
 use cotransport_alloc::saturation::SaturationReport;
-use cotransport_alloc::{Allocation, AllocationProblem, Allocator, SaturationLog, Status};
+use cotransport_alloc::{Allocation, SaturationLog, Status};
 use cotransport_control::{
-    Agent, AgentOptions, Centralized, EstimateBounds, Estimates, Gains, Lyapunov, Matrix10,
-    Sharing, TeamMember, Trajectory, lyapunov,
+    Agent, Centralized, Estimates, Gains, Lyapunov, Sharing, TeamMember, Trajectory, lyapunov,
 };
 use cotransport_model::dynamics::{stack, twist_rotation};
 use cotransport_model::so3::exp;
 use cotransport_model::{
     BodyState, Composite, InertialParams, ParamVector, Part, Placement, Reference, TrackingError,
 };
-use nalgebra::{DVector, Matrix6xX, SMatrix, Vector3, Vector6};
+use nalgebra::{DVector, Matrix6xX, Vector3, Vector6};
 use rand_chacha::ChaCha8Rng;
 use rand_chacha::rand_core::SeedableRng;
 use rand_distr::{Distribution, StandardNormal};
 
+use crate::component::{Robot, diag, team_start};
 use crate::error::SimError;
 use crate::oracle::{TeamAllocation, TeamCheck, TeamOracle, TeamVehicle, relative_shortfall};
 use crate::plant::{Mount, Plant, RigidPlant};
@@ -119,8 +119,7 @@ enum Health {
 }
 
 struct AgentRun {
-    agent: Agent,
-    allocator: Box<dyn Allocator>,
+    robot: Robot,
     mount: Mount,
     matrix: Matrix6xX<f64>,
     health: Vec<Health>,
@@ -238,10 +237,6 @@ fn seconds(t: f64) -> f64 {
     (t * 1e9).round() / 1e9
 }
 
-fn diag<const N: usize>(d: &[f64; N]) -> SMatrix<f64, N, N> {
-    SMatrix::<f64, N, N>::from_diagonal(&SMatrix::<f64, N, 1>::from_column_slice(d))
-}
-
 impl Mission {
     /// A mission on our rigid plant.
     pub fn new(scenario: &Scenario) -> Result<Self, SimError> {
@@ -257,62 +252,17 @@ impl Mission {
     fn build(scenario: &Scenario, make_plant: Option<PlantFactory<'_>>) -> Result<Self, SimError> {
         scenario.validate()?;
         let c = &scenario.controller;
-        let (gamma_a, initial_a) = (
-            diag(&c.gamma_a),
-            ParamVector::from_column_slice(&c.initial_a),
-        );
-        let options = AgentOptions {
-            bounds: None,
-            deadband: c.deadband,
-        };
-        let (mut team_gamma, mut team_first) = (Matrix10::zeros(), ParamVector::zeros());
         let mut agents = Vec::with_capacity(scenario.agents.len());
         let mut vehicles = Vec::with_capacity(scenario.agents.len());
         let mut command_units = Vec::with_capacity(scenario.agents.len());
-        for (i, (spec, (vehicle, mount))) in
-            scenario.agents.iter().zip(scenario.team()?).enumerate()
-        {
-            let field = |f: &str| format!("agents[{i}].{f}");
-            let effectiveness = vehicle
-                .effectiveness()
-                .map_err(|e| SimError::invalid(field("vehicle"), e.to_string()))?;
-            let matrix = effectiveness.matrix.clone();
-            let problem = AllocationProblem::new(effectiveness, &scenario.allocation.weights)
-                .map_err(|e| SimError::invalid("allocation.weights", e.to_string()))?;
-            let log = SaturationLog::new(&problem);
-            let allocator = scenario
-                .allocation
-                .method
-                .build(problem)
-                .map_err(|e| SimError::invalid("allocation.method", e.to_string()))?;
-            let d0 = Vector3::from(spec.initial_d);
-            let (gamma_a, a0) = c.sharing.agent_start(&gamma_a, &initial_a, &d0);
-            team_gamma += gamma_a;
-            team_first += a0;
-            let gains = Gains {
-                beta: c.beta,
-                k: diag(&c.k),
-                feedback: c.feedback,
-                gamma_a,
-                gamma_d: diag(&c.gamma_d),
-                kappa_min: c.kappa_min,
-            };
-            let options = AgentOptions {
-                bounds: Some(EstimateBounds {
-                    mass_max: c.mass_max,
-                    grasp_centre: d0,
-                    grasp_radius: c.grasp_error_max,
-                }),
-                ..options
-            };
-            let agent = Agent::new(gains, scenario.gravity, Estimates { a: a0, d: d0 }, options)
-                .map_err(|e| SimError::invalid("controller", e.to_string()))?;
+        for (i, (vehicle, mount)) in scenario.team()?.into_iter().enumerate() {
+            let (robot, log) = Robot::of_scenario(scenario, i, &vehicle, mount)?;
+            let matrix = robot.allocator().problem().effectiveness.matrix.clone();
             let k = matrix.ncols();
             command_units.push(vehicle.actuators.iter().map(|a| a.command_unit()).collect());
             vehicles.push((vehicle.body, mount));
             agents.push(AgentRun {
-                agent,
-                allocator,
+                robot,
                 mount,
                 matrix,
                 health: vec![Health::Healthy; k],
@@ -322,6 +272,8 @@ impl Mission {
                 log,
             });
         }
+        let (team_gamma, team_first) =
+            team_start(&agents.iter().map(|a| &a.robot).collect::<Vec<_>>());
         let params = composite(&scenario.payload, &vehicles)?;
         let mounts: Vec<Mount> = vehicles.iter().map(|(_, m)| *m).collect();
         let initial = scenario.initial_state();
@@ -394,7 +346,7 @@ impl Mission {
         self.agents
             .iter()
             .map(|a| {
-                let e = &a.allocator.problem().effectiveness;
+                let e = &a.robot.allocator().problem().effectiveness;
                 TeamVehicle {
                     matrix: &a.matrix,
                     mount: a.mount,
@@ -448,7 +400,7 @@ impl Mission {
 
     /// Each agent's controller: its gains (formed for its sharing) and current estimates.
     pub fn agents(&self) -> impl Iterator<Item = &Agent> {
-        self.agents.iter().map(|a| &a.agent)
+        self.agents.iter().map(|a| a.robot.agent())
     }
 
     /// Each agent's true point (its centre of mass relative to `P_s`, payload frame), m.
@@ -584,7 +536,7 @@ impl Mission {
             .agents
             .iter()
             .map(|a| TeamMember {
-                agent: &a.agent,
+                agent: a.robot.agent(),
                 point: a.mount.centre,
                 alive: a.alive,
             })
@@ -618,45 +570,24 @@ impl Mission {
         let first = self.tick == 0;
         let mut records = Vec::with_capacity(self.agents.len());
         for (i, a) in self.agents.iter_mut().enumerate() {
-            let estimates = *a.agent.estimates();
+            let estimates = *a.robot.agent().estimates();
             if !a.alive {
                 records.push(AgentTick::dead(estimates, a.target.len()));
                 continue;
             }
-            let at = || format!("agents[{i}] at t = {} s", seconds(t));
-            let to_world = twist_rotation(&(measured.rotation * a.mount.rotation));
-            // Margin-aware feedback asks the agent's own allocator (its own actuators, no
-            // communication) whether a candidate wrench is realised.
-            // The last allocation it accepted is the one of the κ it settles on.
-            let allocator = &mut a.allocator;
-            let mut accepted: Option<Allocation> = None;
-            let mut realisable = |out: &cotransport_control::LawOutput| {
-                let w = to_world.transpose() * out.applied;
-                match allocator.allocate(&w) {
-                    Ok(x) if cotransport_alloc::saturation::realised(&x.residual, &w) => {
-                        accepted = Some(x);
-                        true
-                    }
-                    _ => false,
-                }
-            };
-            let out = a
-                .agent
-                .step_with(measured, reference, period, &mut realisable)
-                .map_err(|e| SimError::invalid(at(), e.to_string()))?;
-            let w_u = to_world.transpose() * out.applied;
+            let step = a.robot.step(measured, reference).map_err(|e| {
+                SimError::invalid(
+                    format!("agents[{i}] at t = {} s", seconds(t)),
+                    e.to_string(),
+                )
+            })?;
+            let w_u = step.vehicle_wrench;
             demand += a.mount.lift(&w_u);
-            let allocation = match accepted {
-                Some(x) => x,
-                None => a
-                    .allocator
-                    .allocate(&w_u)
-                    .map_err(|e| SimError::invalid(at(), e.to_string()))?,
-            };
+            let allocation = step.allocation;
             a.set_targets(&allocation.commands, first);
             let delivered = a.wrench(&a.target);
             let residual = w_u - delivered;
-            let demand = a.allocator.problem().unconstrained(&w_u);
+            let demand = a.robot.allocator().problem().unconstrained(&w_u);
             a.log.record(
                 t,
                 period,
@@ -670,12 +601,12 @@ impl Mission {
             records.push(AgentTick {
                 alive: true,
                 estimates,
-                desired: out.applied,
+                desired: step.desired,
                 realised: Vector6::zeros(),
                 commands: allocation.commands,
                 shortfall: relative_shortfall(&residual, &w_u),
                 status: allocation.status,
-                kappa: out.kappa,
+                kappa: step.kappa,
             });
         }
         Ok((records, demand))
@@ -736,12 +667,12 @@ impl Mission {
                 commands: commands.clone(),
                 realised: w_u,
                 residual: Vector6::zeros(),
-                bounds: a.allocator.problem().bound_states(&commands),
+                bounds: a.robot.allocator().problem().bound_states(&commands),
                 status: status.clone(),
                 iterations: 0,
                 objective: 0.0,
             };
-            let demand_u = a.allocator.problem().unconstrained(&w_u);
+            let demand_u = a.robot.allocator().problem().unconstrained(&w_u);
             a.log.record(t, period, &allocation, &demand_u);
             records.push(AgentTick {
                 alive: true,
@@ -845,12 +776,16 @@ impl Mission {
                 .agents
                 .iter()
                 .map(|a| {
-                    let p = a.allocator.problem();
+                    let p = a.robot.allocator().problem();
                     (p.effectiveness.lower.clone(), p.effectiveness.upper.clone())
                 })
                 .collect(),
             final_state: self.plant.state(),
-            gains: self.agents.iter().map(|a| *a.agent.gains()).collect(),
+            gains: self
+                .agents
+                .iter()
+                .map(|a| *a.robot.agent().gains())
+                .collect(),
             command_units: self.command_units,
             ticks,
         }
