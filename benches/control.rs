@@ -4,7 +4,13 @@
 //! `T Γ_θ Tᵀ` formed once, and the damping acts at the agent's point). Target: median ≤ 1 µs
 //! on the project machine.
 //!
-//! Inputs (64 states along the paper's hexarotor reference) are built before timing.
+//! `team_step_default`: one tick of the default mission's whole team (four hexarotors under
+//! agent-frame sharing with margin-aware damping: law, allocation — several when the damping is
+//! scaled — and update each), `cotransport_sim::component::Team::step`, the Rust figure beside
+//! the Python package's `Team.step` (`crates/cotransport-py/python/bench.py`).
+//!
+//! Inputs (64 states along the paper's hexarotor reference; for the team, 64 of the default
+//! mission's own states, one per 0.1 s) are built before timing.
 //! Run: `cargo bench --bench control`.
 
 use std::hint::black_box;
@@ -13,6 +19,8 @@ use cotransport::control::{
     Agent, AgentOptions, Estimates, Feedback, Gains, Lissajous, Sharing, Trajectory,
 };
 use cotransport::model::{BodyState, Gravity, ParamVector, Reference};
+use cotransport::sim::component::Team;
+use cotransport::sim::{Mission, Scenario};
 use criterion::{Criterion, criterion_group, criterion_main};
 use nalgebra::{Rotation3, Vector3, Vector6};
 
@@ -71,5 +79,31 @@ fn control(c: &mut Criterion) {
     }
 }
 
-criterion_group!(benches, control);
+fn team(c: &mut Criterion) {
+    let scenario = Scenario::builtin("paper-hexarotor").expect("default mission");
+    let outcome = Mission::new(&scenario)
+        .expect("mission")
+        .run(&mut |_, _| {})
+        .expect("run");
+    // Before the loss at 10 s: all four robots step.
+    let states: Vec<(f64, BodyState)> = outcome
+        .ticks
+        .iter()
+        .step_by(10)
+        .take(64)
+        .map(|t| (t.t, t.state))
+        .collect();
+    let mut team = Team::from_scenario(&scenario).expect("team");
+    let mut at = 0usize;
+    c.bench_function("team_step_default", |b| {
+        b.iter(|| {
+            at = (at + 1) % states.len();
+            let (t, s) = &states[at];
+            let r = team.reference(*t);
+            black_box(team.step(black_box(s), &r)).expect("finite inputs")
+        })
+    });
+}
+
+criterion_group!(benches, control, team);
 criterion_main!(benches);

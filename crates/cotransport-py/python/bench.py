@@ -7,14 +7,19 @@
 2. ``allocate_many`` on the 10,000-wrench batch of ``benches/allocation.rs``
    (``hexarotor/allocate_many_10k``, same formula), per solve, against the Rust criterion
    median read from ``target/criterion`` when it is there.
+3. ``Team.step`` on the default mission's four hexarotors, all in (three numpy arguments, the
+   four robots' law, allocation and update without the GIL, the result object), on the
+   mission's own states before the loss; also with every robot's commands read back. Beside
+   the Rust criterion median ``team_step_default`` (``cargo bench --bench control``).
 
 Each figure is the median over repeats of one run. Run from the workspace root, after
 ``bash scripts/setup-python.sh`` (a release build):
 
     third_party/python/venv/bin/python crates/cotransport-py/python/bench.py
     cargo bench --bench allocation -- 'hexarotor/(allocate_many_10k|unsaturated/active_set)'
+    cargo bench --bench control -- team_step_default
 
-(the second command first, for the comparison with Rust).
+(the cargo commands first, for the comparison with Rust).
 """
 
 from __future__ import annotations
@@ -98,6 +103,33 @@ def main() -> None:
               f"ratio {many / rust_per:.2f} (target ≤ 1.5)")
     else:
         print("  (no Rust figure: run `cargo bench --bench allocation -- hexarotor/allocate_many_10k` first)")
+
+    team = ct.Team("paper-hexarotor")
+    tr = ct.run("paper-hexarotor").trajectory
+    ticks = range(0, 640, 10)  # 64 states, one per 0.1 s, before the loss at 10 s
+    states = [
+        (
+            float(tr["t"][k]),
+            np.array([tr[f"p_{c}"][k] for c in "xyz"]),
+            np.array([tr[f"q_{c}"][k] for c in "wxyz"]),
+            np.array([tr[f"v_{c}"][k] for c in "xyz"] + [tr[f"w_{c}"][k] for c in "xyz"]),
+        )
+        for k in ticks
+    ]
+    cycle = iter(states * 100_000)
+    step = lambda: team.step(*next(cycle))  # noqa: E731
+    step_read = lambda: team.step(*next(cycle)).commands  # noqa: E731
+    per_call(step, 2_000, 1)
+    team_call = per_call(step, 10_000, 9)
+    team_read = per_call(step_read, 10_000, 9)
+    rust_team = criterion_median("team_step_default", "")
+    print(f"Team.step, 4 hexarotors           {team_call * 1e6:7.3f} µs per call, all in (target ≤ 15 µs)")
+    print(f"Team.step(...).commands           {team_read * 1e6:7.3f} µs per call")
+    if rust_team is not None:
+        print(f"  Rust Team::step (criterion team_step_default) {rust_team * 1e6:.3f} µs: "
+              f"Python adds {(team_call - rust_team) * 1e6:.3f} µs")
+    else:
+        print("  (no Rust figure: run `cargo bench --bench control -- team_step_default` first)")
 
 
 if __name__ == "__main__":

@@ -208,7 +208,10 @@ impl Tree {
 
 /// `numpy.asarray(value, dtype=float64)`, refused as `what: …` when numpy cannot make numbers
 /// of it.
-fn as_float_array<'py>(value: &Bound<'py, PyAny>, what: &str) -> PyResult<Bound<'py, PyAny>> {
+pub(crate) fn as_float_array<'py>(
+    value: &Bound<'py, PyAny>,
+    what: &str,
+) -> PyResult<Bound<'py, PyAny>> {
     let py = value.py();
     let numpy = py.import("numpy")?;
     let kwargs = PyDict::new(py);
@@ -229,7 +232,7 @@ fn as_float_array<'py>(value: &Bound<'py, PyAny>, what: &str) -> PyResult<Bound<
 }
 
 /// The shape of an array, for messages: `(5,)`, `(3, 7)`.
-fn shape_text(shape: &[usize]) -> String {
+pub(crate) fn shape_text(shape: &[usize]) -> String {
     match shape {
         [n] => format!("({n},)"),
         _ => format!(

@@ -1,6 +1,7 @@
 //! The Python extension module `cotransport._cotransport` (re-exported as `cotransport`): the
-//! allocators, vehicles and their analyses, scenarios, missions, Monte-Carlo sweeps and the
-//! proof-property checks a function call away, numpy arrays in and out.
+//! allocators, vehicles and their analyses, scenarios, missions, the robots' controllers as a
+//! component to step (`Team`), Monte-Carlo sweeps and the proof-property checks a function call
+//! away, numpy arrays in and out.
 //!
 //! Built by maturin (`crates/cotransport-py/pyproject.toml`; `scripts/setup-python.sh`), abi3
 //! for CPython ≥ 3.9. A workspace member that builds without a Python interpreter (see
@@ -15,6 +16,7 @@ pub mod guard;
 mod mission;
 mod scenario;
 mod sweep;
+mod team;
 mod vehicle;
 mod verify;
 
@@ -30,6 +32,8 @@ fn _cotransport(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<scenario::PyScenario>()?;
     m.add_class::<mission::PyRun>()?;
     m.add_class::<sweep::PySweep>()?;
+    m.add_class::<team::PyTeam>()?;
+    m.add_class::<team::PyTeamStep>()?;
     m.add_function(wrap_pyfunction!(mission::run, m)?)?;
     m.add_function(wrap_pyfunction!(verify::verify, m)?)?;
     m.add("PRESETS", cotransport_alloc::presets::NAMES.to_vec())?;

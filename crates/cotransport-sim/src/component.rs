@@ -43,7 +43,7 @@ use crate::scenario::Scenario;
 /// mounted on the payload.
 pub struct Robot {
     agent: Agent,
-    allocator: Box<dyn Allocator>,
+    allocator: Box<dyn Allocator + Send>,
     mount: Mount,
     /// Whether each actuator is a rotor (its command is ω², rad²/s²).
     rotor: Vec<bool>,
@@ -76,7 +76,7 @@ impl Robot {
     /// an allocator for another number of actuators.
     pub fn new(
         agent: Agent,
-        allocator: Box<dyn Allocator>,
+        allocator: Box<dyn Allocator + Send>,
         vehicle: &Vehicle,
         mount: Mount,
         period: f64,
@@ -239,7 +239,7 @@ impl Robot {
 pub struct Team {
     robots: Vec<Robot>,
     alive: Vec<bool>,
-    trajectory: Box<dyn Trajectory>,
+    trajectory: Box<dyn Trajectory + Send>,
 }
 
 impl Team {

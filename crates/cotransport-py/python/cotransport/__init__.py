@@ -1,4 +1,5 @@
-"""cotransport from Python: allocators, vehicles, scenarios, missions, sweeps and proof checks.
+"""cotransport from Python: allocators, vehicles, scenarios, missions, the robots' controllers
+to step in a loop of one's own (``Team``), sweeps and proof checks.
 
 Decentralized adaptive cooperative transport of unknown payloads by fully actuated robots
 (the Rust workspace ``cotransport``). Arrays in and out are numpy ``float64``; SI units
@@ -27,6 +28,8 @@ from cotransport._cotransport import (
     Run,
     Scenario,
     Sweep,
+    Team,
+    TeamStep,
     Vehicle,
     __version__,
     run,
@@ -50,6 +53,8 @@ __all__ = [
     "Scenario",
     "Sweep",
     "SweepResult",
+    "Team",
+    "TeamStep",
     "Vehicle",
     "__version__",
     "run",

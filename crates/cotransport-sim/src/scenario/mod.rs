@@ -694,7 +694,7 @@ impl Scenario {
     }
 
     /// The reference trajectory.
-    pub fn trajectory(&self) -> Result<Box<dyn Trajectory>, SimError> {
+    pub fn trajectory(&self) -> Result<Box<dyn Trajectory + Send>, SimError> {
         Ok(match self.reference {
             ReferenceSpec::Hold { position, attitude } => Box::new(Hold {
                 position: position.into(),
