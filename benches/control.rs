@@ -4,13 +4,14 @@
 //! `T Γ_θ Tᵀ` formed once, and the damping acts at the agent's point). Target: median ≤ 1 µs
 //! on the project machine.
 //!
-//! `team_step_default`: one tick of the default mission's whole team (four hexarotors under
+//! `team_step_default_64_ticks`: 64 ticks (divide by 64 for one) of the default mission's whole team (four hexarotors under
 //! agent-frame sharing with margin-aware damping: law, allocation — several when the damping is
 //! scaled — and update each), `cotransport_sim::component::Team::step`, the Rust figure beside
 //! the Python package's `Team.step` (`crates/cotransport-py/python/bench.py`).
 //!
-//! Inputs (64 states along the paper's hexarotor reference; for the team, 64 of the default
-//! mission's own states, one per 0.1 s) are built before timing.
+//! Inputs (64 states along the paper's hexarotor reference; for the team, the default mission's
+//! first 64 ticks, as its control loop sees them, stepped by a team built afresh for each pass,
+//! its setup untimed, so its estimates are the mission's) are built before timing.
 //! Run: `cargo bench --bench control`.
 
 use std::hint::black_box;
@@ -21,7 +22,7 @@ use cotransport::control::{
 use cotransport::model::{BodyState, Gravity, ParamVector, Reference};
 use cotransport::sim::component::Team;
 use cotransport::sim::{Mission, Scenario};
-use criterion::{Criterion, criterion_group, criterion_main};
+use criterion::{BatchSize, Criterion, criterion_group, criterion_main};
 use nalgebra::{Rotation3, Vector3, Vector6};
 
 fn control(c: &mut Criterion) {
@@ -85,23 +86,27 @@ fn team(c: &mut Criterion) {
         .expect("mission")
         .run(&mut |_, _| {})
         .expect("run");
-    // Before the loss at 10 s: all four robots step.
+    // The first 64 ticks (all four robots alive).
     let states: Vec<(f64, BodyState)> = outcome
         .ticks
         .iter()
-        .step_by(10)
         .take(64)
         .map(|t| (t.t, t.state))
         .collect();
-    let mut team = Team::from_scenario(&scenario).expect("team");
-    let mut at = 0usize;
-    c.bench_function("team_step_default", |b| {
-        b.iter(|| {
-            at = (at + 1) % states.len();
-            let (t, s) = &states[at];
-            let r = team.reference(*t);
-            black_box(team.step(black_box(s), &r)).expect("finite inputs")
-        })
+    // A fresh team for each pass over the 64 ticks (its setup untimed), so its estimates are the
+    // mission's instead of drifting over millions of repeats of the same ticks.
+    c.bench_function("team_step_default_64_ticks", |b| {
+        b.iter_batched(
+            || Team::from_scenario(&scenario).expect("team"),
+            |mut team| {
+                for (t, s) in &states {
+                    let r = team.reference(*t);
+                    black_box(team.step(black_box(s), &r).expect("finite inputs"));
+                }
+                team
+            },
+            BatchSize::PerIteration,
+        )
     });
 }
 

@@ -8,16 +8,18 @@
    (``hexarotor/allocate_many_10k``, same formula), per solve, against the Rust criterion
    median read from ``target/criterion`` when it is there.
 3. ``Team.step`` on the default mission's four hexarotors, all in (three numpy arguments, the
-   four robots' law, allocation and update without the GIL, the result object), on the
-   mission's own states before the loss; also with every robot's commands read back. Beside
-   the Rust criterion median ``team_step_default`` (``cargo bench --bench control``).
+   four robots' law, allocation and update without the GIL, the result object), over the
+   mission's first 64 ticks as its control loop sees them, each pass by a new team (so its
+   estimates are the mission's); also with every robot's commands read back. Beside
+   the Rust criterion median ``team_step_default_64_ticks`` over 64 (``cargo bench --bench
+   control``).
 
 Each figure is the median over repeats of one run. Run from the workspace root, after
 ``bash scripts/setup-python.sh`` (a release build):
 
     third_party/python/venv/bin/python crates/cotransport-py/python/bench.py
     cargo bench --bench allocation -- 'hexarotor/(allocate_many_10k|unsaturated/active_set)'
-    cargo bench --bench control -- team_step_default
+    cargo bench --bench control -- team_step
 
 (the cargo commands first, for the comparison with Rust).
 """
@@ -104,9 +106,8 @@ def main() -> None:
     else:
         print("  (no Rust figure: run `cargo bench --bench allocation -- hexarotor/allocate_many_10k` first)")
 
-    team = ct.Team("paper-hexarotor")
     tr = ct.run("paper-hexarotor").trajectory
-    ticks = range(0, 640, 10)  # 64 states, one per 0.1 s, before the loss at 10 s
+    ticks = range(64)  # the mission's first 64 ticks: a new team's estimates are the mission's
     states = [
         (
             float(tr["t"][k]),
@@ -116,20 +117,32 @@ def main() -> None:
         )
         for k in ticks
     ]
-    cycle = iter(states * 100_000)
-    step = lambda: team.step(*next(cycle))  # noqa: E731
-    step_read = lambda: team.step(*next(cycle)).commands  # noqa: E731
-    per_call(step, 2_000, 1)
-    team_call = per_call(step, 10_000, 9)
-    team_read = per_call(step_read, 10_000, 9)
-    rust_team = criterion_median("team_step_default", "")
+
+    def team_per_tick(read: bool, repeats: int) -> float:
+        """Median seconds per tick over passes of the 64 ticks, each by a new team (untimed)."""
+        times = []
+        for _ in range(repeats):
+            team = ct.Team("paper-hexarotor")
+            start = time.perf_counter()
+            for s in states:
+                out = team.step(*s)
+                if read:
+                    out.commands
+            times.append((time.perf_counter() - start) / len(states))
+        return statistics.median(times)
+
+    team_per_tick(False, 20)
+    team_call = team_per_tick(False, 301)
+    team_read = team_per_tick(True, 301)
+    rust_team = criterion_median("team_step_default_64_ticks", "")
+    rust_team = None if rust_team is None else rust_team / len(states)
     print(f"Team.step, 4 hexarotors           {team_call * 1e6:7.3f} µs per call, all in (target ≤ 15 µs)")
     print(f"Team.step(...).commands           {team_read * 1e6:7.3f} µs per call")
     if rust_team is not None:
-        print(f"  Rust Team::step (criterion team_step_default) {rust_team * 1e6:.3f} µs: "
+        print(f"  Rust Team::step (criterion team_step_default_64_ticks / 64) {rust_team * 1e6:.3f} µs: "
               f"Python adds {(team_call - rust_team) * 1e6:.3f} µs")
     else:
-        print("  (no Rust figure: run `cargo bench --bench control -- team_step_default` first)")
+        print("  (no Rust figure: run `cargo bench --bench control -- team_step` first)")
 
 
 if __name__ == "__main__":

@@ -7,7 +7,7 @@ use cotransport_alloc::Status;
 use cotransport_model::{BodyState, Reference};
 use cotransport_sim::component::{RobotStep, Team};
 use nalgebra::{Matrix3, Quaternion, Rotation3, UnitQuaternion, Vector3, Vector6};
-use numpy::{PyArray1, PyArray2};
+use numpy::{PyArray1, PyArray2, PyArrayMethods};
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
 
@@ -34,9 +34,26 @@ fn exactly(value: &Bound<'_, PyAny>, what: &str, n: usize, unit: &str) -> PyResu
 /// The payload's attitude (body to world): a 3×3 rotation matrix, or a unit quaternion
 /// `[w, x, y, z]` (MuJoCo's order).
 fn attitude(value: &Bound<'_, PyAny>, what: &str) -> PyResult<Rotation3<f64>> {
-    let array = convert::as_float_array(value, what)?;
-    let shape: Vec<usize> = array.getattr("shape")?.extract()?;
-    let flat: Vec<f64> = array.call_method0("ravel")?.extract()?;
+    // float64 arrays are read in place; anything else goes through numpy.asarray first.
+    let owned;
+    let array = if value.cast::<PyArray1<f64>>().is_ok() || value.cast::<PyArray2<f64>>().is_ok() {
+        value
+    } else {
+        owned = convert::as_float_array(value, what)?;
+        &owned
+    };
+    let (shape, flat): (Vec<usize>, Vec<f64>) = if let Ok(a) = array.cast::<PyArray1<f64>>() {
+        let a = a.try_readonly().map_err(|e| refused(what, e))?;
+        let v = a.as_array();
+        (vec![v.len()], v.iter().copied().collect())
+    } else if let Ok(a) = array.cast::<PyArray2<f64>>() {
+        let a = a.try_readonly().map_err(|e| refused(what, e))?;
+        let v = a.as_array();
+        (v.shape().to_vec(), v.iter().copied().collect())
+    } else {
+        let shape: Vec<usize> = array.getattr("shape")?.extract()?;
+        (shape, Vec::new())
+    };
     if flat.iter().any(|v| !v.is_finite()) {
         return Err(refused(what, "is not finite"));
     }
