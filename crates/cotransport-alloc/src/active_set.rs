@@ -114,7 +114,7 @@ pub struct ActiveSet {
     nf: usize,
     /// The last active-set solve's working set, the warm start of the next.
     state: [BoundState; M],
-    /// The dual active-set method (the fast path past the closed form).
+    /// The dual active-set method (the cold path past the closed form).
     dual: dual::Dual,
     /// Solves whose dual answer failed the KKT test and the primal method finished.
     fallbacks: u64,
@@ -235,8 +235,9 @@ impl ActiveSet {
     }
 
     /// How many solves so far the dual method's answer failed the KKT test (or the method
-    /// stopped) and the primal method finished from its working set. Zero on ordinary
-    /// problems; the nearly flat ones (tiny `ε W_u²`) reach it.
+    /// stopped) and the primal method finished from its working set. Zero on the presets with
+    /// the default weights; ill-conditioned problems (`cond(A)` beyond about 1e5, so `H⁻¹`
+    /// carries more than 1e-6 relative error) and the nearly flat ones (tiny `ε W_u²`) reach it.
     pub fn fallbacks(&self) -> u64 {
         self.fallbacks
     }
@@ -407,11 +408,11 @@ impl ActiveSet {
             let b = self.rhs(w);
             let b_norm = b[..self.rows].iter().map(|v| v * v).sum::<f64>().sqrt();
             let mut g = [0.0; M];
-            for _ in 0..=REFINEMENTS {
+            for attempt in 0..=REFINEMENTS {
                 match self.kkt(&b, b_norm, x, &mut g) {
                     Kkt::Holds => return (Status::Solved, steps),
-                    Kkt::Off => self.dual.refine(&g, x),
-                    Kkt::Unsigned => break,
+                    Kkt::Off if attempt < REFINEMENTS => self.dual.refine(&g, x),
+                    Kkt::Off | Kkt::Unsigned => break,
                 }
             }
         }

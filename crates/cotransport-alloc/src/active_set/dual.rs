@@ -1,6 +1,6 @@
 //! The dual active-set method (Goldfarb and Idnani 1983, in the form DAQP uses for box
-//! constraints) on the allocation QP `min ‖A u − b‖²`, `u_min ≤ u ≤ u_max`: the fast path of
-//! [`super::ActiveSet`] wherever the closed form does not apply.
+//! constraints) on the allocation QP `min ‖A u − b‖²`, `u_min ≤ u ≤ u_max`: the cold path of
+//! [`super::ActiveSet`], for solves past the closed form that are unrelated to the last.
 //!
 //! With `H = AᵀA` and the unconstrained minimizer `u*`, fixing the commands of a working set `S`
 //! at their bounds `c_S` gives `u = u* − H⁻¹ N λ`, where `N` holds the constraint normals
@@ -28,8 +28,9 @@ use super::M;
 use crate::BoundState;
 
 /// A violation below this many round-off units of a command's scale (`max(|u_min|, |u_max|)`)
-/// counts as none: the clipping it leaves changes the gradient by less than a quarter of the
-/// KKT test's tolerance (module docs of [`super`]).
+/// counts as none: clipping it changes `g_j` by at most `32 · 2⁻⁵² ‖a_j‖² max(|u_min|, |u_max|)`,
+/// at most `8 / (6 + k)` of the KKT test's tolerance where the command's scale is no larger than
+/// `‖u‖` (module docs of [`super`]); the test decides in every case.
 const FEASIBILITY: f64 = 32.0 * f64::EPSILON;
 
 /// `y += a x` over the whole stack array (a fixed length, so it vectorises; entries past the
