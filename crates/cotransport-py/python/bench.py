@@ -10,7 +10,8 @@
 3. ``Team.step`` on the default mission's four hexarotors, all in (three numpy arguments, the
    four robots' law, allocation and update without the GIL, the result object), over the
    mission's first 64 ticks as its control loop sees them, each pass by a new team (so its
-   estimates are the mission's); also with every robot's commands read back. Beside
+   estimates are the mission's); also with every robot's commands read back, and for robot 0
+   alone (a one-robot team on the same states). Beside
    the Rust criterion median ``team_step_default_64_ticks`` over 64 (``cargo bench --bench
    control``).
 
@@ -118,11 +119,15 @@ def main() -> None:
         for k in ticks
     ]
 
-    def team_per_tick(read: bool, repeats: int) -> float:
+    default = ct.Scenario("paper-hexarotor")
+    # Robot 0 of the default team alone, on the same states (its own law's wrenches).
+    alone = default.with_overrides({"agents": default.to_dict()["agents"][:1], "events": []})
+
+    def team_per_tick(read: bool, repeats: int, scenario: ct.Scenario = default) -> float:
         """Median seconds per tick over passes of the 64 ticks, each by a new team (untimed)."""
         times = []
         for _ in range(repeats):
-            team = ct.Team("paper-hexarotor")
+            team = ct.Team(scenario)
             start = time.perf_counter()
             for s in states:
                 out = team.step(*s)
@@ -134,10 +139,12 @@ def main() -> None:
     team_per_tick(False, 20)
     team_call = team_per_tick(False, 301)
     team_read = team_per_tick(True, 301)
+    one_call = team_per_tick(False, 301, alone)
     rust_team = criterion_median("team_step_default_64_ticks", "")
     rust_team = None if rust_team is None else rust_team / len(states)
     print(f"Team.step, 4 hexarotors           {team_call * 1e6:7.3f} µs per call, all in (target ≤ 15 µs)")
     print(f"Team.step(...).commands           {team_read * 1e6:7.3f} µs per call")
+    print(f"Team.step, robot 0 alone          {one_call * 1e6:7.3f} µs per call, all in (target ≤ 5 µs)")
     if rust_team is not None:
         print(f"  Rust Team::step (criterion team_step_default_64_ticks / 64) {rust_team * 1e6:.3f} µs: "
               f"Python adds {(team_call - rust_team) * 1e6:.3f} µs")
