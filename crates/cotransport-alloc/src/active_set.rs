@@ -474,17 +474,7 @@ impl ActiveSet {
     /// gradient goes into `g`.
     fn kkt(&self, b: &[f64; ROWS], b_norm: f64, x: &[f64; M], g: &mut [f64; M]) -> Kkt {
         let (k, rows) = (self.k, self.rows);
-        let mut res = [0.0; ROWS];
-        for i in 0..rows {
-            res[i] = -b[i];
-        }
-        let mut x_norm = 0.0;
-        for j in 0..k {
-            x_norm += x[j] * x[j];
-            for i in 0..rows {
-                res[i] += self.a[j][i] * x[j];
-            }
-        }
+        let (res, x_norm) = self.residual(b, x);
         let n = rows as f64;
         let dr = f64::EPSILON * n * (self.a_norm * x_norm.sqrt() + b_norm);
         let scale = self.optimality_tolerance * dr;
@@ -618,15 +608,26 @@ impl ActiveSet {
 
     /// `J = ‖A x − b‖²`.
     fn objective(&self, b: &[f64; ROWS], x: &[f64; M]) -> f64 {
-        let mut j_value = 0.0;
+        self.residual(b, x).0[..self.rows]
+            .iter()
+            .map(|r| r * r)
+            .sum()
+    }
+
+    /// The residual `A x − b` and `‖x‖²`.
+    fn residual(&self, b: &[f64; ROWS], x: &[f64; M]) -> ([f64; ROWS], f64) {
+        let mut res = [0.0; ROWS];
         for i in 0..self.rows {
-            let mut r = -b[i];
-            for j in 0..self.k {
-                r += self.a[j][i] * x[j];
-            }
-            j_value += r * r;
+            res[i] = -b[i];
         }
-        j_value
+        let mut x_norm = 0.0;
+        for j in 0..self.k {
+            x_norm += x[j] * x[j];
+            for i in 0..self.rows {
+                res[i] += self.a[j][i] * x[j];
+            }
+        }
+        (res, x_norm)
     }
 
     /// At a subspace minimizer `x` (objective `now`) whose multipliers are all right-signed to
@@ -702,17 +703,7 @@ impl ActiveSet {
         x: &[f64; M],
     ) -> (Option<usize>, u32, f64) {
         let (k, rows) = (self.k, self.rows);
-        let mut res = [0.0; ROWS];
-        for i in 0..rows {
-            res[i] = -b[i];
-        }
-        let mut x_norm = 0.0;
-        for j in 0..k {
-            x_norm += x[j] * x[j];
-            for i in 0..rows {
-                res[i] += self.a[j][i] * x[j];
-            }
-        }
+        let (res, x_norm) = self.residual(b, x);
         let scale = self.optimality_tolerance
             * f64::EPSILON
             * rows as f64

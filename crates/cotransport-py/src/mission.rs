@@ -72,13 +72,7 @@ pub fn run(
         Some(o) if !o.is_none() => Some(convert::path(o, "out")?),
         _ => None,
     };
-    let scenario = match scenario {
-        Some(s) if !s.is_none() => PyScenario::from_spec(s)?,
-        _ => guarded(|| {
-            cotransport_sim::Scenario::builtin(cotransport_sim::scenario::DEFAULT)
-                .map_err(|e| refused("", e))
-        })?,
-    };
+    let scenario = PyScenario::from_optional(scenario)?;
     match plant.as_str() {
         "rigid" => {}
         "mujoco" => {

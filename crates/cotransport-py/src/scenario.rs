@@ -38,6 +38,14 @@ impl PyScenario {
             ),
         ))
     }
+
+    /// [`Self::from_spec`], or the default mission when `spec` is absent or `None`.
+    pub(crate) fn from_optional(spec: Option<&Bound<'_, PyAny>>) -> PyResult<Scenario> {
+        match spec {
+            Some(s) if !s.is_none() => Self::from_spec(s),
+            _ => guarded(|| Scenario::builtin(scenario::DEFAULT).map_err(|e| refused("", e))),
+        }
+    }
 }
 
 #[pymethods]
@@ -46,11 +54,9 @@ impl PyScenario {
     #[new]
     #[pyo3(signature = (spec = None))]
     fn new(spec: Option<&Bound<'_, PyAny>>) -> PyResult<Self> {
-        let scenario = match spec {
-            Some(s) if !s.is_none() => Self::from_spec(s)?,
-            _ => guarded(|| Scenario::builtin(scenario::DEFAULT).map_err(|e| refused("", e)))?,
-        };
-        Ok(Self { scenario })
+        Ok(Self {
+            scenario: Self::from_optional(spec)?,
+        })
     }
 
     /// A built-in scenario by name.

@@ -102,8 +102,6 @@ fn attitude(value: &Bound<'_, PyAny>, what: &str) -> PyResult<Rotation3<f64>> {
 #[pyclass(module = "cotransport", name = "Team", frozen)]
 pub struct PyTeam {
     team: Mutex<Team>,
-    /// Whether each actuator of each robot is a rotor.
-    rotor: Vec<Vec<bool>>,
 }
 
 impl PyTeam {
@@ -141,34 +139,16 @@ impl PyTeam {
     #[new]
     #[pyo3(signature = (scenario = None))]
     fn new(scenario: Option<&Bound<'_, PyAny>>) -> PyResult<Self> {
-        let scenario = match scenario {
-            Some(s) if !s.is_none() => PyScenario::from_spec(s)?,
-            _ => guarded(|| {
-                cotransport_sim::Scenario::builtin(cotransport_sim::scenario::DEFAULT)
-                    .map_err(|e| refused("", e))
-            })?,
-        };
+        let scenario = PyScenario::from_optional(scenario)?;
         let team = guarded(|| Team::from_scenario(&scenario).map_err(|e| refused("", e)))?;
-        let rotor = scenario
-            .team()
-            .map_err(|e| refused("", e))?
-            .iter()
-            .map(|(v, _)| {
-                v.actuators
-                    .iter()
-                    .map(|a| a.command_unit() == "rad²/s²")
-                    .collect()
-            })
-            .collect();
         Ok(Self {
             team: Mutex::new(team),
-            rotor,
         })
     }
 
     /// Number of robots, alive or not.
     fn __len__(&self) -> usize {
-        self.rotor.len()
+        self.lock().robots().len()
     }
 
     /// Control period of the robots, s.
@@ -186,7 +166,7 @@ impl PyTeam {
     /// Robot `index` stops for good: `step` leaves it out from now on.
     fn lose(&self, index: &Bound<'_, PyAny>) -> PyResult<()> {
         let i = convert::integer(index, "index")?;
-        let n = self.rotor.len();
+        let n = self.__len__();
         let i = usize::try_from(i)
             .ok()
             .filter(|&i| i < n)
@@ -242,14 +222,11 @@ impl PyTeam {
                 team.step(&state, &reference).map_err(|e| refused("", e))
             })
         })?;
-        Ok(PyTeamStep {
-            steps,
-            rotor: self.rotor.clone(),
-        })
+        Ok(PyTeamStep { steps })
     }
 
     fn __repr__(&self) -> String {
-        format!("Team({} robots)", self.rotor.len())
+        format!("Team({} robots)", self.__len__())
     }
 }
 
@@ -258,7 +235,6 @@ impl PyTeam {
 #[pyclass(module = "cotransport", name = "TeamStep", frozen)]
 pub struct PyTeamStep {
     steps: Vec<Option<RobotStep>>,
-    rotor: Vec<Vec<bool>>,
 }
 
 impl PyTeamStep {
@@ -280,12 +256,11 @@ impl PyTeamStep {
     fn listed<'py>(
         &self,
         py: Python<'py>,
-        f: impl Fn(&RobotStep, &[bool]) -> Vec<f64>,
+        f: impl Fn(&RobotStep) -> Vec<f64>,
     ) -> Vec<Option<Bound<'py, PyArray1<f64>>>> {
         self.steps
             .iter()
-            .zip(&self.rotor)
-            .map(|(s, rotor)| s.as_ref().map(|s| PyArray1::from_vec(py, f(s, rotor))))
+            .map(|s| s.as_ref().map(|s| PyArray1::from_vec(py, f(s))))
             .collect()
     }
 }
@@ -331,14 +306,14 @@ impl PyTeamStep {
     /// actuator order; `None` for a lost robot.
     #[getter]
     fn commands<'py>(&self, py: Python<'py>) -> Vec<Option<Bound<'py, PyArray1<f64>>>> {
-        self.listed(py, |s, _| s.allocation.commands.iter().copied().collect())
+        self.listed(py, |s| s.allocation.commands.iter().copied().collect())
     }
 
     /// Per robot, each rotor's speed `√u` in rad/s (NaN for thrusters and wheels); `None` for
     /// a lost robot.
     #[getter]
     fn speeds<'py>(&self, py: Python<'py>) -> Vec<Option<Bound<'py, PyArray1<f64>>>> {
-        self.listed(py, |s, _| {
+        self.listed(py, |s| {
             s.speeds.iter().map(|v| v.unwrap_or(f64::NAN)).collect()
         })
     }

@@ -26,10 +26,10 @@
 //! ```
 
 use cotransport_alloc::{
-    Allocation, AllocationProblem, Allocator, SaturationLog, Vehicle, saturation,
+    Actuator, Allocation, AllocationProblem, Allocator, SaturationLog, Vehicle, saturation,
 };
 use cotransport_control::{
-    Agent, AgentOptions, EstimateBounds, Estimates, Gains, LawOutput, Matrix10, Trajectory,
+    Agent, AgentOptions, EstimateBounds, Estimates, Gains, LawOutput, Trajectory,
 };
 use cotransport_model::dynamics::twist_rotation;
 use cotransport_model::{BodyState, ParamVector, Reference};
@@ -100,7 +100,7 @@ impl Robot {
         let rotor = vehicle
             .actuators
             .iter()
-            .map(|a| a.command_unit() == "rad²/s²")
+            .map(|a| matches!(a, Actuator::Rotor { .. }))
             .collect();
         Ok(Self {
             agent,
@@ -306,14 +306,4 @@ impl Team {
 /// The diagonal matrix of `d`.
 pub(crate) fn diag<const N: usize>(d: &[f64; N]) -> SMatrix<f64, N, N> {
     SMatrix::<f64, N, N>::from_diagonal(&SMatrix::<f64, N, 1>::from_column_slice(d))
-}
-
-/// The sum of the robots' first mass-parameter metrics and estimates (the centralized
-/// controller's).
-pub(crate) fn team_start(robots: &[&Robot]) -> (Matrix10, ParamVector) {
-    robots
-        .iter()
-        .fold((Matrix10::zeros(), ParamVector::zeros()), |(g, a), r| {
-            (g + r.agent.gains().gamma_a, a + r.agent.estimates().a)
-        })
 }

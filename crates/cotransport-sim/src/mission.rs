@@ -18,7 +18,8 @@
 use cotransport_alloc::saturation::SaturationReport;
 use cotransport_alloc::{Allocation, SaturationLog, Status};
 use cotransport_control::{
-    Agent, Centralized, Estimates, Gains, Lyapunov, Sharing, TeamMember, Trajectory, lyapunov,
+    Agent, Centralized, Estimates, Gains, Lyapunov, Matrix10, Sharing, TeamMember, Trajectory,
+    lyapunov,
 };
 use cotransport_model::dynamics::{stack, twist_rotation};
 use cotransport_model::so3::exp;
@@ -30,7 +31,7 @@ use rand_chacha::ChaCha8Rng;
 use rand_chacha::rand_core::SeedableRng;
 use rand_distr::{Distribution, StandardNormal};
 
-use crate::component::{Robot, diag, team_start};
+use crate::component::{Robot, diag};
 use crate::error::SimError;
 use crate::oracle::{TeamAllocation, TeamCheck, TeamOracle, TeamVehicle, relative_shortfall};
 use crate::plant::{Mount, Plant, RigidPlant};
@@ -120,7 +121,6 @@ enum Health {
 
 struct AgentRun {
     robot: Robot,
-    mount: Mount,
     matrix: Matrix6xX<f64>,
     health: Vec<Health>,
     alive: bool,
@@ -263,7 +263,6 @@ impl Mission {
             vehicles.push((vehicle.body, mount));
             agents.push(AgentRun {
                 robot,
-                mount,
                 matrix,
                 health: vec![Health::Healthy; k],
                 alive: true,
@@ -272,8 +271,14 @@ impl Mission {
                 log,
             });
         }
+        // The centralized controller's first metric and estimate: the robots' summed.
         let (team_gamma, team_first) =
-            team_start(&agents.iter().map(|a| &a.robot).collect::<Vec<_>>());
+            agents
+                .iter()
+                .fold((Matrix10::zeros(), ParamVector::zeros()), |(g, a), r| {
+                    let agent = r.robot.agent();
+                    (g + agent.gains().gamma_a, a + agent.estimates().a)
+                });
         let params = composite(&scenario.payload, &vehicles)?;
         let mounts: Vec<Mount> = vehicles.iter().map(|(_, m)| *m).collect();
         let initial = scenario.initial_state();
@@ -349,7 +354,7 @@ impl Mission {
                 let e = &a.robot.allocator().problem().effectiveness;
                 TeamVehicle {
                     matrix: &a.matrix,
-                    mount: a.mount,
+                    mount: *a.robot.mount(),
                     lower: &e.lower,
                     upper: &e.upper,
                     fixed: a
@@ -405,7 +410,7 @@ impl Mission {
 
     /// Each agent's true point (its centre of mass relative to `P_s`, payload frame), m.
     pub fn points(&self) -> Vec<Vector3<f64>> {
-        self.agents.iter().map(|a| a.mount.centre).collect()
+        self.agents.iter().map(|a| a.robot.mount().centre).collect()
     }
 
     fn apply(&mut self, kind: EventKind) -> Result<(), SimError> {
@@ -483,8 +488,8 @@ impl Mission {
         let mut total_body = Vector6::zeros();
         for ((a, r), s) in self.agents.iter().zip(records.iter_mut()).zip(&sums) {
             let mean = s / substeps;
-            total_body += a.mount.lift(&mean);
-            r.realised = twist_rotation(&(truth.rotation * a.mount.rotation)) * mean;
+            total_body += a.robot.mount().lift(&mean);
+            r.realised = twist_rotation(&(truth.rotation * a.robot.mount().rotation)) * mean;
         }
         self.check_finite(t)?;
         self.tick += 1;
@@ -537,7 +542,7 @@ impl Mission {
             .iter()
             .map(|a| TeamMember {
                 agent: a.robot.agent(),
-                point: a.mount.centre,
+                point: a.robot.mount().centre,
                 alive: a.alive,
             })
             .collect();
@@ -582,7 +587,7 @@ impl Mission {
                 )
             })?;
             let w_u = step.vehicle_wrench;
-            demand += a.mount.lift(&w_u);
+            demand += a.robot.mount().lift(&w_u);
             let allocation = step.allocation;
             a.set_targets(&allocation.commands, first);
             let delivered = a.wrench(&a.target);
@@ -654,7 +659,7 @@ impl Mission {
         for (a, commands) in self.agents.iter_mut().zip(assigned) {
             let estimates = Estimates {
                 a: estimate / living,
-                d: a.mount.centre,
+                d: a.robot.mount().centre,
             };
             if !a.alive {
                 records.push(AgentTick::dead(estimates, a.target.len()));
@@ -662,7 +667,7 @@ impl Mission {
             }
             a.set_targets(&commands, first);
             let w_u = a.wrench(&a.target);
-            let to_world = twist_rotation(&(measured.rotation * a.mount.rotation));
+            let to_world = twist_rotation(&(measured.rotation * a.robot.mount().rotation));
             let allocation = Allocation {
                 commands: commands.clone(),
                 realised: w_u,
