@@ -8,7 +8,9 @@
 //!   should grow linearly in `n`, and 1000 agents run at least in real time.
 //! - `mission_throughput/paper-hexarotor`: the default 30 s mission's closed loop as a sweep
 //!   runs it (no files, oracle off): the target is ≥ 30 runs/s per core (≤ 33 ms).
-//! - `plant/<rigid|mujoco>` (feature `mujoco`): the `paper-tug` closed loop on each plant.
+//! - `plant/<rigid|mujoco|mujoco-actuated>/<scenario>` (feature `mujoco`): the `paper-tug` and
+//!   `paper-hexarotor` closed loops (30 s, no outputs) on each plant; MuJoCo flying the scene's
+//!   actuators should take at most twice the wall time of MuJoCo pushed by wrenches.
 //! - `decentralization/<law>/<oracle>`: the default mission's 30 s closed loop (no files) under
 //!   own-point feedback and margin-aware damping, each with the team oracle off and on; agent 1
 //!   lost at 10 s (the loss the full damping goes short on), and agent 0 (the default's). The
@@ -100,28 +102,36 @@ fn mission_throughput(c: &mut Criterion) {
     group.finish();
 }
 
-/// `paper-tug` closed loop (30 s, no outputs) on each plant, side by side (feature `mujoco`).
+/// The paper missions' closed loops (30 s, no outputs) on each plant, side by side (feature
+/// `mujoco`).
 #[cfg(feature = "mujoco")]
 fn plants(c: &mut Criterion) {
-    use cotransport::mujoco::MujocoPlant;
+    use cotransport::mujoco::{Drive, MujocoPlant};
     let mut group = c.benchmark_group("plant");
     group.sample_size(10);
-    let scenario = Scenario::builtin("paper-tug").expect("built-in");
-    group.bench_function("rigid", |b| {
-        b.iter(|| {
-            let o = Mission::new(&scenario).expect("valid").run(&mut |_, _| {});
-            black_box(o.expect("runs").ticks.len())
-        })
-    });
-    let factory = MujocoPlant::factory(&scenario);
-    group.bench_function("mujoco", |b| {
-        b.iter(|| {
-            let o = Mission::with_plant(&scenario, &factory)
-                .expect("valid")
-                .run(&mut |_, _| {});
-            black_box(o.expect("runs").ticks.len())
-        })
-    });
+    for name in ["paper-tug", "paper-hexarotor"] {
+        let scenario = Scenario::builtin(name).expect("built-in");
+        group.bench_function(BenchmarkId::new("rigid", name), |b| {
+            b.iter(|| {
+                let o = Mission::new(&scenario).expect("valid").run(&mut |_, _| {});
+                black_box(o.expect("runs").ticks.len())
+            })
+        });
+        for (plant, drive) in [
+            ("mujoco", Drive::Wrenches),
+            ("mujoco-actuated", Drive::Actuators),
+        ] {
+            let factory = MujocoPlant::factory(&scenario, drive);
+            group.bench_function(BenchmarkId::new(plant, name), |b| {
+                b.iter(|| {
+                    let o = Mission::with_plant(&scenario, &factory)
+                        .expect("valid")
+                        .run(&mut |_, _| {});
+                    black_box(o.expect("runs").ticks.len())
+                })
+            });
+        }
+    }
     group.finish();
 }
 

@@ -4,7 +4,8 @@
 
 use cotransport::sim::Scenario;
 
-/// The CLI flies a mission on MuJoCo with the feature: `--plant mujoco` runs and says so.
+/// The CLI flies a mission on MuJoCo with the feature: `--plant mujoco` and
+/// `--plant mujoco-actuated` run and say so.
 #[test]
 fn the_cli_runs_a_mission_on_mujoco() {
     let tmp = tempfile::tempdir().unwrap();
@@ -13,25 +14,28 @@ fn the_cli_runs_a_mission_on_mujoco() {
     s.events.clear();
     let file = tmp.path().join("short.toml");
     std::fs::write(&file, s.to_toml().unwrap()).unwrap();
-    let out = std::process::Command::new(env!("CARGO_BIN_EXE_cotransport"))
-        .args([
-            "run",
-            file.to_str().unwrap(),
-            "--plant",
-            "mujoco",
-            "--quiet",
-            "--out",
-        ])
-        .arg(tmp.path().join("run"))
-        .output()
-        .unwrap();
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
-    let summary: serde_json::Value =
-        serde_json::from_slice(&std::fs::read(tmp.path().join("run/summary.json")).unwrap())
+    for plant in ["mujoco", "mujoco-actuated"] {
+        let out = std::process::Command::new(env!("CARGO_BIN_EXE_cotransport"))
+            .args([
+                "run",
+                file.to_str().unwrap(),
+                "--plant",
+                plant,
+                "--quiet",
+                "--out",
+            ])
+            .arg(tmp.path().join(plant))
+            .output()
             .unwrap();
-    assert_eq!(summary["plant"], "mujoco");
+        assert!(
+            out.status.success(),
+            "{}",
+            String::from_utf8_lossy(&out.stderr)
+        );
+        let summary: serde_json::Value = serde_json::from_slice(
+            &std::fs::read(tmp.path().join(plant).join("summary.json")).unwrap(),
+        )
+        .unwrap();
+        assert_eq!(summary["plant"], plant);
+    }
 }

@@ -248,11 +248,18 @@ fn export_mjcf_writes_the_scene() {
     );
 }
 
-/// Without the feature, `--plant mujoco` is refused in one line saying how to get it.
+/// Without the feature, the MuJoCo plants are refused in one line saying how to get them.
 #[cfg(not(feature = "mujoco"))]
 #[test]
 fn plant_mujoco_needs_the_feature() {
-    let out = cotransport(&["run", "paper-tug", "--plant", "mujoco", "--quiet"]);
-    assert_eq!(out.status.code(), Some(2));
-    assert!(String::from_utf8_lossy(&out.stderr).contains("--features mujoco"));
+    for plant in ["mujoco", "mujoco-actuated"] {
+        let out = cotransport(&["run", "paper-tug", "--plant", plant, "--quiet"]);
+        assert_eq!(out.status.code(), Some(2));
+        let stderr = String::from_utf8_lossy(&out.stderr);
+        assert!(
+            stderr.contains(&format!("{plant} needs a build with --features mujoco")),
+            "{stderr}"
+        );
+        assert_eq!(stderr.trim_end().lines().count(), 1, "{stderr}");
+    }
 }

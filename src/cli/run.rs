@@ -20,8 +20,10 @@ pub struct RunArgs {
     /// No progress bar.
     #[arg(long)]
     pub quiet: bool,
-    /// The physics: `rigid` (ours) or `mujoco` (needs a build with `--features mujoco`).
-    #[arg(long, default_value = "rigid", value_parser = ["rigid", "mujoco"])]
+    /// The physics: `rigid` (ours), `mujoco-actuated` (MuJoCo flying the scene's actuators on the
+    /// commands) or `mujoco` (MuJoCo pushed by each vehicle's wrench); the MuJoCo plants need a
+    /// build with `--features mujoco`.
+    #[arg(long, default_value = "rigid", value_parser = ["rigid", "mujoco-actuated", "mujoco"])]
     pub plant: String,
 }
 
@@ -55,7 +57,7 @@ pub fn run(args: &RunArgs) -> Result<bool, String> {
         }
     };
     let result = match args.plant.as_str() {
-        "mujoco" => run_on_mujoco(&scenario, &out, &mut progress),
+        "mujoco" | "mujoco-actuated" => run_on_mujoco(&scenario, &args.plant, &out, &mut progress),
         _ => sim::run(&scenario, Some(&out), &mut progress),
     };
     if let Some(b) = bar {
@@ -74,22 +76,30 @@ pub fn run(args: &RunArgs) -> Result<bool, String> {
 #[cfg(feature = "mujoco")]
 fn run_on_mujoco(
     scenario: &Scenario,
+    plant: &str,
     out: &std::path::Path,
     progress: &mut dyn FnMut(usize, usize),
 ) -> Result<sim::Run, sim::SimError> {
-    let factory = cotransport::mujoco::MujocoPlant::factory(scenario);
+    use cotransport::mujoco::{Drive, MujocoPlant};
+    let drive = if plant == "mujoco" {
+        Drive::Wrenches
+    } else {
+        Drive::Actuators
+    };
+    let factory = MujocoPlant::factory(scenario, drive);
     sim::run_on(scenario, Some(&factory), Some(out), progress)
 }
 
 #[cfg(not(feature = "mujoco"))]
 fn run_on_mujoco(
     _: &Scenario,
+    plant: &str,
     _: &std::path::Path,
     _: &mut dyn FnMut(usize, usize),
 ) -> Result<sim::Run, sim::SimError> {
     Err(sim::SimError::invalid(
         "--plant",
-        "mujoco needs a build with --features mujoco (after scripts/setup-mujoco.sh)",
+        format!("{plant} needs a build with --features mujoco (after scripts/setup-mujoco.sh)"),
     ))
 }
 

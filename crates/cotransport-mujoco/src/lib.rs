@@ -15,4 +15,4 @@ mod plant;
 #[cfg(feature = "mujoco")]
 pub use mujoco_rs;
 #[cfg(feature = "mujoco")]
-pub use plant::MujocoPlant;
+pub use plant::{Drive, MujocoPlant};

@@ -1,11 +1,22 @@
 //! The [`Plant`] on MuJoCo 3.17 (crate `mujoco-rs`): the scene of [`mjcf::scene`], stepped by
-//! MuJoCo's RK4.
+//! MuJoCo's RK4, driven one of two ways ([`Drive`]).
 //!
-//! Each vehicle's wrench goes into `xfrc_applied` of its body (world frame, about the body's
-//! centre of mass) before every physics step. MuJoCo holds that world-frame wrench over the step
-//! while body-fixed actuators (and our plant) hold it in the body frame; rotating it with the
-//! attitude predicted for the step's midpoint makes the difference second order in the step
-//! (from the step's start it was first order: 2.9 cm over 10 s of the hexarotor mission).
+//! **Actuators** (`mujoco-actuated`): each vehicle's commands go to `data.ctrl` of the scene's
+//! actuators once per control tick and MuJoCo computes the forces (its site transmissions, gears
+//! and, with an actuator lag, its first-order filters). The forces are body-fixed, as on the
+//! rigid plant, and the scene's moment arms are the effectiveness matrices, so without lag the two
+//! plants differ only by their integrators. MuJoCo's clamp of controls to `ctrlrange` is switched
+//! off in the plant: the allocator's commands are within the range by construction, and a lost
+//! actuator's 0 (below a rotor's idle speed) must stay 0, not become idle thrust. On the first
+//! tick the filters start at their commands, as the rigid plant's lag does.
+//!
+//! **Wrenches** (`mujoco`): each vehicle's wrench (after the scenario's own lag model) goes into
+//! `xfrc_applied` of its body (world frame, about the body's centre of mass) before every physics
+//! step, for callers who drive the plant with wrenches rather than commands (the open-loop
+//! replays). MuJoCo holds that world-frame wrench over the step while body-fixed actuators (and
+//! our plant) hold it in the body frame; rotating it with the attitude predicted for the step's
+//! midpoint makes the difference second order in the step (from the step's start it was first
+//! order: 2.9 cm over 10 s of the hexarotor mission).
 //!
 //! State mapping: the payload body's frame origin is `P_s`, so the free joint's `qpos[0..3]` is
 //! `p` and `qvel[0..3]` is `ṗ` (world); `qpos[3..7]` is `R` as a quaternion `(w, x, y, z)` and
@@ -14,12 +25,26 @@
 use cotransport_model::dynamics::{angular, linear, stack};
 use cotransport_model::{BodyState, InertialParams, RigidBody};
 use cotransport_sim::{Mount, Plant, Scenario, SimError, mjcf};
-use mujoco_rs::prelude::{MjData, MjModel};
+use mujoco_rs::prelude::{MjData, MjModel, MjtDisableBit, MjtObjBase};
 use nalgebra::{Quaternion, Rotation3, UnitQuaternion, Vector3, Vector6};
+
+/// What moves the vehicles (module docs).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Drive {
+    /// The scene's actuators, from [`Plant::command`]'s commands (`mujoco-actuated`).
+    Actuators,
+    /// Each vehicle's wrench from [`Plant::step`] through `xfrc_applied` (`mujoco`).
+    Wrenches,
+}
 
 /// The MuJoCo plant of a scenario.
 pub struct MujocoPlant {
     data: MjData<Box<MjModel>>,
+    drive: Drive,
+    /// Per vehicle, its actuators' ids in the model (`ctrl` indices), in the allocator's order.
+    actuators: Vec<Vec<usize>>,
+    /// Whether a step has been taken (before it, commands also set the filters' states).
+    stepped: bool,
     mounts: Vec<Mount>,
     /// Each vehicle's centre of mass in its own frame, m.
     vehicle_com: Vec<Vector3<f64>>,
@@ -30,6 +55,7 @@ pub struct MujocoPlant {
 impl std::fmt::Debug for MujocoPlant {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
         f.debug_struct("MujocoPlant")
+            .field("drive", &self.drive)
             .field("mounts", &self.mounts)
             .field("step", &self.step)
             .finish_non_exhaustive()
@@ -42,11 +68,31 @@ impl MujocoPlant {
         scenario: &Scenario,
         params: &InertialParams,
         initial: &BodyState,
+        drive: Drive,
     ) -> Result<Self, SimError> {
         let xml = mjcf::scene(scenario)?;
-        let model = MjModel::from_xml_string(&xml)
+        let mut model = MjModel::from_xml_string(&xml)
             .map_err(|e| SimError::invalid("mujoco", format!("the scene does not compile: {e}")))?;
+        model.opt_mut().disableflags |= MjtDisableBit::mjDSBL_CLAMPCTRL as i32;
         let team = scenario.team()?;
+        let actuators = team
+            .iter()
+            .enumerate()
+            .map(|(i, (v, _))| {
+                (0..v.actuators.len())
+                    .map(|j| {
+                        model
+                            .name_to_id(MjtObjBase::mjOBJ_ACTUATOR, &format!("agent{i}_u{j}"))
+                            .ok_or_else(|| {
+                                SimError::invalid(
+                                    "mujoco",
+                                    format!("the scene has no actuator agent{i}_u{j}"),
+                                )
+                            })
+                    })
+                    .collect::<Result<Vec<_>, _>>()
+            })
+            .collect::<Result<Vec<_>, _>>()?;
         let mut data = MjData::new(Box::new(model));
         let (qpos, qvel) = mjcf::free_joint(initial);
         data.qpos_mut()[..7].copy_from_slice(&qpos);
@@ -54,6 +100,9 @@ impl MujocoPlant {
         data.forward();
         Ok(Self {
             data,
+            drive,
+            actuators,
+            stepped: false,
             vehicle_com: team.iter().map(|(v, _)| v.body.com()).collect(),
             mounts: team.into_iter().map(|(_, m)| m).collect(),
             body: RigidBody::new(params, scenario.gravity),
@@ -64,11 +113,17 @@ impl MujocoPlant {
     /// A factory for [`cotransport_sim::Mission::with_plant`].
     pub fn factory(
         scenario: &Scenario,
+        drive: Drive,
     ) -> impl Fn(&InertialParams, &[Mount], &BodyState) -> Result<Box<dyn Plant>, SimError> + '_
     {
         move |params, _, initial| {
-            Ok(Box::new(Self::new(scenario, params, initial)?) as Box<dyn Plant>)
+            Ok(Box::new(Self::new(scenario, params, initial, drive)?) as Box<dyn Plant>)
         }
+    }
+
+    /// MuJoCo's model and data, for a caller's own reading (actuator forces, sensors).
+    pub fn data(&self) -> &MjData<Box<MjModel>> {
+        &self.data
     }
 
     fn rotation(&self) -> Rotation3<f64> {
@@ -80,7 +135,10 @@ impl MujocoPlant {
 
 impl Plant for MujocoPlant {
     fn name(&self) -> &'static str {
-        "mujoco"
+        match self.drive {
+            Drive::Actuators => "mujoco-actuated",
+            Drive::Wrenches => "mujoco",
+        }
     }
 
     fn state(&self) -> BodyState {
@@ -124,6 +182,11 @@ impl Plant for MujocoPlant {
                 format!("{dt} s differs from the scene's timestep {} s", self.step),
             ));
         }
+        if self.drive == Drive::Actuators {
+            self.data.step();
+            self.stepped = true;
+            return Ok(());
+        }
         // Hold the wrench at the attitude of the step's midpoint (predicted from the current
         // angular velocity): MuJoCo keeps `xfrc_applied` fixed in the world frame over the step,
         // the actuators keep it fixed in the body frame; the midpoint makes the difference second
@@ -145,6 +208,48 @@ impl Plant for MujocoPlant {
             xfrc[mjcf::agent_body(i)] = [f.x, f.y, f.z, tau.x, tau.y, tau.z];
         }
         self.data.step();
+        Ok(())
+    }
+
+    fn command(&mut self, vehicle: usize, commands: &[f64]) -> Result<(), SimError> {
+        if self.drive != Drive::Actuators {
+            return Ok(());
+        }
+        let ids = self.actuators.get(vehicle).ok_or_else(|| {
+            SimError::invalid(
+                "vehicle",
+                format!(
+                    "{vehicle} is not one of the {} vehicles",
+                    self.actuators.len()
+                ),
+            )
+        })?;
+        if commands.len() != ids.len() {
+            return Err(SimError::invalid(
+                "commands",
+                format!(
+                    "has {} entries for vehicle {vehicle}'s {} actuators",
+                    commands.len(),
+                    ids.len()
+                ),
+            ));
+        }
+        let ctrl = self.data.ctrl_mut();
+        for (&id, &u) in ids.iter().zip(commands) {
+            ctrl[id] = u;
+        }
+        if !self.stepped {
+            let actadr: Vec<i32> = ids
+                .iter()
+                .map(|&id| self.data.model().actuator_actadr()[id])
+                .collect();
+            let act = self.data.act_mut();
+            for (&adr, &u) in actadr.iter().zip(commands) {
+                if adr >= 0 {
+                    act[adr as usize] = u;
+                }
+            }
+        }
         Ok(())
     }
 }

@@ -17,7 +17,7 @@
 use cotransport_model::BodyState;
 use cotransport_model::dynamics::twist_rotation;
 use cotransport_model::so3::log;
-use cotransport_mujoco::MujocoPlant;
+use cotransport_mujoco::{Drive, MujocoPlant};
 use cotransport_sim::mission::{Mission, Outcome};
 use cotransport_sim::report::summarise;
 use cotransport_sim::{Plant, RigidPlant, Scenario};
@@ -82,7 +82,7 @@ fn open_loop_replay_agrees() {
             fine.physics_step = h;
             let n = fine.substeps();
             let mut rigid = RigidPlant::new(&params, s.gravity, mounts.clone(), &initial).unwrap();
-            let mut mujoco = MujocoPlant::new(&fine, &params, &initial).unwrap();
+            let mut mujoco = MujocoPlant::new(&fine, &params, &initial, Drive::Wrenches).unwrap();
             let a = replay(&mut rigid, &wrenches, n, h);
             let b = replay(&mut mujoco, &wrenches, n, h);
             let d = difference(&a, &b);
@@ -111,9 +111,9 @@ fn open_loop_replay_agrees() {
     }
 }
 
-fn closed_loop(s: &Scenario) -> (Outcome, Outcome) {
+fn closed_loop(s: &Scenario, drive: Drive) -> (Outcome, Outcome) {
     let rigid = Mission::new(s).unwrap().run(&mut |_, _| {}).unwrap();
-    let factory = MujocoPlant::factory(s);
+    let factory = MujocoPlant::factory(s, drive);
     let mujoco = Mission::with_plant(s, &factory)
         .unwrap()
         .run(&mut |_, _| {})
@@ -121,16 +121,19 @@ fn closed_loop(s: &Scenario) -> (Outcome, Outcome) {
     (rigid, mujoco)
 }
 
+fn states(o: &Outcome) -> Vec<BodyState> {
+    o.ticks.iter().map(|t| t.state).collect()
+}
+
 #[test]
 fn paper_missions_reach_the_same_outcomes_on_mujoco() {
     for name in ["paper-tug", "paper-hexarotor"] {
         let s = Scenario::builtin(name).unwrap();
-        let (rigid, mujoco) = closed_loop(&s);
+        let (rigid, mujoco) = closed_loop(&s, Drive::Wrenches);
         let (a, b) = (
             summarise(&s, "rigid", &rigid),
             summarise(&s, "mujoco", &mujoco),
         );
-        let states = |o: &Outcome| o.ticks.iter().map(|t| t.state).collect::<Vec<_>>();
         let (dp, dr) = difference(&states(&rigid), &states(&mujoco));
         eprintln!(
             "{name}: closed loop over {} s, largest difference {dp:.3e} m, {dr:.3e} rad",
@@ -155,6 +158,52 @@ fn paper_missions_reach_the_same_outcomes_on_mujoco() {
         );
         assert_eq!(a.saturation.feasible, b.saturation.feasible, "{name}");
         assert!(dp <= 1e-5 && dr <= 1e-6, "{name}: {dp} m, {dr} rad");
+    }
+}
+
+/// MuJoCo's own actuators fly the paper missions (30 s, the loss at 10 s) as the rigid plant
+/// does: body-fixed forces through the scene's moment arms leave only the integrators'
+/// difference.
+#[test]
+fn mujocos_actuators_fly_the_paper_missions_as_the_rigid_plant() {
+    for name in ["paper-tug", "paper-hexarotor"] {
+        let s = Scenario::builtin(name).unwrap();
+        assert_eq!(s.actuators.lag, 0.0, "{name}");
+        let (rigid, mujoco) = closed_loop(&s, Drive::Actuators);
+        let (dp, dr) = difference(&states(&rigid), &states(&mujoco));
+        eprintln!(
+            "{name}: closed loop on MuJoCo's actuators over {} s, largest difference {dp:.3e} m, {dr:.3e} rad",
+            s.duration
+        );
+        assert!(s.duration >= 30.0);
+        assert!(dp <= 1e-6 && dr <= 1e-6, "{name}: {dp} m, {dr} rad");
+    }
+}
+
+/// With an actuator lag MuJoCo's filters and the rigid plant's lag agree to second order in the
+/// physics step: the difference shrinks about fourfold when the step halves.
+#[test]
+fn lagged_actuators_agree_to_second_order_in_the_step() {
+    let mut s = Scenario::builtin("paper-hexarotor").unwrap();
+    s.duration = 12.0;
+    s.actuators.lag = 0.03;
+    let gap = |h: f64| {
+        let mut fine = s.clone();
+        fine.physics_step = h;
+        let (rigid, mujoco) = closed_loop(&fine, Drive::Actuators);
+        difference(&states(&rigid), &states(&mujoco))
+    };
+    let (dp, dr) = gap(s.physics_step);
+    let (dp2, dr2) = gap(s.physics_step / 2.0);
+    eprintln!(
+        "lag 30 ms: largest difference {dp:.3e} m, {dr:.3e} rad at {} s; {dp2:.3e} m, {dr2:.3e} rad at half the step",
+        s.physics_step
+    );
+    for ratio in [dp / dp2, dr / dr2] {
+        assert!(
+            (3.5..=4.5).contains(&ratio),
+            "halving the step divided the difference by {ratio}"
+        );
     }
 }
 
@@ -206,4 +255,84 @@ fn the_keyframe_starts_mujoco_in_the_initial_state() {
         let dw = (w - initial.twist.fixed_rows::<3>(3)).norm();
         assert!(dp <= 1e-12 && dw <= 1e-12, "{name}: {dp} m, {dw} rad/s");
     }
+}
+
+/// The largest gap, relative to the column's size, between MuJoCo's wrench per unit control of
+/// each actuator (its moment arms on the free joint after `mj_forward`: force in the world frame,
+/// torque about `P_s` in the payload frame) and the allocation crate's effectiveness column
+/// carried to `P_s` by the vehicle's mount; and whether every `ctrlrange` is the command range.
+fn moment_arm_gap(s: &Scenario, xml: &str) -> (f64, bool) {
+    use cotransport_mujoco::mujoco_rs::prelude::{MjData, MjModel, MjtObjBase};
+    let model = MjModel::from_xml_string(xml).unwrap();
+    let mut data = MjData::new(&model);
+    data.reset_keyframe(0).unwrap();
+    data.forward();
+    let r = s.initial_state().rotation;
+    let (rownnz, rowadr, colind, moment) = (
+        data.moment_rownnz(),
+        data.moment_rowadr(),
+        data.moment_colind(),
+        data.actuator_moment(),
+    );
+    let (mut gap, mut ranges) = (0.0f64, true);
+    for (i, (vehicle, mount)) in s.team().unwrap().iter().enumerate() {
+        for (j, a) in vehicle.actuators.iter().enumerate() {
+            let id = model
+                .name_to_id(MjtObjBase::mjOBJ_ACTUATOR, &format!("agent{i}_u{j}"))
+                .unwrap();
+            let mut arm = Vector6::zeros();
+            for k in rowadr[id] as usize..(rowadr[id] + rownnz[id]) as usize {
+                arm[colind[k] as usize] = moment[k];
+            }
+            let force = r.inverse() * arm.fixed_rows::<3>(0).into_owned();
+            let torque = arm.fixed_rows::<3>(3).into_owned();
+            let column = a.column();
+            let f = mount.rotation * column.fixed_rows::<3>(0).into_owned();
+            let t =
+                mount.rotation * column.fixed_rows::<3>(3).into_owned() + mount.centre.cross(&f);
+            let expected = Vector6::new(f.x, f.y, f.z, t.x, t.y, t.z);
+            let ours = Vector6::new(force.x, force.y, force.z, torque.x, torque.y, torque.z);
+            gap = gap.max((ours - expected).norm() / expected.norm());
+            ranges &= model.actuator_ctrlrange()[id] == a.bounds();
+        }
+    }
+    (gap, ranges)
+}
+
+/// MuJoCo's actuator moment arms in every built-in's scene are the allocation crate's
+/// effectiveness matrix (each column carried to `P_s`), and its control ranges the command
+/// ranges; a scene with one rotor's drag torque reversed is caught.
+#[test]
+fn the_scenes_actuators_are_the_effectiveness_matrix() {
+    for (name, _) in cotransport_sim::scenario::BUILTIN {
+        let mut s = Scenario::builtin(name).unwrap();
+        s.initial.attitude = [0.3, -0.2, 0.5];
+        let xml = cotransport_sim::mjcf::scene(&s).unwrap();
+        let (gap, ranges) = moment_arm_gap(&s, &xml);
+        eprintln!("{name}: moment arms against B, largest relative gap {gap:.2e}");
+        assert!(gap <= 1e-12, "{name}: {gap}");
+        assert!(ranges, "{name}: a ctrlrange is not the command range");
+    }
+    let s = Scenario::builtin("paper-hexarotor").unwrap();
+    let xml = cotransport_sim::mjcf::scene(&s).unwrap();
+    let start = xml.find("gear=\"0 0 ").unwrap();
+    let gear: Vec<f64> = xml[start + 6..]
+        .split('"')
+        .next()
+        .unwrap()
+        .split(' ')
+        .map(|x| x.parse().unwrap())
+        .collect();
+    let original = format!(
+        "gear=\"{}\"",
+        gear.iter()
+            .map(f64::to_string)
+            .collect::<Vec<_>>()
+            .join(" ")
+    );
+    let reversed = format!("gear=\"0 0 {} 0 0 {}\"", gear[2], -gear[5]);
+    let broken = xml.replacen(&original, &reversed, 1);
+    assert_ne!(broken, xml);
+    let (gap, _) = moment_arm_gap(&s, &broken);
+    assert!(gap > 1e-3, "the reversed drag torque was not caught: {gap}");
 }

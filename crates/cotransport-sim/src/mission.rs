@@ -9,8 +9,10 @@
 //!    the law, then a forward-Euler step of its estimates over `T_c`), rotates it into its vehicle
 //!    frame with the measured attitude, and allocates it; faults override the commands (a stuck
 //!    actuator holds its output, a lost one gives nothing, a dead agent's give nothing);
-//! 5. the plant advances `T_c` in physics steps, the actuator outputs following their targets
-//!    through the first-order lag, if any, and each vehicle's wrench held over each step.
+//! 5. the plant is given each vehicle's commands (a plant with its own actuator model flies on
+//!    those) and advances `T_c` in physics steps, the actuator outputs following their targets
+//!    through the first-order lag, if any (each step holding the wrench of the outputs' mean
+//!    over it: exact impulses, second order in the step), and each vehicle's wrench held over each step.
 //!
 //! The tick's record holds the true state, reference, errors, `V`, and per agent the estimates,
 //! the desired and the realised wrench (mean over the tick) and the commands.
@@ -156,6 +158,31 @@ impl AgentRun {
     }
 }
 
+/// A first-order actuator lag `τ u̇ = T − u` over one physics step `h` under a constant target
+/// `T`: the output moves exactly, `u ← T + (u − T) e^{−h/τ}`, and the step holds the output's
+/// mean over it, `T + (u − T) φ` with `φ = (τ/h)(1 − e^{−h/τ})` (the mean of `e^{−t/τ}` over
+/// `[0, h]`). Each step then delivers the continuous response's exact impulse, and the held
+/// wrench differs from the continuous one at second order in `h` (holding the step's end value
+/// instead is first order).
+#[derive(Debug, Clone, Copy, PartialEq)]
+struct Lag {
+    /// `e^{−h/τ}`.
+    decay: f64,
+    /// `φ`.
+    mean: f64,
+}
+
+impl Lag {
+    /// The lag of time constant `tau` (s) over steps of `h` (s).
+    fn new(tau: f64, h: f64) -> Self {
+        let x = h / tau;
+        Self {
+            decay: (-x).exp(),
+            mean: -(-x).exp_m1() / x,
+        }
+    }
+}
+
 /// Builds a plant from the composite's parameters (about `P_s`, payload frame), the vehicles'
 /// mounts and the initial state.
 pub type PlantFactory<'a> =
@@ -174,7 +201,8 @@ pub struct Mission {
     next_event: usize,
     noise: Option<ChaCha8Rng>,
     tick: usize,
-    lag_factor: f64,
+    /// The actuators' first-order lag over a physics step, if they lag.
+    lag: Option<Lag>,
     command_units: Vec<Vec<&'static str>>,
     /// The team oracle of the current living set and actuator health, if the scenario asks.
     oracle: Option<TeamOracle>,
@@ -314,11 +342,7 @@ impl Mission {
             next_event: 0,
             noise,
             tick: 0,
-            lag_factor: if lag > 0.0 {
-                1.0 - (-scenario.physics_step / lag).exp()
-            } else {
-                1.0
-            },
+            lag: (lag > 0.0).then(|| Lag::new(lag, scenario.physics_step)),
             command_units,
             oracle: None,
             central: None,
@@ -698,16 +722,30 @@ impl Mission {
     /// (vehicle frame).
     fn advance(&mut self) -> Result<Vec<Vector6<f64>>, SimError> {
         let h = self.scenario.physics_step;
-        let lag = self.lag_factor;
         let mut wrenches = vec![Vector6::zeros(); self.agents.len()];
         let mut sums = vec![Vector6::zeros(); self.agents.len()];
+        for (i, a) in self.agents.iter().enumerate() {
+            self.plant.command(i, a.target.as_slice())?;
+        }
+        // The targets' wrenches, constant over the tick.
+        let held: Vec<Vector6<f64>> = self.agents.iter().map(|a| a.wrench(&a.target)).collect();
         for step in 0..self.scenario.substeps() {
-            // Without lag the outputs equal the targets all tick: one product per tick.
-            if lag < 1.0 || step == 0 {
-                for (a, w) in self.agents.iter_mut().zip(wrenches.iter_mut()) {
-                    a.output
-                        .zip_apply(&a.target, |u, target| *u += (target - *u) * lag);
-                    *w = a.wrench(&a.output);
+            match &self.lag {
+                // Without lag the outputs equal the targets all tick.
+                None if step == 0 => {
+                    for (a, (w, t)) in self.agents.iter_mut().zip(wrenches.iter_mut().zip(&held)) {
+                        a.output.copy_from(&a.target);
+                        *w = *t;
+                    }
+                }
+                None => {}
+                Some(lag) => {
+                    for (a, (w, t)) in self.agents.iter_mut().zip(wrenches.iter_mut().zip(&held)) {
+                        *w = t + (a.wrench(&a.output) - t) * lag.mean;
+                        a.output.zip_apply(&a.target, |u, target| {
+                            *u = target + (*u - target) * lag.decay
+                        });
+                    }
                 }
             }
             for (s, w) in sums.iter_mut().zip(&wrenches) {
@@ -801,6 +839,30 @@ impl Mission {
 mod tests {
     use super::*;
     use crate::scenario::Scenario;
+
+    proptest::proptest! {
+        #![proptest_config(cotransport_model::strategies::cases(256))]
+
+        /// `Lag`'s factors are the first-order response's: its decay over a step and its mean
+        /// over the step (against composite Simpson quadrature of `e^{−t/τ}` over `[0, h]`),
+        /// down to steps a millionth of the time constant (where `1 − e^{−h/τ}` cancels).
+        #[test]
+        fn the_lag_holds_the_responses_mean_over_a_step(
+            tau in 1e-3f64..1.0,
+            ratio in 1e-6f64..3.0,
+        ) {
+            let h = ratio * tau;
+            let lag = Lag::new(tau, h);
+            let n = 2000;
+            let f = |k: usize| (-(k as f64 * h / n as f64) / tau).exp();
+            let simpson = (1..n).map(|k| f(k) * if k % 2 == 1 { 4.0 } else { 2.0 }).sum::<f64>()
+                + f(0)
+                + f(n);
+            let mean = simpson / (3.0 * n as f64);
+            proptest::prop_assert!((lag.mean - mean).abs() <= 1e-12, "{} vs {mean}", lag.mean);
+            proptest::prop_assert!((lag.decay - f(n)).abs() <= 1e-15);
+        }
+    }
 
     fn short(name: &str, duration: f64) -> Scenario {
         let mut s = Scenario::builtin(name).unwrap();

@@ -1,19 +1,40 @@
-//! A scenario as a MuJoCo scene (MJCF), for MuJoCo's viewer and for the `mujoco` plant.
+//! A scenario as a MuJoCo scene (MJCF), for MuJoCo's viewer, for a caller's own MuJoCo loop and
+//! for the `mujoco` plants.
 //!
 //! One free body `payload` whose frame origin is `P_s` (so MuJoCo's free-joint position is `p`)
 //! carries the payload's inertia about its centre of mass; each vehicle is a child body
-//! `agent<i>` welded to it (no joint) at its mount, with its own inertia, a marker geom and one
-//! site per actuator (`agent<i>_u<j>`, z axis along the thrust or spin axis). Geoms have no
-//! contact and no mass (the `<inertial>` elements set the masses). RK4 at the scenario's
-//! physics step; gravity from the scenario. The keyframe `initial` holds the scenario's initial
-//! state (`qpos`: position and quaternion; `qvel`: velocity in the world frame and angular
-//! velocity in the payload frame, MuJoCo's free-joint convention), so MuJoCo's viewer starts
-//! where the mission starts (a spinning client spins). Numbers are written in shortest
-//! round-trip form.
+//! `agent<i>` welded to it (no joint) at its mount, with its own inertia and one site per
+//! actuator (`agent<i>_u<j>`, z axis along the thrust or spin axis).
+//!
+//! **Actuators.** Each site drives one MuJoCo `general` actuator of the same name, `agent<i>_u<j>`
+//! (agent `i`'s actuator `j` in the scenario's order, the allocator's column `j`), whose control is
+//! the allocator's command in the scenario's units and whose `gear` makes MuJoCo's wrench per unit
+//! control the allocation crate's effectiveness column ([`Actuator::column`]):
+//! - rotor: control `ω²` (rad²/s²), `gear = [0 0 k_f 0 0 σ k_m]` in the site frame (thrust along
+//!   the axis, the drag torque about it), `ctrlrange = [ω_min², ω_max²]`;
+//! - thruster: control the thrust (N), `gear = [0 0 1 0 0 0]`, `ctrlrange = [0, T_max]`
+//!   (`[−T_max, T_max]` two-way);
+//! - reaction wheel: control the torque on the vehicle (N m), `gear = [0 0 0 0 0 1]`,
+//!   `ctrlrange = [−τ_max, τ_max]`.
+//!
+//! With an actuator lag `τ_l > 0` each actuator is a first-order filter (`dyntype="filter"`,
+//! `dynprm = τ_l`), its activation integrated with the state by RK4; the rigid plant's lag (each
+//! step holding the outputs' mean over it) agrees with it to second order in the physics step.
+//! Controls are clamped to `ctrlrange` (MuJoCo's default).
+//!
+//! **Geoms** only draw: the payload as the box with its mass and inertia (the principal-axes box
+//! MuJoCo's `inertiabox` would draw), rotorcraft as a hub, arms and tilted rotor discs, other
+//! vehicles as their own inertia box with thruster nozzles and wheel discs, and every vehicle's
+//! gripper rod to its grasp point. They have no contact and no mass (the `<inertial>` elements
+//! set the masses). RK4 at the scenario's physics step; gravity from the scenario. The keyframe
+//! `initial` holds the scenario's initial state (`qpos`: position and quaternion; `qvel`: velocity
+//! in the world frame and angular velocity in the payload frame, MuJoCo's free-joint convention),
+//! so MuJoCo's viewer starts where the mission starts (a spinning client spins). Numbers are
+//! written in shortest round-trip form.
 
 use std::fmt::Write;
 
-use cotransport_alloc::Actuator;
+use cotransport_alloc::{Actuator, Vehicle};
 use cotransport_model::InertialParams;
 use nalgebra::{Matrix3, Rotation3, UnitQuaternion, Vector3};
 
@@ -42,6 +63,165 @@ fn inertial(p: &InertialParams) -> String {
         j[(0, 1)],
         j[(0, 2)],
         j[(1, 2)]
+    )
+}
+
+/// Thinnest side drawn for a box, m (a plate's inertia box has no thickness).
+const THINNEST: f64 = 0.005;
+
+/// The box of uniform density with `p`'s mass and inertia: its centre (the centre of mass), its
+/// orientation (the principal axes, right-handed) and half sizes. With principal moments
+/// `I₁, I₂, I₃` a box of sides `a, b, c` has `I₁ = m (b² + c²)/12`, so `a/2 = √(1.5 (I₂ + I₃ − I₁)/m)`.
+fn inertia_box(p: &InertialParams) -> (Vector3<f64>, Rotation3<f64>, Vector3<f64>) {
+    let eigen = p.inertia_com().symmetric_eigen();
+    let mut axes = eigen.eigenvectors;
+    if axes.determinant() < 0.0 {
+        axes.column_mut(2).neg_mut();
+    }
+    let i = eigen.eigenvalues;
+    let sum = i.sum();
+    let half = i.map(|ik| {
+        (1.5 * (sum - 2.0 * ik) / p.mass())
+            .max(0.0)
+            .sqrt()
+            .max(THINNEST / 2.0)
+    });
+    (p.com(), Rotation3::from_matrix_unchecked(axes), half)
+}
+
+/// An `<geom>` that draws only: no contact, no mass.
+fn geom(kind: &str, attributes: &str, rgba: &str) -> String {
+    format!(
+        "<geom type=\"{kind}\" {attributes} contype=\"0\" conaffinity=\"0\" mass=\"0\" rgba=\"{rgba}\"/>"
+    )
+}
+
+const PAYLOAD_RGBA: &str = "0.72 0.72 0.76 0.85";
+const BODY_RGBA: &str = "0.2 0.4 0.9 1";
+const ROTOR_RGBA: &str = "0.15 0.15 0.15 0.45";
+const GRIPPER_RGBA: &str = "0.1 0.1 0.1 1";
+
+/// Where an actuator's site is and its z axis (thrust or spin axis), vehicle frame.
+fn site(a: &Actuator) -> (Vector3<f64>, Vector3<f64>) {
+    match *a {
+        Actuator::Rotor { position, axis, .. } => (position, axis.into_inner()),
+        Actuator::Thruster {
+            position,
+            direction,
+            ..
+        } => (position, direction.into_inner()),
+        Actuator::ReactionWheel { axis, .. } => (Vector3::zeros(), axis.into_inner()),
+    }
+}
+
+/// The geoms that draw a vehicle (in its frame, centre of mass at the origin).
+fn vehicle_geoms(vehicle: &Vehicle) -> Vec<String> {
+    let rotors: Vec<Vector3<f64>> = vehicle
+        .actuators
+        .iter()
+        .filter_map(|a| match a {
+            Actuator::Rotor { position, .. } => Some(*position),
+            _ => None,
+        })
+        .collect();
+    let mut geoms = Vec::new();
+    if rotors.is_empty() {
+        let (centre, axes, half) = inertia_box(&vehicle.body);
+        geoms.push(geom(
+            "box",
+            &format!(
+                "pos=\"{}\" quat=\"{}\" size=\"{}\"",
+                v3(&centre),
+                quat(&axes),
+                v3(&half)
+            ),
+            BODY_RGBA,
+        ));
+    } else {
+        let reach = rotors.iter().map(|p| p.norm()).sum::<f64>() / rotors.len() as f64;
+        geoms.push(geom(
+            "cylinder",
+            &format!("size=\"{} {}\"", 0.2 * reach, 0.02 * reach.max(1.0)),
+            BODY_RGBA,
+        ));
+    }
+    // A rotor disc as wide as its neighbours allow.
+    let gap = rotors
+        .iter()
+        .enumerate()
+        .flat_map(|(k, p)| rotors[k + 1..].iter().map(move |q| (p - q).norm()))
+        .fold(f64::INFINITY, f64::min);
+    let disc = if gap.is_finite() { 0.45 * gap } else { 0.1 };
+    for a in &vehicle.actuators {
+        let (position, axis) = site(a);
+        match a {
+            Actuator::Rotor { .. } => {
+                if position.norm() > 1e-9 {
+                    geoms.push(geom(
+                        "capsule",
+                        &format!("fromto=\"0 0 0 {}\" size=\"0.01\"", v3(&position)),
+                        BODY_RGBA,
+                    ));
+                }
+                geoms.push(geom(
+                    "cylinder",
+                    &format!(
+                        "pos=\"{}\" zaxis=\"{}\" size=\"{disc} 0.004\"",
+                        v3(&position),
+                        v3(&axis)
+                    ),
+                    ROTOR_RGBA,
+                ));
+            }
+            // The nozzle behind the thrust point, opening against the thrust.
+            Actuator::Thruster { .. } => geoms.push(geom(
+                "cylinder",
+                &format!(
+                    "pos=\"{}\" zaxis=\"{}\" size=\"0.02 0.03\"",
+                    v3(&(position - axis * 0.03)),
+                    v3(&axis)
+                ),
+                GRIPPER_RGBA,
+            )),
+            Actuator::ReactionWheel { .. } => geoms.push(geom(
+                "cylinder",
+                &format!("zaxis=\"{}\" size=\"0.05 0.01\"", v3(&axis)),
+                ROTOR_RGBA,
+            )),
+        }
+    }
+    let grasp = vehicle.gripper_offset;
+    if grasp.norm() > 1e-9 {
+        geoms.push(geom(
+            "capsule",
+            &format!("fromto=\"0 0 0 {}\" size=\"0.008\"", v3(&grasp)),
+            GRIPPER_RGBA,
+        ));
+    }
+    geoms.push(geom(
+        "box",
+        &format!("pos=\"{}\" size=\"0.02 0.02 0.02\"", v3(&grasp)),
+        GRIPPER_RGBA,
+    ));
+    geoms
+}
+
+/// The `<general>` actuator of agent `i`'s actuator `j` (module docs), with the lag `lag` (s).
+fn actuator(i: usize, j: usize, a: &Actuator, lag: f64) -> String {
+    let gear = match *a {
+        Actuator::Rotor { k_f, k_m, spin, .. } => format!("0 0 {k_f} 0 0 {}", spin * k_m),
+        Actuator::Thruster { .. } => "0 0 1 0 0 0".to_string(),
+        Actuator::ReactionWheel { .. } => "0 0 0 0 0 1".to_string(),
+    };
+    let [lo, hi] = a.bounds();
+    let dynamics = if lag > 0.0 {
+        format!(" dyntype=\"filter\" dynprm=\"{lag}\"")
+    } else {
+        String::new()
+    };
+    format!(
+        "<general name=\"agent{i}_u{j}\" site=\"agent{i}_u{j}\" gear=\"{gear}\" \
+         ctrllimited=\"true\" ctrlrange=\"{lo} {hi}\"{dynamics}/>"
     )
 }
 
@@ -76,14 +256,12 @@ pub fn scene(scenario: &Scenario) -> Result<String, SimError> {
     let mut x = String::new();
     let w = &mut x;
     let fail = |e: std::fmt::Error| SimError::invalid("mjcf", e.to_string());
-    // Half sizes of the payload's marker box: the extent of the grasp points.
-    let half = team.iter().fold(Vector3::repeat(0.05), |h, (_, m)| {
-        h.zip_map(&m.centre.abs(), |a: f64, b: f64| a.max(b * 0.8))
-    });
     writeln!(w, "<mujoco model=\"{}\">", scenario.name).map_err(fail)?;
     writeln!(
         w,
-        "  <!-- cotransport scene: {}. P_s is the payload body's frame origin. -->",
+        "  <!-- cotransport scene: {}. P_s is the payload body's frame origin. Actuator \
+         agent<i>_u<j> is agent i's actuator j; its control is the allocator's command (rotor: \
+         squared speed, rad^2/s^2; thruster: thrust, N; reaction wheel: torque, N m). -->",
         scenario
             .description
             .replace("--", "-")
@@ -107,10 +285,20 @@ pub fn scene(scenario: &Scenario) -> Result<String, SimError> {
     .map_err(fail)?;
     writeln!(w, "      <freejoint name=\"payload\"/>").map_err(fail)?;
     writeln!(w, "      {}", inertial(&scenario.payload)).map_err(fail)?;
+    let (centre, axes, half) = inertia_box(&scenario.payload);
     writeln!(
         w,
-        "      <geom type=\"box\" size=\"{} {} 0.02\" contype=\"0\" conaffinity=\"0\" mass=\"0\" rgba=\"0.7 0.7 0.75 0.6\"/>",
-        half.x, half.y
+        "      {}",
+        geom(
+            "box",
+            &format!(
+                "pos=\"{}\" quat=\"{}\" size=\"{}\"",
+                v3(&centre),
+                quat(&axes),
+                v3(&half)
+            ),
+            PAYLOAD_RGBA
+        )
     )
     .map_err(fail)?;
     writeln!(
@@ -127,21 +315,11 @@ pub fn scene(scenario: &Scenario) -> Result<String, SimError> {
         )
         .map_err(fail)?;
         writeln!(w, "        {}", inertial(&vehicle.body)).map_err(fail)?;
-        writeln!(
-            w,
-            "        <geom type=\"sphere\" size=\"0.08\" contype=\"0\" conaffinity=\"0\" mass=\"0\" rgba=\"0.2 0.4 0.9 1\"/>"
-        )
-        .map_err(fail)?;
+        for g in vehicle_geoms(vehicle) {
+            writeln!(w, "        {g}").map_err(fail)?;
+        }
         for (j, a) in vehicle.actuators.iter().enumerate() {
-            let (position, axis) = match *a {
-                Actuator::Rotor { position, axis, .. } => (position, axis.into_inner()),
-                Actuator::Thruster {
-                    position,
-                    direction,
-                    ..
-                } => (position, direction.into_inner()),
-                Actuator::ReactionWheel { axis, .. } => (Vector3::zeros(), axis.into_inner()),
-            };
+            let (position, axis) = site(a);
             writeln!(
                 w,
                 "        <site name=\"agent{i}_u{j}\" pos=\"{}\" zaxis=\"{}\" size=\"0.02\"/>",
@@ -153,6 +331,13 @@ pub fn scene(scenario: &Scenario) -> Result<String, SimError> {
         writeln!(w, "      </body>").map_err(fail)?;
     }
     writeln!(w, "    </body>\n  </worldbody>").map_err(fail)?;
+    writeln!(w, "  <actuator>").map_err(fail)?;
+    for (i, (vehicle, _)) in team.iter().enumerate() {
+        for (j, a) in vehicle.actuators.iter().enumerate() {
+            writeln!(w, "    {}", actuator(i, j, a, scenario.actuators.lag)).map_err(fail)?;
+        }
+    }
+    writeln!(w, "  </actuator>").map_err(fail)?;
     let (qpos, qvel) = free_joint(&initial);
     writeln!(
         w,
@@ -167,6 +352,45 @@ pub fn scene(scenario: &Scenario) -> Result<String, SimError> {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use cotransport_model::strategies::{cases, rotation, vector3};
+    use proptest::prelude::*;
+
+    proptest! {
+        #![proptest_config(cases(256))]
+
+        /// The payload's drawn box is the box with its inertia: a uniform box of any sides,
+        /// orientation and centre gives back its own centre, sides and inertia
+        /// `R diag(m (b² + c²)/12, …) Rᵀ`.
+        #[test]
+        fn the_inertia_box_of_a_box_is_the_box(
+            mass in 0.1f64..50.0,
+            half in proptest::array::uniform3(0.01f64..2.0),
+            r in rotation(),
+            com in vector3(1.0),
+        ) {
+            let [a, b, c] = half.map(|h| 2.0 * h);
+            let principal = Vector3::new(b * b + c * c, a * a + c * c, a * a + b * b) * (mass / 12.0);
+            let j = r.matrix() * Matrix3::from_diagonal(&principal) * r.matrix().transpose();
+            let p = InertialParams::new(mass, com, j).unwrap();
+            let (centre, axes, h) = inertia_box(&p);
+            prop_assert!((centre - com).norm() < 1e-15);
+            prop_assert!(axes.matrix().determinant() > 0.0);
+            let back = Vector3::new(
+                h.y * h.y + h.z * h.z,
+                h.x * h.x + h.z * h.z,
+                h.x * h.x + h.y * h.y,
+            ) * (mass / 3.0);
+            let j_back = axes.matrix() * Matrix3::from_diagonal(&back) * axes.matrix().transpose();
+            prop_assert!((j_back - j).norm() <= 1e-9 * j.norm(), "{j_back} vs {j}");
+            let mut sorted = [h.x, h.y, h.z];
+            let mut given = half;
+            sorted.sort_by(f64::total_cmp);
+            given.sort_by(f64::total_cmp);
+            for (x, y) in sorted.iter().zip(&given) {
+                prop_assert!((x - y).abs() <= 1e-6 * y.max(1.0), "{sorted:?} vs {given:?}");
+            }
+        }
+    }
 
     #[test]
     fn every_builtin_has_a_body_per_agent_and_a_site_per_actuator() {
@@ -182,6 +406,12 @@ mod tests {
                 .map(|(v, _)| v.actuators.len())
                 .sum();
             assert_eq!(xml.matches("<site name=\"agent").count(), actuators);
+            assert_eq!(xml.matches("<general name=\"agent").count(), actuators);
+            assert_eq!(
+                xml.matches("dyntype=\"filter\"").count(),
+                if s.actuators.lag > 0.0 { actuators } else { 0 },
+                "{name}"
+            );
             assert!(xml.contains(&format!("timestep=\"{}\"", s.physics_step)));
             let (qpos, qvel) = free_joint(&s.initial_state());
             assert!(

@@ -70,6 +70,17 @@ pub trait Plant {
 
     /// Advances by `dt` seconds under `vehicle_wrenches` (one per mount, in mount order).
     fn step(&mut self, vehicle_wrenches: &[Vector6<f64>], dt: f64) -> Result<(), SimError>;
+
+    /// The commands vehicle `vehicle` sends its actuators for the coming control period, in its
+    /// allocator's order and units (faults applied: a stuck actuator's held output, a lost one's
+    /// 0), given once per control tick before its steps. A plant that models the actuators
+    /// itself (MuJoCo's actuators, with their own lag) drives them from these and ignores the
+    /// wrenches [`Plant::step`] is passed; the default ignores the commands, since the wrenches
+    /// carry them (through the scenario's actuator lag).
+    fn command(&mut self, vehicle: usize, commands: &[f64]) -> Result<(), SimError> {
+        let _ = (vehicle, commands);
+        Ok(())
+    }
 }
 
 /// Our plant: the rigid composite integrated by RKMK4 in body coordinates (module docs).
