@@ -2,7 +2,9 @@
 # Builds the Python package `cotransport` (crates/cotransport-py) into a virtual environment:
 # third_party/python/venv (git-ignored), with the pinned maturin, numpy, scipy, pytest,
 # hypothesis, matplotlib, dask and distributed (the sweeps' cluster path and its LocalCluster
-# test) of crates/cotransport-py/requirements-dev.txt from PyPI, then the package itself:
+# test) and MuJoCo (the MuJoCo example and cotransport.render) of
+# crates/cotransport-py/requirements-dev.txt from PyPI, Debian's EGL for MuJoCo's offscreen
+# rendering if it is missing, then the package itself:
 #
 #   bash scripts/setup-python.sh           # `maturin develop --release`: editable, for working
 #                                          # on the package (python/ is the source)
@@ -37,6 +39,17 @@ PY=${PYTHON:-python3}
 REQ=crates/cotransport-py/requirements-dev.txt
 WHEELS=${CARGO_TARGET_DIR:-target}/wheels
 
+# MuJoCo's offscreen rendering (cotransport.render and its tests) draws through EGL without a
+# display: Debian's libEGL, Mesa's EGL vendor and its software (llvmpipe) driver.
+MISSING=$(for p in libegl1 libegl-mesa0 libgl1-mesa-dri; do
+    dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q 'ok installed' || echo "$p"
+done)
+if [ -n "$MISSING" ]; then
+    SUDO=$([ "$(id -u)" = 0 ] || echo sudo)
+    $SUDO apt-get update -qq
+    # shellcheck disable=SC2086 # one package name per word
+    $SUDO env DEBIAN_FRONTEND=noninteractive apt-get install -y -qq --no-install-recommends $MISSING
+fi
 if [ ! -x "$VENV/bin/python" ]; then
     "$PY" -m venv "$VENV"
 fi

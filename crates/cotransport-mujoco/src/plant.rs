@@ -18,6 +18,10 @@
 //! midpoint makes the difference second order in the step (from the step's start it was first
 //! order: 2.9 cm over 10 s of the hexarotor mission).
 //!
+//! The plants compile the scene without its drawing geoms, and the wrench-driven one without
+//! actuators ([`mjcf::Parts`]): MuJoCo places every geom and computes every actuator's
+//! transmission at each RK4 stage, which took the 9-thruster tugs' mission from 0.34 s to 0.9 s.
+//!
 //! State mapping: the payload body's frame origin is `P_s`, so the free joint's `qpos[0..3]` is
 //! `p` and `qvel[0..3]` is `ṗ` (world); `qpos[3..7]` is `R` as a quaternion `(w, x, y, z)` and
 //! `qvel[3..6]` is the angular velocity in the body frame.
@@ -41,7 +45,8 @@ pub enum Drive {
 pub struct MujocoPlant {
     data: MjData<Box<MjModel>>,
     drive: Drive,
-    /// Per vehicle, its actuators' ids in the model (`ctrl` indices), in the allocator's order.
+    /// Per vehicle, its actuators' ids in the model (`ctrl` indices), in the allocator's order
+    /// (none when driven by wrenches).
     actuators: Vec<Vec<usize>>,
     /// Whether a step has been taken (before it, commands also set the filters' states).
     stepped: bool,
@@ -70,7 +75,11 @@ impl MujocoPlant {
         initial: &BodyState,
         drive: Drive,
     ) -> Result<Self, SimError> {
-        let xml = mjcf::scene(scenario)?;
+        let parts = mjcf::Parts {
+            actuators: drive == Drive::Actuators,
+            drawing: false,
+        };
+        let xml = mjcf::scene_with(scenario, parts)?;
         let mut model = MjModel::from_xml_string(&xml)
             .map_err(|e| SimError::invalid("mujoco", format!("the scene does not compile: {e}")))?;
         model.opt_mut().disableflags |= MjtDisableBit::mjDSBL_CLAMPCTRL as i32;
@@ -78,6 +87,7 @@ impl MujocoPlant {
         let actuators = team
             .iter()
             .enumerate()
+            .filter(|_| parts.actuators)
             .map(|(i, (v, _))| {
                 (0..v.actuators.len())
                     .map(|j| {

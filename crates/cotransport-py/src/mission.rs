@@ -75,18 +75,23 @@ pub fn run(
     let scenario = PyScenario::from_optional(scenario)?;
     match plant.as_str() {
         "rigid" => {}
-        "mujoco" => {
+        "mujoco" | "mujoco-actuated" => {
             return Err(refused(
                 "plant",
-                "mujoco is not available from Python: the package is built without the mujoco \
-                 feature (use `cargo run --release --features mujoco -- run SCENARIO --plant \
-                 mujoco`)",
+                format!(
+                    "{plant} is not available from Python: the package is built without the \
+                     mujoco feature (use `cargo run --release --features mujoco -- run SCENARIO \
+                     --plant {plant}`, or step the exported scene with MuJoCo's own Python \
+                     package and cotransport.Team)"
+                ),
             ));
         }
         other => {
             return Err(refused(
                 "plant",
-                format!("unknown plant {other:?} (rigid; mujoco from the CLI only)"),
+                format!(
+                    "unknown plant {other:?} (rigid; mujoco and mujoco-actuated from the CLI only)"
+                ),
             ));
         }
     }

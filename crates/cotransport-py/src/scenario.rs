@@ -150,6 +150,14 @@ impl PyScenario {
         self.scenario.to_toml().map_err(|e| refused("", e))
     }
 
+    /// The scenario as a MuJoCo scene (MJCF text, `cotransport export-mjcf`'s): the payload's
+    /// free body, one welded body per agent, and one actuator `agent<i>_u<j>` per actuator whose
+    /// control is the allocator's command `j` of agent `i` (rotor: squared speed, rad²/s²;
+    /// thruster: N; reaction wheel: N m); the keyframe `initial` is the initial state.
+    fn to_mjcf(&self) -> PyResult<String> {
+        cotransport_sim::mjcf::scene(&self.scenario).map_err(|e| refused("", e))
+    }
+
     /// The scenario as a dict (the TOML's tables and values).
     fn to_dict<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
         convert::to_python(py, &self.scenario)

@@ -98,7 +98,7 @@ fn geom(kind: &str, attributes: &str, rgba: &str) -> String {
 
 const PAYLOAD_RGBA: &str = "0.72 0.72 0.76 0.85";
 const BODY_RGBA: &str = "0.2 0.4 0.9 1";
-const ROTOR_RGBA: &str = "0.15 0.15 0.15 0.45";
+const ROTOR_RGBA: &str = "0.35 0.35 0.38 0.35";
 const GRIPPER_RGBA: &str = "0.1 0.1 0.1 1";
 
 /// Where an actuator's site is and its z axis (thrust or spin axis), vehicle frame.
@@ -151,7 +151,7 @@ fn vehicle_geoms(vehicle: &Vehicle) -> Vec<String> {
         .enumerate()
         .flat_map(|(k, p)| rotors[k + 1..].iter().map(move |q| (p - q).norm()))
         .fold(f64::INFINITY, f64::min);
-    let disc = if gap.is_finite() { 0.45 * gap } else { 0.1 };
+    let disc = if gap.is_finite() { 0.35 * gap } else { 0.1 };
     for a in &vehicle.actuators {
         let (position, axis) = site(a);
         match a {
@@ -247,9 +247,34 @@ fn numbers(x: &[f64]) -> String {
     x.iter().map(f64::to_string).collect::<Vec<_>>().join(" ")
 }
 
+/// What a scene holds beside its bodies, sites and keyframe.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct Parts {
+    /// The actuators (one per rotor, thruster and wheel). MuJoCo computes every actuator's
+    /// transmission at every RK4 stage, so a plant pushed by wrenches leaves them out.
+    pub actuators: bool,
+    /// The geoms that draw the vehicles and the payload (no physics; MuJoCo still places each at
+    /// every stage).
+    pub drawing: bool,
+}
+
+impl Parts {
+    /// Everything: the scene a user opens, renders or flies with MuJoCo's actuators.
+    pub const ALL: Self = Self {
+        actuators: true,
+        drawing: true,
+    };
+}
+
 /// The MJCF text of `scenario`, starting at its initial pose, with its initial state as the
-/// keyframe `initial`.
+/// keyframe `initial`: the whole scene ([`Parts::ALL`]).
 pub fn scene(scenario: &Scenario) -> Result<String, SimError> {
+    scene_with(scenario, Parts::ALL)
+}
+
+/// The MJCF text of `scenario` with only the `parts` asked for (the MuJoCo plants compile the
+/// scene without drawing; the bodies, inertias, sites and keyframe are always the same).
+pub fn scene_with(scenario: &Scenario, parts: Parts) -> Result<String, SimError> {
     scenario.validate()?;
     let team = scenario.team()?;
     let initial = scenario.initial_state();
@@ -285,22 +310,24 @@ pub fn scene(scenario: &Scenario) -> Result<String, SimError> {
     .map_err(fail)?;
     writeln!(w, "      <freejoint name=\"payload\"/>").map_err(fail)?;
     writeln!(w, "      {}", inertial(&scenario.payload)).map_err(fail)?;
-    let (centre, axes, half) = inertia_box(&scenario.payload);
-    writeln!(
-        w,
-        "      {}",
-        geom(
-            "box",
-            &format!(
-                "pos=\"{}\" quat=\"{}\" size=\"{}\"",
-                v3(&centre),
-                quat(&axes),
-                v3(&half)
-            ),
-            PAYLOAD_RGBA
+    if parts.drawing {
+        let (centre, axes, half) = inertia_box(&scenario.payload);
+        writeln!(
+            w,
+            "      {}",
+            geom(
+                "box",
+                &format!(
+                    "pos=\"{}\" quat=\"{}\" size=\"{}\"",
+                    v3(&centre),
+                    quat(&axes),
+                    v3(&half)
+                ),
+                PAYLOAD_RGBA
+            )
         )
-    )
-    .map_err(fail)?;
+        .map_err(fail)?;
+    }
     writeln!(
         w,
         "      <site name=\"P_s\" size=\"0.03\" rgba=\"1 0 0 1\"/>"
@@ -315,8 +342,10 @@ pub fn scene(scenario: &Scenario) -> Result<String, SimError> {
         )
         .map_err(fail)?;
         writeln!(w, "        {}", inertial(&vehicle.body)).map_err(fail)?;
-        for g in vehicle_geoms(vehicle) {
-            writeln!(w, "        {g}").map_err(fail)?;
+        if parts.drawing {
+            for g in vehicle_geoms(vehicle) {
+                writeln!(w, "        {g}").map_err(fail)?;
+            }
         }
         for (j, a) in vehicle.actuators.iter().enumerate() {
             let (position, axis) = site(a);
@@ -331,13 +360,15 @@ pub fn scene(scenario: &Scenario) -> Result<String, SimError> {
         writeln!(w, "      </body>").map_err(fail)?;
     }
     writeln!(w, "    </body>\n  </worldbody>").map_err(fail)?;
-    writeln!(w, "  <actuator>").map_err(fail)?;
-    for (i, (vehicle, _)) in team.iter().enumerate() {
-        for (j, a) in vehicle.actuators.iter().enumerate() {
-            writeln!(w, "    {}", actuator(i, j, a, scenario.actuators.lag)).map_err(fail)?;
+    if parts.actuators {
+        writeln!(w, "  <actuator>").map_err(fail)?;
+        for (i, (vehicle, _)) in team.iter().enumerate() {
+            for (j, a) in vehicle.actuators.iter().enumerate() {
+                writeln!(w, "    {}", actuator(i, j, a, scenario.actuators.lag)).map_err(fail)?;
+            }
         }
+        writeln!(w, "  </actuator>").map_err(fail)?;
     }
-    writeln!(w, "  </actuator>").map_err(fail)?;
     let (qpos, qvel) = free_joint(&initial);
     writeln!(
         w,
@@ -422,6 +453,35 @@ mod tests {
                 )),
                 "{name}"
             );
+        }
+    }
+
+    /// Leaving parts out removes their lines and nothing else: the bodies, inertias, sites and
+    /// keyframe are the whole scene's.
+    #[test]
+    fn a_scene_without_parts_is_the_whole_scene_without_their_lines() {
+        for (name, _) in crate::scenario::BUILTIN {
+            let s = Scenario::builtin(name).unwrap();
+            let whole = scene(&s).unwrap();
+            let bare = scene_with(
+                &s,
+                Parts {
+                    actuators: false,
+                    drawing: false,
+                },
+            )
+            .unwrap();
+            let kept: Vec<&str> = whole
+                .lines()
+                .filter(|l| {
+                    let l = l.trim_start();
+                    !(l.starts_with("<geom ")
+                        || l.starts_with("<general ")
+                        || l.contains("actuator>"))
+                })
+                .collect();
+            assert_eq!(kept, bare.lines().collect::<Vec<_>>(), "{name}");
+            assert!(!bare.contains("<geom ") && !bare.contains("<actuator>"));
         }
     }
 
