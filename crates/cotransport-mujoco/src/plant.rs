@@ -131,11 +131,6 @@ impl MujocoPlant {
         }
     }
 
-    /// MuJoCo's model and data, for a caller's own reading (actuator forces, sensors).
-    pub fn data(&self) -> &MjData<Box<MjModel>> {
-        &self.data
-    }
-
     fn rotation(&self) -> Rotation3<f64> {
         let q = &self.data.qpos()[3..7];
         UnitQuaternion::from_quaternion(Quaternion::new(q[0], q[1], q[2], q[3]))

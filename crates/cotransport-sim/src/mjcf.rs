@@ -101,6 +101,30 @@ const BODY_RGBA: &str = "0.2 0.4 0.9 1";
 const ROTOR_RGBA: &str = "0.35 0.35 0.38 0.35";
 const GRIPPER_RGBA: &str = "0.1 0.1 0.1 1";
 
+/// A cylinder centred at `pos` along `axis` (vehicle frame), radius and half length in m.
+fn cylinder(pos: &Vector3<f64>, axis: &Vector3<f64>, radius: f64, half: f64, rgba: &str) -> String {
+    geom(
+        "cylinder",
+        &format!(
+            "pos=\"{}\" zaxis=\"{}\" size=\"{radius} {half}\"",
+            v3(pos),
+            v3(axis)
+        ),
+        rgba,
+    )
+}
+
+/// A rod from the vehicle's origin to `to` (none for a point), radius in m.
+fn rod(to: &Vector3<f64>, radius: f64, rgba: &str) -> Option<String> {
+    (to.norm() > 1e-9).then(|| {
+        geom(
+            "capsule",
+            &format!("fromto=\"0 0 0 {}\" size=\"{radius}\"", v3(to)),
+            rgba,
+        )
+    })
+}
+
 /// Where an actuator's site is and its z axis (thrust or spin axis), vehicle frame.
 fn site(a: &Actuator) -> (Vector3<f64>, Vector3<f64>) {
     match *a {
@@ -156,48 +180,24 @@ fn vehicle_geoms(vehicle: &Vehicle) -> Vec<String> {
         let (position, axis) = site(a);
         match a {
             Actuator::Rotor { .. } => {
-                if position.norm() > 1e-9 {
-                    geoms.push(geom(
-                        "capsule",
-                        &format!("fromto=\"0 0 0 {}\" size=\"0.01\"", v3(&position)),
-                        BODY_RGBA,
-                    ));
-                }
-                geoms.push(geom(
-                    "cylinder",
-                    &format!(
-                        "pos=\"{}\" zaxis=\"{}\" size=\"{disc} 0.004\"",
-                        v3(&position),
-                        v3(&axis)
-                    ),
-                    ROTOR_RGBA,
-                ));
+                geoms.extend(rod(&position, 0.01, BODY_RGBA));
+                geoms.push(cylinder(&position, &axis, disc, 0.004, ROTOR_RGBA));
             }
             // The nozzle behind the thrust point, opening against the thrust.
-            Actuator::Thruster { .. } => geoms.push(geom(
-                "cylinder",
-                &format!(
-                    "pos=\"{}\" zaxis=\"{}\" size=\"0.02 0.03\"",
-                    v3(&(position - axis * 0.03)),
-                    v3(&axis)
-                ),
+            Actuator::Thruster { .. } => geoms.push(cylinder(
+                &(position - axis * 0.03),
+                &axis,
+                0.02,
+                0.03,
                 GRIPPER_RGBA,
             )),
-            Actuator::ReactionWheel { .. } => geoms.push(geom(
-                "cylinder",
-                &format!("zaxis=\"{}\" size=\"0.05 0.01\"", v3(&axis)),
-                ROTOR_RGBA,
-            )),
+            Actuator::ReactionWheel { .. } => {
+                geoms.push(cylinder(&position, &axis, 0.05, 0.01, ROTOR_RGBA))
+            }
         }
     }
     let grasp = vehicle.gripper_offset;
-    if grasp.norm() > 1e-9 {
-        geoms.push(geom(
-            "capsule",
-            &format!("fromto=\"0 0 0 {}\" size=\"0.008\"", v3(&grasp)),
-            GRIPPER_RGBA,
-        ));
-    }
+    geoms.extend(rod(&grasp, 0.008, GRIPPER_RGBA));
     geoms.push(geom(
         "box",
         &format!("pos=\"{}\" size=\"0.02 0.02 0.02\"", v3(&grasp)),

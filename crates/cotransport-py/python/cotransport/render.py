@@ -22,7 +22,7 @@ from __future__ import annotations
 import math
 import os
 import pathlib
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from typing import Any, Optional, Union
 
 os.environ.setdefault("MUJOCO_GL", "egl")
@@ -101,7 +101,8 @@ class _Scene:
         self.t = trajectory["t"]
         self.p = np.stack([trajectory[f"p_{c}"] for c in "xyz"], axis=1)
         self.q = np.stack([trajectory[f"q_{c}"] for c in "wxyz"], axis=1)
-        model = _spec(scenario).compile()
+        spec = _spec(scenario)
+        model = spec.compile()
         # The team's reach about P_s per axis: its farthest geoms, from a forward pass at the start.
         data = mujoco.MjData(model)
         mujoco.mj_resetDataKeyframe(model, data, 0)
@@ -109,7 +110,6 @@ class _Scene:
         reach = np.max(np.abs(data.geom_xpos - data.qpos[:3]), axis=0) + 0.2
         low, high = self.p.min(axis=0) - reach, self.p.max(axis=0) + reach
         if model.opt.gravity[2] != 0.0:
-            spec = _spec(scenario)
             spec.add_texture(
                 name="grid", type=mujoco.mjtTexture.mjTEXTURE_2D, builtin=mujoco.mjtBuiltin.mjBUILTIN_CHECKER,
                 rgb1=[0.86, 0.87, 0.88], rgb2=[0.76, 0.78, 0.80], width=512, height=512,
@@ -193,8 +193,19 @@ class _Scene:
         return geom & np.isin(ids[..., 0], self.payload_geoms)
 
 
-def _trajectory(scenario: ct.Scenario, run: Optional[Any]) -> dict[str, np.ndarray]:
-    return (run if run is not None else ct.run(scenario)).trajectory
+def _draw(
+    scenario: ct.Scenario, run: Optional[Any], times: Optional[Sequence[float]], width: int, height: int,
+    shadows: bool, draw: Callable[[_Scene, float], np.ndarray],
+) -> list[np.ndarray]:
+    """`draw` of `run` (default: ``cotransport.run`` of the scenario) at each of `times`
+    (default: ``key_times``), in one scene."""
+    times = [t for t, _ in key_times(scenario)] if times is None else list(times)
+    trajectory = (run if run is not None else ct.run(scenario)).trajectory
+    scene = _Scene(scenario, trajectory, width, height, shadows)
+    try:
+        return [draw(scene, t) for t in times]
+    finally:
+        scene.close()
 
 
 def frames(
@@ -209,13 +220,7 @@ def frames(
     the scenario, itself the default mission by default) at `times` (s; default: the
     filmstrip's ``key_times``); without `shadows` a frame costs a software renderer about a
     quarter of the time."""
-    scenario = ct.Scenario(scenario)
-    times = [t for t, _ in key_times(scenario)] if times is None else list(times)
-    scene = _Scene(scenario, _trajectory(scenario, run), width, height, shadows)
-    try:
-        return [scene.render(t) for t in times]
-    finally:
-        scene.close()
+    return _draw(ct.Scenario(scenario), run, times, width, height, shadows, _Scene.render)
 
 
 def payload_pixels(
@@ -227,13 +232,7 @@ def payload_pixels(
 ) -> list[np.ndarray]:
     """Per frame of ``frames`` (same arguments), a ``(height, width)`` boolean mask of the
     pixels that show the payload."""
-    scenario = ct.Scenario(scenario)
-    times = [t for t, _ in key_times(scenario)] if times is None else list(times)
-    scene = _Scene(scenario, _trajectory(scenario, run), width, height, shadows=False)
-    try:
-        return [scene.segment(t) for t in times]
-    finally:
-        scene.close()
+    return _draw(ct.Scenario(scenario), run, times, width, height, False, _Scene.segment)
 
 
 def filmstrip(
@@ -281,31 +280,32 @@ def animation(
         raise ValueError(f"fps: {fps} is not a positive number of frames per second")
     times = np.arange(0.0, scenario.duration + 1e-9, 1.0 / fps)
     images = [Image.fromarray(f) for f in frames(scenario, run, times, width, height, shadows=False)]
-    target = pathlib.Path(out)
-    target.parent.mkdir(parents=True, exist_ok=True)
-    partial = target.with_name(target.name + ".partial")
-    try:
-        images[0].save(partial, format="GIF", save_all=True, append_images=images[1:],
-                       duration=round(1000 / fps), loop=0)
-    except BaseException:
-        partial.unlink(missing_ok=True)
-        raise
-    partial.replace(target)
-    return target
+    return _write_whole(
+        out,
+        lambda path: images[0].save(
+            path, format="GIF", save_all=True, append_images=images[1:], duration=round(1000 / fps), loop=0
+        ),
+    )
 
 
 def _save(fig: Any, out: _Path, fmt: str) -> pathlib.Path:
     import matplotlib.pyplot as plt
 
+    try:
+        return _write_whole(out, lambda path: fig.savefig(path, format=fmt, metadata={"Software": None}))
+    finally:
+        plt.close(fig)
+
+
+def _write_whole(out: _Path, write: Callable[[pathlib.Path], Any]) -> pathlib.Path:
+    """Writes `out` through `write` into a ``.partial`` file beside it, renamed only once whole."""
     target = pathlib.Path(out)
     target.parent.mkdir(parents=True, exist_ok=True)
     partial = target.with_name(target.name + ".partial")
     try:
-        fig.savefig(partial, format=fmt, metadata={"Software": None})
+        write(partial)
     except BaseException:
         partial.unlink(missing_ok=True)
         raise
-    finally:
-        plt.close(fig)
     partial.replace(target)
     return target
