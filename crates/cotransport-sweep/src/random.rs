@@ -765,6 +765,13 @@ mod tests {
     /// Mass-weighted sample points of a body of unit density: midpoints of a grid over its
     /// extents kept where `inside` says (boxes and the L's two legs), or of a grid in
     /// cylindrical coordinates (the rod). Independent of the closed forms `draw_body` uses.
+    /// Gauss-Legendre nodes and weights on `[−1, 1]`, three points (exact to degree 5).
+    const GAUSS_3: [(f64, f64); 3] = [
+        (-0.774_596_669_241_483_4, 5.0 / 9.0),
+        (0.0, 8.0 / 9.0),
+        (0.774_596_669_241_483_4, 5.0 / 9.0),
+    ];
+
     fn samples(body: &Body, shape: Shape) -> Vec<(Vector3<f64>, f64)> {
         let mut out = Vec::new();
         if shape == Shape::Rod {
@@ -795,22 +802,19 @@ mod tests {
                 )
             },
         );
-        let thickness = 2.0 * body.top;
-        let (n, nz) = (120, 6);
-        let (dx, dy, dz) = (
-            (hi[0] - lo[0]) / n as f64,
-            (hi[1] - lo[1]) / n as f64,
-            thickness / nz as f64,
-        );
+        // Across the thickness, three-point Gauss-Legendre: exact for the z² of the moments (a
+        // midpoint rule of 6 cells left 1.5 % of a thick box's I_xx out, beyond the tolerance).
+        let n = 120;
+        let (dx, dy) = ((hi[0] - lo[0]) / n as f64, (hi[1] - lo[1]) / n as f64);
         for i in 0..n {
             for j in 0..n {
                 let (x, y) = (lo[0] + (i as f64 + 0.5) * dx, lo[1] + (j as f64 + 0.5) * dy);
                 if !inside(&body.outline, x, y) {
                     continue;
                 }
-                for k in 0..nz {
-                    let z = -body.top + (k as f64 + 0.5) * dz;
-                    out.push((Vector3::new(x, y, z), dx * dy * dz));
+                for (node, weight) in GAUSS_3 {
+                    let z = node * body.top;
+                    out.push((Vector3::new(x, y, z), dx * dy * weight * body.top));
                 }
             }
         }
