@@ -28,12 +28,22 @@ const NEUTRAL_RTOL: f64 = 1e-6;
 /// `−0.1` and `−0.0995` failed at `1.3e-6`.)
 const MATCH_RTOL: f64 = 1e-4;
 
-fn real_law(agent: &Agent, state: &BodyState, out: &LawOutput) -> EstimateRates {
-    agent.rates(state, out)
+fn real_law(
+    agent: &Agent,
+    state: &BodyState,
+    reference: &Reference,
+    out: &LawOutput,
+) -> EstimateRates {
+    agent.rates(state, reference, out)
 }
 
-fn flipped(agent: &Agent, state: &BodyState, out: &LawOutput) -> EstimateRates {
-    let mut r = agent.rates(state, out);
+fn flipped(
+    agent: &Agent,
+    state: &BodyState,
+    reference: &Reference,
+    out: &LawOutput,
+) -> EstimateRates {
+    let mut r = agent.rates(state, reference, out);
     r.a = -r.a;
     r.d = -r.d;
     r

@@ -22,6 +22,7 @@ mod lyapunov_from_files;
 mod mass_matrix_positive_definite;
 mod mission_outcomes;
 mod newton_euler_consistency;
+mod noise_compensation;
 mod outputs_doc;
 mod physical_consistency;
 mod reference_twist_rate;

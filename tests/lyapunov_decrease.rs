@@ -23,30 +23,45 @@ use crate::common;
 
 use common::team::{Mode, TeamCase, team, team_in};
 use cotransport::control::{Agent, EstimateRates, Feedback, LawOutput, lyapunov_rate};
-use cotransport::model::{BodyState, TrackingError, point_shift};
+use cotransport::model::{BodyState, Reference, TrackingError, point_shift};
 use nalgebra::{Matrix3, Matrix6, Vector3, Vector6};
 use proptest::prelude::*;
 use proptest::test_runner::TestCaseError;
 
-type Rates = dyn Fn(&Agent, &BodyState, &LawOutput) -> EstimateRates;
+type Rates = dyn Fn(&Agent, &BodyState, &Reference, &LawOutput) -> EstimateRates;
 
 /// Relative tolerance on `V̇` against its prediction, relative to the sum of the magnitudes of
 /// the terms of `V̇`: they pass through a Cholesky solve of `M` (condition number up to about
 /// 1e5 for the sampled bodies) and of each `Γ`.
 const RTOL: f64 = 1e-8;
 
-fn real_law(agent: &Agent, state: &BodyState, out: &LawOutput) -> EstimateRates {
-    agent.rates(state, out)
+fn real_law(
+    agent: &Agent,
+    state: &BodyState,
+    reference: &Reference,
+    out: &LawOutput,
+) -> EstimateRates {
+    agent.rates(state, reference, out)
 }
 
-fn flipped_a(agent: &Agent, state: &BodyState, out: &LawOutput) -> EstimateRates {
-    let mut r = agent.rates(state, out);
+fn flipped_a(
+    agent: &Agent,
+    state: &BodyState,
+    reference: &Reference,
+    out: &LawOutput,
+) -> EstimateRates {
+    let mut r = agent.rates(state, reference, out);
     r.a = -r.a;
     r
 }
 
-fn flipped_d(agent: &Agent, state: &BodyState, out: &LawOutput) -> EstimateRates {
-    let mut r = agent.rates(state, out);
+fn flipped_d(
+    agent: &Agent,
+    state: &BodyState,
+    reference: &Reference,
+    out: &LawOutput,
+) -> EstimateRates {
+    let mut r = agent.rates(state, reference, out);
     r.d = -r.d;
     r
 }
@@ -164,7 +179,7 @@ fn estimated_points(case: &TeamCase) -> Vec<Vector3<f64>> {
 /// `V̇` from the physics equals the proof's rate formed from `points`, and is `≤ 0`.
 fn check_mode(
     case: &TeamCase,
-    rates: &dyn Fn(&Agent, &BodyState, &LawOutput) -> EstimateRates,
+    rates: &dyn Fn(&Agent, &BodyState, &Reference, &LawOutput) -> EstimateRates,
     points: &[Vector3<f64>],
     scaled: bool,
 ) -> Result<(), TestCaseError> {
@@ -236,8 +251,8 @@ proptest! {
 /// `V` is built from, is `T(d⁰) Γ_θ T(d⁰)ᵀ`.
 fn flipped_t_rates(
     case: &TeamCase,
-) -> impl Fn(&Agent, &BodyState, &LawOutput) -> EstimateRates + '_ {
-    move |agent: &Agent, state: &BodyState, out: &LawOutput| {
+) -> impl Fn(&Agent, &BodyState, &Reference, &LawOutput) -> EstimateRates + '_ {
+    move |agent: &Agent, state: &BodyState, reference: &Reference, out: &LawOutput| {
         let i = case
             .agents
             .iter()
@@ -245,7 +260,7 @@ fn flipped_t_rates(
             .expect("an agent of the case");
         let t = point_shift(&-case.nominal[i]);
         let gamma = t * case.gamma_theta[i] * t.transpose();
-        let mut r = agent.rates(state, out);
+        let mut r = agent.rates(state, reference, out);
         r.a = -(gamma * (out.regressor.transpose() * out.tracking.s));
         r
     }

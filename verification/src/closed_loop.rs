@@ -37,7 +37,7 @@ use nalgebra::{DMatrix, Matrix6, Vector3};
 use serde::Serialize;
 
 /// An adaptation law: the real one is [`Agent::rates`].
-pub type Rates = dyn Fn(&Agent, &BodyState, &LawOutput) -> EstimateRates;
+pub type Rates = dyn Fn(&Agent, &BodyState, &Reference, &LawOutput) -> EstimateRates;
 
 /// Central-difference step for the Jacobian (every coordinate is O(1) in SI units).
 pub const JACOBIAN_STEP: f64 = 1e-6;
@@ -144,7 +144,7 @@ impl ClosedLoop<'_> {
             })?;
             let law = agent.law(&state, &self.hold)?;
             total += wrench_on_body(&state, &self.points[i], &law.applied);
-            let rates = (self.rates)(&agent, &state, &law);
+            let rates = (self.rates)(&agent, &state, &self.hold, &law);
             out[k..k + 10].copy_from_slice(rates.a.as_slice());
             out[k + 10..k + 13].copy_from_slice(rates.d.as_slice());
         }

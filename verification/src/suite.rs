@@ -129,7 +129,8 @@ pub fn paper_closed_loop(
         .map_err(|e| err(&e))?;
     let rates = |a: &Agent,
                  s: &cotransport_model::BodyState,
-                 o: &cotransport_control::LawOutput| a.rates(s, o);
+                 r: &Reference,
+                 o: &cotransport_control::LawOutput| a.rates(s, r, o);
     let loop_ = ClosedLoop {
         split: ClosedLoop::equal_split(&body, points.len()),
         body,

@@ -23,6 +23,7 @@ use nalgebra::{Matrix3, Matrix6, Rotation3, Vector3, Vector6};
 use serde::{Deserialize, Serialize};
 
 use crate::gains::Feedback;
+use crate::noise::{MeasurementNoise, factor_bias};
 use crate::{ControlError, Gains, Matrix10};
 
 /// An agent's estimates.
@@ -243,6 +244,9 @@ pub struct AgentOptions {
     /// Freeze adaptation while `|s| <` this (m/s and rad/s mixed, as `s` is); 0 turns it off.
     /// Stops slow parameter drift under noise at the cost of a small residual error.
     pub deadband: f64,
+    /// The measurement noise whose bias the rates remove ([`crate::noise`]); zero (the default)
+    /// leaves the paper's rates.
+    pub noise: MeasurementNoise,
 }
 
 /// One agent: its gains, options and estimates.
@@ -276,6 +280,7 @@ impl Agent {
                 value: options.deadband,
             });
         }
+        options.noise.validate()?;
         if let Some(b) = &options.bounds {
             for (field, value) in [
                 ("options.bounds.mass_max", b.mass_max),
@@ -365,15 +370,36 @@ impl Agent {
         Ok(out)
     }
 
-    /// The adaptation rates at `out` (zero inside the deadband).
-    pub fn rates(&self, state: &BodyState, out: &LawOutput) -> EstimateRates {
+    /// The adaptation rates at `out`, the law at `state` and `reference` (zero inside the
+    /// deadband), less the bias of the options' measurement noise ([`crate::noise`]).
+    pub fn rates(
+        &self,
+        state: &BodyState,
+        reference: &Reference,
+        out: &LawOutput,
+    ) -> EstimateRates {
         if out.tracking.s.norm() < self.options.deadband {
             return EstimateRates {
                 a: ParamVector::zeros(),
                 d: Vector3::zeros(),
             };
         }
-        adaptation_rates(&self.gains, state, out)
+        let mut rates = adaptation_rates(&self.gains, state, out);
+        if self.options.noise.is_on() {
+            let bias = factor_bias(&self.options.noise, state, out, |moved| {
+                control_law(
+                    &self.gains,
+                    self.gravity,
+                    moved,
+                    reference,
+                    &self.estimates,
+                    out.kappa,
+                )
+            });
+            rates.a += self.gains.gamma_a * bias.regressor;
+            rates.d -= self.gains.gamma_d * bias.grasp;
+        }
+        rates
     }
 
     /// One control tick of `dt` seconds: the law at the current estimates, then a forward-Euler
@@ -386,7 +412,7 @@ impl Agent {
     ) -> Result<LawOutput, ControlError> {
         check_period(dt)?;
         let out = self.law(state, reference)?;
-        let rates = self.rates(state, &out);
+        let rates = self.rates(state, reference, &out);
         self.integrate(&rates, dt);
         Ok(out)
     }
@@ -428,7 +454,7 @@ impl Agent {
             }
             self.kappa = lo;
         }
-        let rates = self.rates(state, &out);
+        let rates = self.rates(state, reference, &out);
         self.integrate(&rates, dt);
         Ok(out)
     }
@@ -626,6 +652,7 @@ mod tests {
         let opts = AgentOptions {
             deadband: 1e3,
             bounds: None,
+            ..AgentOptions::default()
         };
         let mut a = Agent::new(Gains::default(), Gravity::EARTH, initial, opts).unwrap();
         a.step(&state(), &r, 0.01).unwrap();
@@ -635,6 +662,7 @@ mod tests {
         let opts = AgentOptions {
             deadband: 0.0,
             bounds: Some(bounds),
+            ..AgentOptions::default()
         };
         let mut a = Agent::new(Gains::default(), Gravity::EARTH, initial, opts).unwrap();
         for _ in 0..100 {
@@ -791,13 +819,38 @@ mod tests {
         let opts = AgentOptions {
             deadband: -1.0,
             bounds: None,
+            ..AgentOptions::default()
         };
         let e = Agent::new(Gains::default(), Gravity::EARTH, initial, opts).unwrap_err();
         assert!(e.to_string().contains("options.deadband"), "{e}");
+        for (noise, field) in [
+            (
+                MeasurementNoise {
+                    velocity: -1e-3,
+                    ..MeasurementNoise::default()
+                },
+                "options.noise.velocity",
+            ),
+            (
+                MeasurementNoise {
+                    angular_velocity: f64::NAN,
+                    ..MeasurementNoise::default()
+                },
+                "options.noise.angular_velocity",
+            ),
+        ] {
+            let opts = AgentOptions {
+                noise,
+                ..AgentOptions::default()
+            };
+            let e = Agent::new(Gains::default(), Gravity::EARTH, initial, opts).unwrap_err();
+            assert!(e.to_string().contains(field), "{e}");
+        }
         for mass_max in [0.0, -1.0, f64::NAN] {
             let opts = AgentOptions {
                 deadband: 0.0,
                 bounds: Some(bounds(mass_max)),
+                ..AgentOptions::default()
             };
             let e = Agent::new(Gains::default(), Gravity::EARTH, initial, opts).unwrap_err();
             assert!(e.to_string().contains("options.bounds.mass_max"), "{e}");
@@ -807,6 +860,7 @@ mod tests {
                     grasp_radius: mass_max,
                     ..bounds(1.0)
                 }),
+                ..AgentOptions::default()
             };
             let e = Agent::new(Gains::default(), Gravity::EARTH, initial, opts).unwrap_err();
             assert!(e.to_string().contains("options.bounds.grasp_radius"), "{e}");

@@ -5,7 +5,7 @@
 //!
 //! ```text
 //! W = Y â − D s,   D = Σ_i D_i   (D_i = K, or G(R d_i) K G(R d_i)ᵀ for own-point feedback)
-//! â̇ = −Γ Yᵀ s,     Γ = Σ_i Γ_{a,i}
+//! â̇ = −Γ Yᵀ s,     Γ = Σ_i Γ_{a,i}   (less the noise's bias, crate::noise)
 //! V = ½ sᵀ M s + ½ ãᵀ Γ⁻¹ ã,  ã = â − a:   V̇ = −sᵀ D s + sᵀ ΔW
 //! ```
 //!
@@ -21,6 +21,7 @@ use cotransport_model::{
 use nalgebra::{Matrix6, Rotation3, Vector3};
 
 use crate::agent::{LawOutput, check_period, damping_matrix, damping_wrench};
+use crate::noise::{MeasurementNoise, factor_bias};
 use crate::{ControlError, Gains, Lyapunov};
 
 /// The centralized controller: the team's gains, every vehicle's true point, one estimate.
@@ -30,6 +31,7 @@ pub struct Centralized {
     gravity: Gravity,
     points: Vec<Vector3<f64>>,
     estimate: ParamVector,
+    noise: MeasurementNoise,
 }
 
 impl Centralized {
@@ -62,7 +64,16 @@ impl Centralized {
             gravity,
             points,
             estimate: initial,
+            noise: MeasurementNoise::default(),
         })
+    }
+
+    /// The same controller, its rate less the bias of the measurement noise `noise`
+    /// ([`crate::noise`]).
+    pub fn with_noise(mut self, noise: MeasurementNoise) -> Result<Self, ControlError> {
+        noise.validate()?;
+        self.noise = noise;
+        Ok(self)
     }
 
     /// The gains (`gamma_a` is the team's `Γ`).
@@ -86,6 +97,18 @@ impl Centralized {
     /// The law at the current estimate: `W = Y â − D s` about `P_s`, world frame (in both
     /// `wrench` and `applied`). Refuses a non-finite wrench.
     pub fn law(&self, state: &BodyState, reference: &Reference) -> Result<LawOutput, ControlError> {
+        let out = self.unchecked_law(state, reference);
+        if let Some(v) = out.wrench.iter().find(|v| !v.is_finite()) {
+            return Err(ControlError::NonFinite {
+                field: "wrench".into(),
+                value: *v,
+            });
+        }
+        Ok(out)
+    }
+
+    /// [`Self::law`] without its check of the wrench.
+    fn unchecked_law(&self, state: &BodyState, reference: &Reference) -> LawOutput {
         let tracking = TrackingError::new(state, reference, self.gains.beta);
         let y = regressor(
             &state.rotation,
@@ -98,24 +121,27 @@ impl Centralized {
         for d in &self.points {
             wrench -= damping_wrench(&self.gains, &state.rotation, d, &tracking.s, 1.0);
         }
-        if let Some(v) = wrench.iter().find(|v| !v.is_finite()) {
-            return Err(ControlError::NonFinite {
-                field: "wrench".into(),
-                value: *v,
-            });
-        }
-        Ok(LawOutput {
+        LawOutput {
             tracking,
             regressor: y,
             wrench,
             applied: wrench,
             kappa: 1.0,
-        })
+        }
     }
 
-    /// `â̇ = −Γ Yᵀ s` at `out`.
-    pub fn rate(&self, out: &LawOutput) -> ParamVector {
-        -(self.gains.gamma_a * (out.regressor.transpose() * out.tracking.s))
+    /// `â̇ = −Γ (Yᵀ s − b_a)` at `out`, the law at `state` and `reference` (`b_a` the bias of
+    /// the measurement noise, [`crate::noise`]; 0 without).
+    pub fn rate(&self, state: &BodyState, reference: &Reference, out: &LawOutput) -> ParamVector {
+        let mut ys = out.regressor.transpose() * out.tracking.s;
+        if self.noise.is_on() {
+            // Only the regressor's factor is read: the wrench's check is not needed.
+            ys -= factor_bias(&self.noise, state, out, |moved| {
+                self.unchecked_law(moved, reference)
+            })
+            .regressor;
+        }
+        -(self.gains.gamma_a * ys)
     }
 
     /// One control tick of `dt` seconds: the law, then a forward-Euler step of the estimate.
@@ -127,7 +153,7 @@ impl Centralized {
     ) -> Result<LawOutput, ControlError> {
         check_period(dt)?;
         let out = self.law(state, reference)?;
-        self.estimate += self.rate(&out) * dt;
+        self.estimate += self.rate(state, reference, &out) * dt;
         Ok(out)
     }
 

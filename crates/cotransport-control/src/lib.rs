@@ -7,6 +7,8 @@
 //! - [`sharing`]: how the team's parameters are split among the agents ([`Sharing`]);
 //! - [`agent`]: the stateless law ([`control_law`]), the adaptation rates
 //!   ([`adaptation_rates`]) and the [`Agent`] that holds and integrates its estimates;
+//! - [`noise`]: the bias measurement noise puts into the adaptation rates, and its removal
+//!   ([`MeasurementNoise`]);
 //! - [`centralized`]: the centralized baseline that needs communication ([`Centralized`]);
 //! - [`mod@lyapunov`]: `V` and `V̇` along the true dynamics, for reports and tests.
 
@@ -14,6 +16,7 @@ pub mod agent;
 pub mod centralized;
 pub mod gains;
 pub mod lyapunov;
+pub mod noise;
 pub mod reference;
 pub mod sharing;
 
@@ -24,6 +27,7 @@ pub use agent::{
 pub use centralized::Centralized;
 pub use gains::{Feedback, Gains, Matrix10};
 pub use lyapunov::{Lyapunov, LyapunovRate, TeamMember, lyapunov, lyapunov_rate, wrench_on_body};
+pub use noise::MeasurementNoise;
 pub use reference::{Hold, Lissajous, SwingingLissajous, Trajectory};
 pub use sharing::Sharing;
 

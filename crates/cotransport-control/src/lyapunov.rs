@@ -161,7 +161,7 @@ pub fn lyapunov_rate(
     reference: &Reference,
     team: &[TeamMember<'_>],
     realisation_errors: &[Vector6<f64>],
-    rates: &dyn Fn(&Agent, &BodyState, &LawOutput) -> EstimateRates,
+    rates: &dyn Fn(&Agent, &BodyState, &Reference, &LawOutput) -> EstimateRates,
 ) -> Result<LyapunovRate, ControlError> {
     if realisation_errors.len() != team.len() {
         return Err(ControlError::Length {
@@ -198,7 +198,7 @@ pub fn lyapunov_rate(
     let mut terms = vec![s.dot(&(mm * s_dot)), 0.5 * s.dot(&(m_dot * s))];
     let mut predicted = 0.0;
     for (m, out, dw) in &outputs {
-        let rate = rates(m.agent, state, out);
+        let rate = rates(m.agent, state, reference, out);
         terms.push(weighted_error.dot(&rate.a));
         terms.push(-grasp_error(m).dot(&grasp_gain(m)?.solve(&rate.d)));
         predicted += -s.dot(&(m.agent.damping(r) * s)) + s.dot(dw);
@@ -245,7 +245,7 @@ mod tests {
             point: Vector3::zeros(),
             alive: false,
         }];
-        let rates = |a: &Agent, s: &BodyState, o: &LawOutput| a.rates(s, o);
+        let rates = |a: &Agent, s: &BodyState, r: &Reference, o: &LawOutput| a.rates(s, r, o);
         let e = lyapunov_rate(&body, &state, &r, &dead, &[Vector6::zeros()], &rates).unwrap_err();
         assert_eq!(e.to_string(), "the team has no living agent");
         let e = lyapunov_rate(&body, &state, &r, &dead, &[], &rates).unwrap_err();

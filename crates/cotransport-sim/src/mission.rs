@@ -358,6 +358,7 @@ impl Mission {
                     kappa_min: c.kappa_min,
                 };
                 let controller = Centralized::new(gains, scenario.gravity, m.points(), team_first)
+                    .and_then(|c| c.with_noise(scenario.compensated_noise()))
                     .map_err(|e| SimError::invalid("controller", e.to_string()))?;
                 let allocation = m.team_allocation()?;
                 m.central = Some(Central {

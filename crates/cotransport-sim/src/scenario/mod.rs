@@ -185,6 +185,13 @@ pub struct ControllerSpec {
     pub grasp_error_max: f64,
     /// Adaptation deadband on `|s|` (0: off; a departure from the proof).
     pub deadband: f64,
+    /// The measurement noise whose bias the adaptation removes (docs/noise.md), an inline
+    /// table `{ attitude = rad, velocity = m/s, angular_velocity = rad/s }` of standard
+    /// deviations per axis per sample; zeros leave the paper's rates. Left out, the `[noise]`
+    /// section's: the controller knows its sensor's specification.
+    /// [`Scenario::compensated_noise`] gives the one in use.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub noise: Option<cotransport_control::MeasurementNoise>,
     /// The heaviest payload the derived gains are designed for, kg; only read when gains are
     /// derived (default: the team's capacity, [`crate::tuning::capacity`]).
     #[serde(skip_serializing_if = "Option::is_none")]
@@ -214,6 +221,7 @@ struct RawController {
     grasp_error_max: Option<f64>,
     #[serde(default)]
     deadband: f64,
+    noise: Option<cotransport_control::MeasurementNoise>,
     payload_mass_bound: Option<f64>,
 }
 
@@ -247,6 +255,7 @@ impl From<RawController> for ControllerSpec {
             mass_max: raw.mass_max.unwrap_or(0.0),
             grasp_error_max: raw.grasp_error_max.unwrap_or(0.0),
             deadband: raw.deadband,
+            noise: raw.noise,
             payload_mass_bound: raw.payload_mass_bound,
             derived,
         }
@@ -583,6 +592,18 @@ impl Scenario {
             }
         }
         Ok(())
+    }
+
+    /// The measurement noise the adaptation compensates: `controller.noise` if given, else the
+    /// `[noise]` section's attitude, velocity and angular velocity deviations.
+    pub fn compensated_noise(&self) -> cotransport_control::MeasurementNoise {
+        self.controller
+            .noise
+            .unwrap_or(cotransport_control::MeasurementNoise {
+                attitude: self.noise.attitude,
+                velocity: self.noise.velocity,
+                angular_velocity: self.noise.angular_velocity,
+            })
     }
 
     /// This scenario with every derived key ([`crate::tuning::DERIVED_KEYS`]) derived from its

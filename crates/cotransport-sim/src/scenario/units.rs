@@ -65,14 +65,16 @@ pub fn field_unit(path: &str) -> Option<&'static str> {
         "reference.attitude"
         | "reference.swing_amplitude"
         | "initial.attitude"
-        | "noise.attitude" => "rad",
+        | "noise.attitude"
+        | "controller.noise.attitude" => "rad",
         "reference.frequency"
         | "reference.swing_frequency"
         | "reference.rate"
         | "initial.angular_velocity"
         | "noise.angular_velocity"
+        | "controller.noise.angular_velocity"
         | "vehicles.actuators.speed" => "rad/s",
-        "initial.velocity" | "noise.velocity" => "m/s",
+        "initial.velocity" | "noise.velocity" | "controller.noise.velocity" => "m/s",
         "reference.swing_axis"
         | "reference.axis"
         | "controller.kappa_min"

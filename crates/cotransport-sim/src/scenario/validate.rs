@@ -168,6 +168,14 @@ impl Scenario {
         if !(c.deadband.is_finite() && c.deadband >= 0.0) {
             return Err(SimError::invalid("controller.deadband", "must be ≥ 0"));
         }
+        if let Some(n) = &c.noise {
+            n.validate().map_err(|e| {
+                SimError::invalid(
+                    "controller.noise",
+                    e.to_string().replace("options.noise.", ""),
+                )
+            })?;
+        }
         if !(c.kappa_min.is_finite() && c.kappa_min > 0.0 && c.kappa_min <= 1.0) {
             return Err(SimError::invalid(
                 "controller.kappa_min",

@@ -1,0 +1,394 @@
+//! The bias measurement noise puts into the adaptation rates, and its removal.
+//!
+//! The law reads one noisy measurement per tick, and the same sample enters both factors of
+//! each adaptation rate: `s` and the regressor (`ξ̇_r` holds `−β ṽ`, `C(R, ξ)` the twist), or
+//! `s_ω` and `f̂_i` (through `Y` and the damping `−D_i s`). With noise `n` zero-mean, white from
+//! tick to tick, independent across coordinates, the rates' factors
+//! `F = (Yᵀ s, Rᵀ (f̂_i × s_ω))` have, to second order in `n`,
+//!
+//! ```text
+//! E[F(x + n)] = F(x) + b,   b = ½ Σ_k σ_k² ∂²F/∂x_k²
+//! ```
+//!
+//! over the coordinates `x_k` the noise enters: the attitude (a rotation vector applied on the
+//! left, world frame, `σ_R`), the velocity of `P_s` (`σ_v`) and the angular velocity (`σ_ω`).
+//! In the twist `F` is exactly quadratic (`Y` and `f̂` are affine in `ξ` at a fixed pose,
+//! estimates and `κ`, and `∂s/∂ξ = I`): there `b` has no higher terms and does not depend on
+//! `ξ`; in the attitude the next terms are of order `σ_R⁴`. [`factor_bias`] computes `b` by central second differences with steps `±σ_k`, and the
+//! compensated rates
+//!
+//! ```text
+//! â̇_i = −Γ_a (Yᵀ s − b_a),   ḋ̂_i = Γ_d (Rᵀ (f̂_i × s_ω) − b_d)
+//! ```
+//!
+//! have the noiseless law's rates as their expectation: the proof's `V̇ ≤ 0` holds on average,
+//! and the noise is left as a zero-mean term, where uncompensated it pushed the estimates the
+//! same way on every tick. Without noise `b = 0`: the paper's rates.
+//!
+//! The bias's size at rest on the reference (`ξ = ξ_d = 0`, `R = R_d`; unit test
+//! `bias_at_rest_has_its_closed_form`):
+//! - the mass of the parameters about a point `d` (payload frame, from `P_s`; MODEL.md §7b's
+//!   `T(d)`) meets the `−β ṽ` of `ξ̇_r` against the `ṽ` of `s` at that point:
+//!   `(T(d)ᵀ b_a)_m = −β (3 σ_v² + 2 |d|² σ_ω²)`. Uncompensated, an own-point share's mass `m̂_i`
+//!   grows by `Γ_m β (3 σ_v² + 2 |d|² σ_ω²)` kg/s wherever nothing restores it (zero gravity, a
+//!   held pose);
+//! - with `â_i = 0` under own-point feedback, `b_d = −2 K_f (σ_ω² + β² σ_R²) d̂_i`, from
+//!   `f̂ × s_ω ⊃ −K_f (s_ω × R d̂_i) × s_ω`: uncompensated, `d̂_i` shrinks towards `P_s` at the
+//!   rate `2 K_f Γ_d (σ_ω² + β² σ_R²)`.
+//!
+//! Position noise is not compensated: it enters `s` as `β ñ_p` and the regressor only through
+//! `C(R, ξ) ξ_r`, so its bias is of order `β² σ_p² |ξ|`, and nothing in `f̂` meets it.
+
+use cotransport_model::dynamics::{angular, linear};
+use cotransport_model::so3::exp;
+use cotransport_model::{BodyState, ParamVector};
+use nalgebra::{Vector3, Vector6};
+use serde::{Deserialize, Serialize};
+
+use crate::ControlError;
+use crate::agent::LawOutput;
+
+/// The measurement noise the adaptation compensates: standard deviation per axis and per
+/// sample, white from sample to sample, the same on every axis (world frame). All zero by
+/// default: the paper's law.
+#[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct MeasurementNoise {
+    /// Attitude (a rotation vector applied on the left), rad.
+    pub attitude: f64,
+    /// Velocity of `P_s`, m/s.
+    pub velocity: f64,
+    /// Angular velocity, rad/s.
+    pub angular_velocity: f64,
+}
+
+impl MeasurementNoise {
+    /// Refuses a negative or non-finite deviation, naming it.
+    pub fn validate(&self) -> Result<(), ControlError> {
+        for (field, value) in [
+            ("options.noise.attitude", self.attitude),
+            ("options.noise.velocity", self.velocity),
+            ("options.noise.angular_velocity", self.angular_velocity),
+        ] {
+            if !(value.is_finite() && value >= 0.0) {
+                return Err(ControlError::Negative { field, value });
+            }
+        }
+        Ok(())
+    }
+
+    /// Whether any deviation is non-zero.
+    pub fn is_on(&self) -> bool {
+        self.attitude > 0.0 || self.velocity > 0.0 || self.angular_velocity > 0.0
+    }
+
+    /// The deviation of coordinate `k` (0–2 attitude, 3–5 velocity, 6–8 angular velocity).
+    fn sigma(&self, k: usize) -> f64 {
+        match k / 3 {
+            0 => self.attitude,
+            1 => self.velocity,
+            _ => self.angular_velocity,
+        }
+    }
+}
+
+/// The coordinates the noise enters (attitude, velocity, angular velocity; three each).
+pub const NOISE_COORDINATES: usize = 9;
+
+/// `state` moved by `step` along noise coordinate `k` (0–2: the attitude by `exp(step e_k)` on
+/// the left; 3–8: the twist entry `k − 3`).
+pub fn moved(state: &BodyState, k: usize, step: f64) -> BodyState {
+    let mut out = *state;
+    if k < 3 {
+        out.rotation = exp(&Vector3::ith(k, step)) * state.rotation;
+    } else {
+        out.twist += Vector6::ith(k - 3, step);
+    }
+    out
+}
+
+/// The two factors of the adaptation rates at one measurement: `Yᵀ s` (the units of `Yᵀ s`)
+/// and `Rᵀ (f̂ × s_ω)` (payload frame, N rad/s): `â̇_i = −Γ_a Yᵀ s`, `ḋ̂_i = Γ_d Rᵀ (f̂ × s_ω)`.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Factors {
+    /// `Yᵀ s`.
+    pub regressor: ParamVector,
+    /// `Rᵀ (f̂ × s_ω)`.
+    pub grasp: Vector3<f64>,
+}
+
+impl Factors {
+    /// The factors of the law's output `out` at the measurement `state`.
+    pub fn of(state: &BodyState, out: &LawOutput) -> Self {
+        Self {
+            regressor: out.regressor.transpose() * out.tracking.s,
+            grasp: state.rotation.inverse() * linear(&out.wrench).cross(&angular(&out.tracking.s)),
+        }
+    }
+}
+
+/// The bias `b = ½ Σ_k σ_k² ∂²F/∂x_k²` of the factors at `base`, the law at the measurement
+/// `state`, given the law at the same reference, estimates and `κ` (`law_at`). Two law
+/// evaluations per noise coordinate whose deviation is not zero; zero without noise.
+pub fn factor_bias(
+    noise: &MeasurementNoise,
+    state: &BodyState,
+    base: &LawOutput,
+    mut law_at: impl FnMut(&BodyState) -> LawOutput,
+) -> Factors {
+    let f0 = Factors::of(state, base);
+    let mut b = Factors {
+        regressor: ParamVector::zeros(),
+        grasp: Vector3::zeros(),
+    };
+    for k in 0..NOISE_COORDINATES {
+        let sigma = noise.sigma(k);
+        if sigma == 0.0 {
+            continue;
+        }
+        // ½ σ² (F(+σ) + F(−σ) − 2 F(0)) / σ².
+        let (up, down) = (moved(state, k, sigma), moved(state, k, -sigma));
+        let plus = Factors::of(&up, &law_at(&up));
+        let minus = Factors::of(&down, &law_at(&down));
+        b.regressor += 0.5 * (plus.regressor + minus.regressor - 2.0 * f0.regressor);
+        b.grasp += 0.5 * (plus.grasp + minus.grasp - 2.0 * f0.grasp);
+    }
+    b
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::agent::{Agent, AgentOptions, EstimateRates, Estimates};
+    use crate::gains::{Feedback, Gains};
+    use cotransport_model::inertia::point_shift;
+    use cotransport_model::strategies::{body_state, param_vector, reference, rotation, vector3};
+    use cotransport_model::{Gravity, Reference};
+    use nalgebra::{Matrix6, Rotation3};
+    use proptest::prelude::*;
+
+    fn agent(
+        feedback: Feedback,
+        gravity: Gravity,
+        estimates: Estimates,
+        noise: MeasurementNoise,
+    ) -> Agent {
+        let gains = Gains {
+            beta: 0.7,
+            feedback,
+            k: Matrix6::from_diagonal(&Vector6::new(12.0, 12.0, 12.0, 4.0, 4.0, 4.0)),
+            ..Gains::default()
+        };
+        let options = AgentOptions {
+            noise,
+            ..AgentOptions::default()
+        };
+        Agent::new(gains, gravity, estimates, options).unwrap()
+    }
+
+    /// The agent's rates at the measurement `state`.
+    fn rates(agent: &Agent, state: &BodyState, reference: &Reference) -> EstimateRates {
+        let out = agent.law(state, reference).unwrap();
+        agent.rates(state, reference, &out)
+    }
+
+    /// The rates' expectation when `noise` is added to `truth`: the mean over the sigma points
+    /// `truth ± 3 σ_k e_k` (weights 1/18), which have the noise's mean and covariance, so it is
+    /// the Gaussian expectation exactly for a quadratic and to fourth order otherwise. It is
+    /// computed from the rates alone, not from the bias's formula.
+    fn expected_rates(
+        agent: &Agent,
+        truth: &BodyState,
+        reference: &Reference,
+        noise: &MeasurementNoise,
+    ) -> EstimateRates {
+        let mut sum = EstimateRates {
+            a: ParamVector::zeros(),
+            d: Vector3::zeros(),
+        };
+        let spread = (NOISE_COORDINATES as f64).sqrt();
+        for k in 0..NOISE_COORDINATES {
+            for sign in [1.0, -1.0] {
+                let r = rates(
+                    agent,
+                    &moved(truth, k, sign * spread * noise.sigma(k)),
+                    reference,
+                );
+                sum.a += r.a;
+                sum.d += r.d;
+            }
+        }
+        let w = 1.0 / (2 * NOISE_COORDINATES) as f64;
+        EstimateRates {
+            a: sum.a * w,
+            d: sum.d * w,
+        }
+    }
+
+    fn noise() -> impl Strategy<Value = MeasurementNoise> {
+        (0.0..0.01f64, 1e-3..0.05f64, 1e-3..0.05f64).prop_map(
+            |(attitude, velocity, angular_velocity)| MeasurementNoise {
+                attitude,
+                velocity,
+                angular_velocity,
+            },
+        )
+    }
+
+    proptest! {
+        #![proptest_config(cotransport_model::strategies::cases(128))]
+
+        /// The compensated rates' expectation under the noise is the noiseless rates at the
+        /// truth (to the sigma points' fourth order in the attitude), and the uncompensated
+        /// rates' is off by exactly the bias the compensation removes.
+        #[test]
+        fn compensated_rates_are_unbiased(
+            truth in body_state(),
+            reference in reference(),
+            a in param_vector(),
+            d in vector3(2.0),
+            noise in noise(),
+            margin in any::<bool>(),
+        ) {
+            let feedback = if margin { Feedback::MarginAware } else { Feedback::OwnPoint };
+            let estimates = Estimates { a, d };
+            let plain = agent(feedback, Gravity::EARTH, estimates, MeasurementNoise::default());
+            let compensated = agent(feedback, Gravity::EARTH, estimates, noise);
+            let at_truth = rates(&plain, &truth, &reference);
+            let unbiased = expected_rates(&compensated, &truth, &reference, &noise);
+            let biased = expected_rates(&plain, &truth, &reference, &noise);
+            let scale = at_truth.a.norm() + biased.a.norm() + 1.0;
+            let scale_d = at_truth.d.norm() + biased.d.norm() + 1e-3;
+            // The uncompensated rates' bias, from the formula, at the truth.
+            let out = plain.law(&truth, &reference).unwrap();
+            let b = factor_bias(&noise, &truth, &out, |m| plain.law(m, &reference).unwrap());
+            let bias_a = -(plain.gains().gamma_a * b.regressor);
+            let bias_d = plain.gains().gamma_d * b.grasp;
+            // Rounding, and the attitude's terms beyond second order (relative (3σ_R)² to
+            // the bias, bounded generously); the twist's are exact.
+            let tol_a = 1e-9 * scale + 50.0 * (3.0 * noise.attitude).powi(2) * bias_a.norm();
+            let tol_d = 1e-9 * scale_d + 50.0 * (3.0 * noise.attitude).powi(2) * bias_d.norm();
+            let off_a = (unbiased.a - at_truth.a).norm();
+            let off_d = (unbiased.d - at_truth.d).norm();
+            prop_assert!(off_a <= tol_a, "â̇ off by {off_a:e} (bias {:e})", bias_a.norm());
+            prop_assert!(off_d <= tol_d, "ḋ̂ off by {off_d:e} (bias {:e})", bias_d.norm());
+            // Uncompensated: off by the bias (the check above can fail).
+            let miss_a = (biased.a - at_truth.a - bias_a).norm();
+            prop_assert!(miss_a <= tol_a, "{miss_a:e}");
+            let miss_d = (biased.d - at_truth.d - bias_d).norm();
+            prop_assert!(miss_d <= tol_d, "{miss_d:e}");
+        }
+    }
+
+    /// At rest on the reference in zero gravity, the bias has the closed forms of the module's
+    /// documentation: the mass of the parameters about `d` is biased by `−β (3σ_v² + 2|d|²σ_ω²)`,
+    /// and with `â = 0` under own-point feedback `b_d = −2 K_f (σ_ω² + β² σ_R²) d̂`.
+    #[test]
+    fn bias_at_rest_has_its_closed_form() {
+        let noise = MeasurementNoise {
+            attitude: 0.008,
+            velocity: 0.005,
+            angular_velocity: 0.009,
+        };
+        let strategy = (rotation(), vector3(5.0), vector3(2.0), param_vector());
+        let mut runner = proptest::test_runner::TestRunner::deterministic();
+        runner
+            .run(&strategy, |(r, p, d, a)| {
+                let reference = Reference::hold(p, r);
+                let truth = BodyState {
+                    position: p,
+                    rotation: r,
+                    twist: Vector6::zeros(),
+                };
+                // The mass about d, from any estimates.
+                let some = agent(Feedback::OwnPoint, Gravity::ZERO, Estimates { a, d }, noise);
+                let out = some.law(&truth, &reference).unwrap();
+                let b = factor_bias(&noise, &truth, &out, |m| some.law(m, &reference).unwrap());
+                let mass = (point_shift(&d).transpose() * b.regressor)[0];
+                let beta = some.gains().beta;
+                let want = -beta
+                    * (3.0 * noise.velocity.powi(2)
+                        + 2.0 * d.norm_squared() * noise.angular_velocity.powi(2));
+                prop_assert!((mass - want).abs() <= 1e-9 * want.abs(), "{mass} {want}");
+                // The point, with â = 0.
+                let bare = Estimates {
+                    a: ParamVector::zeros(),
+                    d,
+                };
+                let bare = agent(Feedback::OwnPoint, Gravity::ZERO, bare, noise);
+                let out = bare.law(&truth, &reference).unwrap();
+                let b = factor_bias(&noise, &truth, &out, |m| bare.law(m, &reference).unwrap());
+                let k_f = bare.gains().k[(0, 0)];
+                let want = -2.0
+                    * k_f
+                    * (noise.angular_velocity.powi(2) + (beta * noise.attitude).powi(2))
+                    * d;
+                prop_assert!(
+                    (b.grasp - want).norm() <= 1e-3 * want.norm(),
+                    "{} {}",
+                    b.grasp,
+                    want
+                );
+                Ok(())
+            })
+            .unwrap();
+    }
+
+    /// Uncompensated, the rates at rest are biased (the mass share grows): the expectation the
+    /// unbiasedness test checks does fail for the paper's rates.
+    #[test]
+    fn uncompensated_rates_drift_at_rest() {
+        let noise = MeasurementNoise {
+            attitude: 0.0,
+            velocity: 0.005,
+            angular_velocity: 0.009,
+        };
+        let reference = Reference::hold(Vector3::zeros(), Rotation3::identity());
+        let truth = BodyState {
+            position: Vector3::zeros(),
+            rotation: Rotation3::identity(),
+            twist: Vector6::zeros(),
+        };
+        let estimates = Estimates {
+            a: ParamVector::zeros(),
+            d: Vector3::new(1.0, -0.5, 0.2),
+        };
+        let plain = agent(
+            Feedback::OwnPoint,
+            Gravity::ZERO,
+            estimates,
+            MeasurementNoise::default(),
+        );
+        let compensated = agent(Feedback::OwnPoint, Gravity::ZERO, estimates, noise);
+        assert_eq!(rates(&plain, &truth, &reference).a, ParamVector::zeros());
+        let drift = expected_rates(&plain, &truth, &reference, &noise).a[0];
+        // Γ_m β 3σ_v² at P_s (the default Γ_a is diagonal about P_s).
+        let want = plain.gains().gamma_a[(0, 0)] * 0.7 * 3.0 * noise.velocity.powi(2);
+        assert!((drift - want).abs() <= 1e-9 * want, "{drift} {want}");
+        let left = expected_rates(&compensated, &truth, &reference, &noise).a[0];
+        assert!(left.abs() <= 1e-9 * want, "{left}");
+    }
+
+    #[test]
+    fn no_noise_is_the_papers_rates() {
+        let state = BodyState {
+            position: Vector3::new(0.1, -0.2, 0.3),
+            rotation: Rotation3::from_scaled_axis(Vector3::new(0.2, 0.1, -0.3)),
+            twist: Vector6::new(0.1, 0.2, -0.1, 0.3, -0.2, 0.1),
+        };
+        let reference = Reference::hold(Vector3::zeros(), Rotation3::identity());
+        let estimates = Estimates {
+            a: ParamVector::repeat(0.3),
+            d: Vector3::new(1.0, -0.5, 0.2),
+        };
+        let a = agent(
+            Feedback::OwnPoint,
+            Gravity::EARTH,
+            estimates,
+            MeasurementNoise::default(),
+        );
+        let out = a.law(&state, &reference).unwrap();
+        let paper = crate::adaptation_rates(a.gains(), &state, &out);
+        assert_eq!(a.rates(&state, &reference, &out), paper);
+    }
+}
