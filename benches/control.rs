@@ -2,7 +2,9 @@
 //! update (`Agent::step`), under the paper's law (`agent_step`) and under agent-frame sharing
 //! with own-point feedback (`agent_step_own_point`, MODEL.md §7: its `Γ_a` is a full 10×10
 //! `T Γ_θ Tᵀ` formed once, and the damping acts at the agent's point). Target: median ≤ 1 µs
-//! on the project machine.
+//! on the project machine. `agent_step_own_point_noise_compensated`: the same with the rates'
+//! noise bias removed (motion capture's attitude, velocity and angular-velocity noise: 18 more
+//! evaluations of the law, docs/noise.md).
 //!
 //! `team_step_default_64_ticks`: 64 ticks (divide by 64 for one) of the default mission's whole team (four hexarotors under
 //! agent-frame sharing with margin-aware damping: law, allocation — several when the damping is
@@ -17,7 +19,8 @@
 use std::hint::black_box;
 
 use cotransport::control::{
-    Agent, AgentOptions, Estimates, Feedback, Gains, Lissajous, Sharing, Trajectory,
+    Agent, AgentOptions, Estimates, Feedback, Gains, Lissajous, MeasurementNoise, Sharing,
+    Trajectory,
 };
 use cotransport::model::{BodyState, Gravity, ParamVector, Reference};
 use cotransport::sim::component::Team;
@@ -57,18 +60,35 @@ fn control(c: &mut Criterion) {
     .expect("valid agent");
     let base = Gains::default();
     let (gamma_a, a) = Sharing::OwnPoint.agent_start(&base.gamma_a, &initial.a, &initial.d);
-    let own_point = Agent::new(
-        Gains {
-            feedback: Feedback::OwnPoint,
-            gamma_a,
-            ..base
+    let own_point = |options| {
+        Agent::new(
+            Gains {
+                feedback: Feedback::OwnPoint,
+                gamma_a,
+                ..base
+            },
+            Gravity::EARTH,
+            Estimates { a, ..initial },
+            options,
+        )
+        .expect("valid agent")
+    };
+    let motion_capture = AgentOptions {
+        noise: MeasurementNoise {
+            attitude: 0.5f64.to_radians(),
+            velocity: 5e-3,
+            angular_velocity: 0.5f64.to_radians(),
         },
-        Gravity::EARTH,
-        Estimates { a, ..initial },
-        AgentOptions::default(),
-    )
-    .expect("valid agent");
-    for (name, mut agent) in [("agent_step", paper), ("agent_step_own_point", own_point)] {
+        ..AgentOptions::default()
+    };
+    for (name, mut agent) in [
+        ("agent_step", paper),
+        ("agent_step_own_point", own_point(AgentOptions::default())),
+        (
+            "agent_step_own_point_noise_compensated",
+            own_point(motion_capture),
+        ),
+    ] {
         let mut at = 0usize;
         c.bench_function(name, |b| {
             b.iter(|| {

@@ -306,6 +306,11 @@ impl Agent {
         &self.gains
     }
 
+    /// The options (bounds, deadband, compensated noise).
+    pub fn options(&self) -> &AgentOptions {
+        &self.options
+    }
+
     /// The current estimates.
     pub fn estimates(&self) -> &Estimates {
         &self.estimates
@@ -386,16 +391,25 @@ impl Agent {
         }
         let mut rates = adaptation_rates(&self.gains, state, out);
         if self.options.noise.is_on() {
-            let bias = factor_bias(&self.options.noise, state, out, |moved| {
-                control_law(
-                    &self.gains,
-                    self.gravity,
-                    moved,
-                    reference,
-                    &self.estimates,
-                    out.kappa,
-                )
-            });
+            let (noise, gains) = (&self.options.noise, &self.gains);
+            let bias = factor_bias(
+                noise,
+                gains,
+                state,
+                reference,
+                &self.estimates,
+                out,
+                |moved| {
+                    control_law(
+                        &self.gains,
+                        self.gravity,
+                        moved,
+                        reference,
+                        &self.estimates,
+                        out.kappa,
+                    )
+                },
+            );
             rates.a += self.gains.gamma_a * bias.regressor;
             rates.d -= self.gains.gamma_d * bias.grasp;
         }

@@ -20,7 +20,7 @@ use cotransport_model::{
 };
 use nalgebra::{Matrix6, Rotation3, Vector3};
 
-use crate::agent::{LawOutput, check_period, damping_matrix, damping_wrench};
+use crate::agent::{Estimates, LawOutput, check_period, damping_matrix, damping_wrench};
 use crate::noise::{MeasurementNoise, factor_bias};
 use crate::{ControlError, Gains, Lyapunov};
 
@@ -136,9 +136,19 @@ impl Centralized {
         let mut ys = out.regressor.transpose() * out.tracking.s;
         if self.noise.is_on() {
             // Only the regressor's factor is read: the wrench's check is not needed.
-            ys -= factor_bias(&self.noise, state, out, |moved| {
-                self.unchecked_law(moved, reference)
-            })
+            let estimates = Estimates {
+                a: self.estimate,
+                d: Vector3::zeros(),
+            };
+            ys -= factor_bias(
+                &self.noise,
+                &self.gains,
+                state,
+                reference,
+                &estimates,
+                out,
+                |moved| self.unchecked_law(moved, reference),
+            )
             .regressor;
         }
         -(self.gains.gamma_a * ys)

@@ -14,8 +14,10 @@
 //! left, world frame, `σ_R`), the velocity of `P_s` (`σ_v`) and the angular velocity (`σ_ω`).
 //! In the twist `F` is exactly quadratic (`Y` and `f̂` are affine in `ξ` at a fixed pose,
 //! estimates and `κ`, and `∂s/∂ξ = I`): there `b` has no higher terms and does not depend on
-//! `ξ`; in the attitude the next terms are of order `σ_R⁴`. [`factor_bias`] computes `b` by central second differences with steps `±σ_k`, and the
-//! compensated rates
+//! `ξ`; in the attitude the next terms are of order `σ_R⁴`. [`factor_bias`] computes the
+//! twist's part of `b` in closed form ([`twist_bias`], no law evaluation) and the attitude's
+//! from the law at the vertices of a tetrahedron of radius `σ_R` ([`attitude_bias`], four
+//! evaluations, to a relative `O(σ_R)`), and the compensated rates
 //!
 //! ```text
 //! â̇_i = −Γ_a (Yᵀ s − b_a),   ḋ̂_i = Γ_d (Rᵀ (f̂_i × s_ω) − b_d)
@@ -40,13 +42,13 @@
 //! `C(R, ξ) ξ_r`, so its bias is of order `β² σ_p² |ξ|`, and nothing in `f̂` meets it.
 
 use cotransport_model::dynamics::{angular, linear};
-use cotransport_model::so3::exp;
-use cotransport_model::{BodyState, ParamVector};
-use nalgebra::{Vector3, Vector6};
+use cotransport_model::so3::{exp, hat};
+use cotransport_model::{BodyState, ParamVector, Reference};
+use nalgebra::{Matrix3, Vector3, Vector6};
 use serde::{Deserialize, Serialize};
 
-use crate::ControlError;
-use crate::agent::LawOutput;
+use crate::agent::{Estimates, LawOutput, damping_matrix};
+use crate::{ControlError, Gains};
 
 /// The measurement noise the adaptation compensates: standard deviation per axis and per
 /// sample, white from sample to sample, the same on every axis (world frame). All zero by
@@ -80,15 +82,6 @@ impl MeasurementNoise {
     /// Whether any deviation is non-zero.
     pub fn is_on(&self) -> bool {
         self.attitude > 0.0 || self.velocity > 0.0 || self.angular_velocity > 0.0
-    }
-
-    /// The deviation of coordinate `k` (0–2 attitude, 3–5 velocity, 6–8 angular velocity).
-    fn sigma(&self, k: usize) -> f64 {
-        match k / 3 {
-            0 => self.attitude,
-            1 => self.velocity,
-            _ => self.angular_velocity,
-        }
     }
 }
 
@@ -127,33 +120,132 @@ impl Factors {
     }
 }
 
-/// The bias `b = ½ Σ_k σ_k² ∂²F/∂x_k²` of the factors at `base`, the law at the measurement
-/// `state`, given the law at the same reference, estimates and `κ` (`law_at`). Two law
-/// evaluations per noise coordinate whose deviation is not zero; zero without noise.
+/// The bias `b = ½ Σ_k σ_k² ∂²F/∂x_k²` of the factors at `out`, the law of `gains` at the
+/// measurement `state` against `reference`, with `estimates`: the twist's part in closed form
+/// ([`twist_bias`]), the attitude's from the law at the same reference, estimates and `κ`
+/// ([`attitude_bias`]; `law_at`, four evaluations when `σ_R > 0`). Zero without noise.
 pub fn factor_bias(
     noise: &MeasurementNoise,
+    gains: &Gains,
     state: &BodyState,
-    base: &LawOutput,
+    reference: &Reference,
+    estimates: &Estimates,
+    out: &LawOutput,
+    law_at: impl FnMut(&BodyState) -> LawOutput,
+) -> Factors {
+    let twist = twist_bias(noise, gains, state, reference, estimates, out);
+    let attitude = attitude_bias(noise, state, out, law_at);
+    Factors {
+        regressor: twist.regressor + attitude.regressor,
+        grasp: twist.grasp + attitude.grasp,
+    }
+}
+
+/// The attitude's part of the bias, `½ σ_R² tr(∂²F/∂δ²)` (`δ` a rotation vector on the left,
+/// world frame: the noise is the same on every axis, so only the Hessian's trace counts), from
+/// the law at the four vertices `v_j` of a regular tetrahedron of radius `σ_R` about the
+/// measurement: `Σ_j v_j = 0` and `Σ_j v_j v_jᵀ = (4/3) σ_R² I` give
+/// `Σ_j F(v_j) − 4 F(0) = (2/3) σ_R² tr(∂²F/∂δ²) + O(σ_R³)`. Zero when `σ_R = 0`.
+pub fn attitude_bias(
+    noise: &MeasurementNoise,
+    state: &BodyState,
+    out: &LawOutput,
     mut law_at: impl FnMut(&BodyState) -> LawOutput,
 ) -> Factors {
-    let f0 = Factors::of(state, base);
     let mut b = Factors {
         regressor: ParamVector::zeros(),
         grasp: Vector3::zeros(),
     };
-    for k in 0..NOISE_COORDINATES {
-        let sigma = noise.sigma(k);
-        if sigma == 0.0 {
-            continue;
-        }
-        // ½ σ² (F(+σ) + F(−σ) − 2 F(0)) / σ².
-        let (up, down) = (moved(state, k, sigma), moved(state, k, -sigma));
-        let plus = Factors::of(&up, &law_at(&up));
-        let minus = Factors::of(&down, &law_at(&down));
-        b.regressor += 0.5 * (plus.regressor + minus.regressor - 2.0 * f0.regressor);
-        b.grasp += 0.5 * (plus.grasp + minus.grasp - 2.0 * f0.grasp);
+    let sigma = noise.attitude;
+    if sigma == 0.0 {
+        return b;
     }
+    let f0 = Factors::of(state, out);
+    let edge = sigma / 3f64.sqrt();
+    for signs in TETRAHEDRON {
+        let mut at = *state;
+        at.rotation = exp(&(Vector3::from(signs) * edge)) * state.rotation;
+        let f = Factors::of(&at, &law_at(&at));
+        b.regressor += f.regressor - f0.regressor;
+        b.grasp += f.grasp - f0.grasp;
+    }
+    // ½ σ² tr H = ½ σ² · (3 / (2 σ²)) (Σ_j F(v_j) − 4 F(0)).
+    b.regressor *= 0.75;
+    b.grasp *= 0.75;
     b
+}
+
+/// The directions of a regular tetrahedron's vertices, `√3` long (even numbers of minus signs).
+const TETRAHEDRON: [[f64; 3]; 4] = [
+    [1.0, 1.0, 1.0],
+    [1.0, -1.0, -1.0],
+    [-1.0, 1.0, -1.0],
+    [-1.0, -1.0, 1.0],
+];
+
+/// The twist's part of the bias in closed form (exact: `F` is quadratic in the twist). With
+/// `∂ξ̇_r/∂ξ = −β blkdiag(I, E)`, `E = R_d ½ (tr(R_e) I − R_e) R_dᵀ`, and `∂s/∂ξ = I`:
+///
+/// ```text
+/// b_a · θ = tr(Σ ∂(Y θ)/∂ξ) = −β (3 σ_v² m + σ_ω² tr(J Rᵀ E R))
+/// b_d     = σ_ω² Rᵀ w(∂f̂/∂ω),   w(X)_i = Σ_jk ε_ijk X_jk,
+/// ∂f̂/∂ω  = β [ĥ]× E + [ĥ × ω_r]× + m̂ [v_r]× − [ĥ]× [ω_r]× − D_fω
+/// ```
+///
+/// (`θ`'s `J` the inertia about `P_s` in the payload frame; the Coriolis term's two parts,
+/// `T C_b Tᵀ` and `−M Ω`, contribute `±2 σ_ω² ĥ · v_r` to `b_a` and cancel; `ĥ = R m̂ ĉ` and
+/// `m̂` from `estimates`, `ξ_r = [v_r; ω_r]`, `D_fω` the damping's force-by-angular block).
+pub fn twist_bias(
+    noise: &MeasurementNoise,
+    gains: &Gains,
+    state: &BodyState,
+    reference: &Reference,
+    estimates: &Estimates,
+    out: &LawOutput,
+) -> Factors {
+    let (sv, sw) = (
+        noise.velocity * noise.velocity,
+        noise.angular_velocity * noise.angular_velocity,
+    );
+    let beta = gains.beta;
+    let r = state.rotation.matrix();
+    let rd = reference.rotation.matrix();
+    let re = rd.transpose() * r;
+    let e = rd * (0.5 * (re.trace() * Matrix3::identity() - re)) * rd.transpose();
+    let a = r.transpose() * e * r;
+    let mut regressor = ParamVector::zeros();
+    regressor[0] = -3.0 * beta * sv;
+    // tr(J A) over J's six entries [xx, xy, xz, yy, yz, zz].
+    let j = [
+        a[(0, 0)],
+        a[(0, 1)] + a[(1, 0)],
+        a[(0, 2)] + a[(2, 0)],
+        a[(1, 1)],
+        a[(1, 2)] + a[(2, 1)],
+        a[(2, 2)],
+    ];
+    for (k, v) in j.iter().enumerate() {
+        regressor[4 + k] = -beta * sw * v;
+    }
+    let mass = estimates.a[0];
+    let h = state.rotation * Vector3::new(estimates.a[1], estimates.a[2], estimates.a[3]);
+    let (v_r, w_r) = (
+        linear(&out.tracking.reference_twist),
+        angular(&out.tracking.reference_twist),
+    );
+    let d = damping_matrix(gains, &state.rotation, &estimates.d, out.kappa);
+    let slope = beta * hat(&h) * e + hat(&h.cross(&w_r)) + mass * hat(&v_r)
+        - hat(&h) * hat(&w_r)
+        - d.fixed_view::<3, 3>(0, 3);
+    let w = Vector3::new(
+        slope[(1, 2)] - slope[(2, 1)],
+        slope[(2, 0)] - slope[(0, 2)],
+        slope[(0, 1)] - slope[(1, 0)],
+    );
+    Factors {
+        regressor,
+        grasp: sw * (state.rotation.inverse() * w),
+    }
 }
 
 #[cfg(test)]
@@ -211,7 +303,7 @@ mod tests {
             for sign in [1.0, -1.0] {
                 let r = rates(
                     agent,
-                    &moved(truth, k, sign * spread * noise.sigma(k)),
+                    &moved(truth, k, sign * spread * sigma(noise, k)),
                     reference,
                 );
                 sum.a += r.a;
@@ -223,6 +315,57 @@ mod tests {
             a: sum.a * w,
             d: sum.d * w,
         }
+    }
+
+    /// The deviation of noise coordinate `k` (0–2 attitude, 3–5 velocity, 6–8 angular
+    /// velocity).
+    fn sigma(noise: &MeasurementNoise, k: usize) -> f64 {
+        [noise.attitude, noise.velocity, noise.angular_velocity][k / 3]
+    }
+
+    /// `½ Σ_k σ_k² ∂²F/∂x_k²` over the noise coordinates `coordinates` by central differences
+    /// of the law with steps `±σ_k`: the reference for the closed form and the tetrahedron.
+    fn numeric_bias(
+        noise: &MeasurementNoise,
+        agent: &Agent,
+        state: &BodyState,
+        reference: &Reference,
+        coordinates: std::ops::Range<usize>,
+    ) -> Factors {
+        let f = |x: &BodyState| Factors::of(x, &agent.law(x, reference).unwrap());
+        let f0 = f(state);
+        let mut b = Factors {
+            regressor: ParamVector::zeros(),
+            grasp: Vector3::zeros(),
+        };
+        for k in coordinates {
+            let h = sigma(noise, k);
+            if h == 0.0 {
+                continue;
+            }
+            let (plus, minus) = (f(&moved(state, k, h)), f(&moved(state, k, -h)));
+            b.regressor += 0.5 * (plus.regressor + minus.regressor - 2.0 * f0.regressor);
+            b.grasp += 0.5 * (plus.grasp + minus.grasp - 2.0 * f0.grasp);
+        }
+        b
+    }
+
+    /// The bias through the agent's own call.
+    fn bias(agent: &Agent, state: &BodyState, reference: &Reference) -> Factors {
+        let out = agent.law(state, reference).unwrap();
+        factor_bias(
+            &agent_noise(agent),
+            agent.gains(),
+            state,
+            reference,
+            agent.estimates(),
+            &out,
+            |m| agent.law(m, reference).unwrap(),
+        )
+    }
+
+    fn agent_noise(agent: &Agent) -> MeasurementNoise {
+        agent.options().noise
     }
 
     fn noise() -> impl Strategy<Value = MeasurementNoise> {
@@ -260,14 +403,32 @@ mod tests {
             let scale = at_truth.a.norm() + biased.a.norm() + 1.0;
             let scale_d = at_truth.d.norm() + biased.d.norm() + 1e-3;
             // The uncompensated rates' bias, from the formula, at the truth.
-            let out = plain.law(&truth, &reference).unwrap();
-            let b = factor_bias(&noise, &truth, &out, |m| plain.law(m, &reference).unwrap());
+            let b = bias(&compensated, &truth, &reference);
+            let out = compensated.law(&truth, &reference).unwrap();
+            let f0 = Factors::of(&truth, &out);
+            // The twist's closed form against central differences (exact there but for
+            // rounding: F(+σ) + F(−σ) − 2 F(0) loses about ε |F|).
+            let twist = twist_bias(&noise, compensated.gains(), &truth, &reference, compensated.estimates(), &out);
+            let numeric = numeric_bias(&noise, &compensated, &truth, &reference, 3..NOISE_COORDINATES);
+            let close = |x: &Factors, y: &Factors, rtol: f64| {
+                (x.regressor - y.regressor).norm()
+                    <= rtol * y.regressor.norm() + 1e-12 * (f0.regressor.norm() + 1.0)
+                    && (x.grasp - y.grasp).norm() <= rtol * y.grasp.norm() + 1e-12 * (f0.grasp.norm() + 1.0)
+            };
+            prop_assert!(close(&twist, &numeric, 1e-6), "twist {:?} against {:?}", twist, numeric);
+            // The tetrahedron against the octahedron of central differences: O(σ_R) apart.
+            let attitude = attitude_bias(&noise, &truth, &out, |m| compensated.law(m, &reference).unwrap());
+            let numeric = numeric_bias(&noise, &compensated, &truth, &reference, 0..3);
+            prop_assert!(close(&attitude, &numeric, 10.0 * noise.attitude + 1e-6),
+                "attitude {:?} against {:?}", attitude, numeric);
             let bias_a = -(plain.gains().gamma_a * b.regressor);
             let bias_d = plain.gains().gamma_d * b.grasp;
-            // Rounding, and the attitude's terms beyond second order (relative (3σ_R)² to
-            // the bias, bounded generously); the twist's are exact.
-            let tol_a = 1e-9 * scale + 50.0 * (3.0 * noise.attitude).powi(2) * bias_a.norm();
-            let tol_d = 1e-9 * scale_d + 50.0 * (3.0 * noise.attitude).powi(2) * bias_d.norm();
+            // Rounding, the attitude's terms beyond second order (relative (3σ_R)² to the
+            // bias) and the tetrahedron's (relative σ_R), bounded generously; the twist's are
+            // exact.
+            let rel = 50.0 * (3.0 * noise.attitude).powi(2) + 10.0 * noise.attitude;
+            let tol_a = 1e-9 * scale + rel * bias_a.norm();
+            let tol_d = 1e-9 * scale_d + rel * bias_d.norm();
             let off_a = (unbiased.a - at_truth.a).norm();
             let off_d = (unbiased.d - at_truth.d).norm();
             prop_assert!(off_a <= tol_a, "â̇ off by {off_a:e} (bias {:e})", bias_a.norm());
@@ -302,8 +463,7 @@ mod tests {
                 };
                 // The mass about d, from any estimates.
                 let some = agent(Feedback::OwnPoint, Gravity::ZERO, Estimates { a, d }, noise);
-                let out = some.law(&truth, &reference).unwrap();
-                let b = factor_bias(&noise, &truth, &out, |m| some.law(m, &reference).unwrap());
+                let b = bias(&some, &truth, &reference);
                 let mass = (point_shift(&d).transpose() * b.regressor)[0];
                 let beta = some.gains().beta;
                 let want = -beta
@@ -316,8 +476,7 @@ mod tests {
                     d,
                 };
                 let bare = agent(Feedback::OwnPoint, Gravity::ZERO, bare, noise);
-                let out = bare.law(&truth, &reference).unwrap();
-                let b = factor_bias(&noise, &truth, &out, |m| bare.law(m, &reference).unwrap());
+                let b = bias(&bare, &truth, &reference);
                 let k_f = bare.gains().k[(0, 0)];
                 let want = -2.0
                     * k_f
