@@ -284,6 +284,18 @@ const EDITS: &[(&str, &str, &str, &[&str])] = &[
         &["noise.position"],
     ),
     (
+        "negative-compensated-noise",
+        "feedback = \"p_s\"",
+        "feedback = \"p_s\"\nnoise = { velocity = -0.005 }",
+        &["controller.noise", "velocity", "-0.005"],
+    ),
+    (
+        "unknown-compensated-noise-key",
+        "feedback = \"p_s\"",
+        "feedback = \"p_s\"\nnoise = { speed = 0.005 }",
+        &["controller.noise.speed", "unknown field"],
+    ),
+    (
         "unknown-method",
         "method = \"active-set\"",
         "method = \"simplex\"",
