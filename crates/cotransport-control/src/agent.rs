@@ -11,6 +11,7 @@
 //! with the damping `D_i s = K s` about `P_s` (the paper's law) or `G_i K G_iᵀ s` at the agent's
 //! own point (MODEL.md §7a, [`Feedback`]). How the team's parameters are split among the agents
 //! is set by each agent's `Γ_a` and first estimate ([`crate::sharing`]); the law does not change.
+//! Under measurement noise each rate is less the bias the noise gives it ([`crate::noise`]).
 //!
 //! The agent sees only the shared measurement, the reference, its own gains and its own
 //! estimates: no communication.
@@ -391,10 +392,9 @@ impl Agent {
         }
         let mut rates = adaptation_rates(&self.gains, state, out);
         if self.options.noise.is_on() {
-            let (noise, gains) = (&self.options.noise, &self.gains);
             let bias = factor_bias(
-                noise,
-                gains,
+                &self.options.noise,
+                &self.gains,
                 state,
                 reference,
                 &self.estimates,
