@@ -28,15 +28,6 @@ const NEUTRAL_RTOL: f64 = 1e-6;
 /// `−0.1` and `−0.0995` failed at `1.3e-6`.)
 const MATCH_RTOL: f64 = 1e-4;
 
-fn real_law(
-    agent: &Agent,
-    state: &BodyState,
-    reference: &Reference,
-    out: &LawOutput,
-) -> EstimateRates {
-    agent.rates(state, reference, out)
-}
-
 fn flipped(
     agent: &Agent,
     state: &BodyState,
@@ -94,7 +85,7 @@ proptest! {
 
     #[test]
     fn equilibrium_tracking_modes_are_strictly_stable(case in team(false, false)) {
-        check(&case, &real_law)?;
+        check(&case, &Agent::rates)?;
     }
 }
 
@@ -120,7 +111,7 @@ proptest! {
             .prop_flat_map(|m| team_in(m, false, false)),
         offsets in proptest::collection::vec(param_vector(), 12),
     ) {
-        let mut l = closed_loop(&case, &real_law);
+        let mut l = closed_loop(&case, &Agent::rates);
         l.split = uneven_split(&case, &offsets);
         check_evidence(&l)?;
     }
@@ -133,7 +124,7 @@ proptest! {
     /// `12 + 13n` eigenvalues) is the reduced one plus zeros.
     #[test]
     fn reduced_spectrum_matches_the_full_one(case in team(false, false)) {
-        let l = closed_loop(&case, &real_law);
+        let l = closed_loop(&case, &Agent::rates);
         let e = l.linearize().unwrap();
         let full = l.full_spectrum().unwrap();
         let scale = full.iter().fold(0.0f64, |a, z| a.max(z.0.hypot(z.1)));
@@ -179,8 +170,10 @@ fn own_point_tracking_modes_are_not_those_of_k_alone() {
             *a = Agent::new(g, case.body.gravity, *a.estimates(), Default::default()).unwrap();
         }
         // the loop flies own-point feedback; the prediction is formed for `−K s` about P_s
-        let e = closed_loop(&case, &real_law).linearize().unwrap();
-        let wrong = closed_loop(&paper_gains, &real_law).linearize().unwrap();
+        let e = closed_loop(&case, &Agent::rates).linearize().unwrap();
+        let wrong = closed_loop(&paper_gains, &Agent::rates)
+            .linearize()
+            .unwrap();
         let mismatch = e
             .tracking
             .iter()

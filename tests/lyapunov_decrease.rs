@@ -35,15 +35,6 @@ type Rates = dyn Fn(&Agent, &BodyState, &Reference, &LawOutput) -> EstimateRates
 /// 1e5 for the sampled bodies) and of each `Γ`.
 const RTOL: f64 = 1e-8;
 
-fn real_law(
-    agent: &Agent,
-    state: &BodyState,
-    reference: &Reference,
-    out: &LawOutput,
-) -> EstimateRates {
-    agent.rates(state, reference, out)
-}
-
 fn flipped_a(
     agent: &Agent,
     state: &BodyState,
@@ -103,29 +94,29 @@ proptest! {
         let s = TrackingError::new(&case.state, &case.reference, case.agents[0].gains().beta).s;
         let n = case.agents.len() as f64;
         let v = lyapunov_rate(&case.body, &case.state, &case.reference, &case.members(),
-            &vec![Vector6::zeros(); case.agents.len()], &real_law).unwrap();
+            &vec![Vector6::zeros(); case.agents.len()], &Agent::rates).unwrap();
         let expected = -n * s.dot(&(case.agents[0].gains().k * s));
         prop_assert!((v.predicted - expected).abs() <= 1e-12 * expected.abs().max(1e-300));
-        check(&case, false, &real_law)?;
+        check(&case, false, &Agent::rates)?;
     }
 
     /// Per-agent gains: `V̇ = −sᵀ(Σ K_i)s ≤ 0`.
     #[test]
     fn exact_realisation_decreases_v_with_per_agent_gains(case in team(false, false)) {
-        check(&case, false, &real_law)?;
+        check(&case, false, &Agent::rates)?;
     }
 
     /// Realisation errors: `V̇ = −sᵀ(Σ K_i)s + sᵀ Σ Δw_i`.
     #[test]
     fn realisation_errors_enter_as_s_dot_delta_w(case in team(false, false)) {
-        check(&case, true, &real_law)?;
+        check(&case, true, &Agent::rates)?;
     }
 
     /// After losses (dead agents apply nothing; their mass stays), `V` re-based on the survivors
     /// still decreases as `−sᵀ(Σ_alive K_i)s`.
     #[test]
     fn survivors_rebased_v_decreases(case in team(false, true)) {
-        check(&case, false, &real_law)?;
+        check(&case, false, &Agent::rates)?;
     }
 }
 
@@ -217,19 +208,19 @@ proptest! {
     /// Equal shares, own-point feedback: `V̇ = −Σ (G_iᵀ s)ᵀ K_i (G_iᵀ s) ≤ 0`.
     #[test]
     fn own_point_feedback_gives_minus_sum_g_s_k_g_s(case in team_in(Mode::ALL[1], false, true)) {
-        check_mode(&case, &real_law, &estimated_points(&case), true)?;
+        check_mode(&case, &Agent::rates, &estimated_points(&case), true)?;
     }
 
     /// Own-point shares (`Γ_{a,i} = T Γ_θ Tᵀ`), `−K s` about `P_s`: `V̇ = −Σ sᵀ K_i s ≤ 0`.
     #[test]
     fn own_point_sharing_gives_minus_sum_s_k_s(case in team_in(Mode::ALL[2], false, true)) {
-        check_mode(&case, &real_law, &estimated_points(&case), true)?;
+        check_mode(&case, &Agent::rates, &estimated_points(&case), true)?;
     }
 
     /// Own-point shares and own-point feedback (the default hexarotor mission's law).
     #[test]
     fn own_point_sharing_and_feedback_decrease_v(case in team_in(Mode::ALL[3], false, true)) {
-        check_mode(&case, &real_law, &estimated_points(&case), true)?;
+        check_mode(&case, &Agent::rates, &estimated_points(&case), true)?;
     }
 
     /// Own-point shares with margin-aware feedback: each agent's torque damping scaled by its
@@ -237,13 +228,13 @@ proptest! {
     /// with `S_i = diag(I, √κ_i I)` formed here.
     #[test]
     fn margin_aware_feedback_decreases_v_at_any_kappa(case in team_in(Mode::MARGIN_AWARE, false, true)) {
-        check_mode(&case, &real_law, &estimated_points(&case), true)?;
+        check_mode(&case, &Agent::rates, &estimated_points(&case), true)?;
     }
 
     /// The paper's law through the same check (identical gains: `−n sᵀKs`).
     #[test]
     fn paper_law_gives_minus_n_s_k_s_to_the_same_bar(case in team_in(Mode::PAPER, true, false)) {
-        check_mode(&case, &real_law, &estimated_points(&case), true)?;
+        check_mode(&case, &Agent::rates, &estimated_points(&case), true)?;
     }
 }
 
@@ -298,7 +289,7 @@ fn a_sign_flipped_in_t_is_caught() {
 #[test]
 fn g_built_from_the_true_points_is_caught() {
     must_fail_in(Mode::ALL[1], &|case| {
-        check_mode(case, &real_law, &case.points, true)
+        check_mode(case, &Agent::rates, &case.points, true)
     });
 }
 
@@ -306,7 +297,7 @@ fn g_built_from_the_true_points_is_caught() {
 #[test]
 fn margin_aware_damping_formed_without_kappa_is_caught() {
     must_fail_in(Mode::MARGIN_AWARE, &|case| {
-        check_mode(case, &real_law, &estimated_points(case), false)
+        check_mode(case, &Agent::rates, &estimated_points(case), false)
     });
 }
 

@@ -20,8 +20,8 @@ use cotransport_model::{
 };
 use nalgebra::{Matrix6, Rotation3, Vector3};
 
-use crate::agent::{Estimates, LawOutput, check_period, damping_matrix, damping_wrench};
-use crate::noise::{MeasurementNoise, factor_bias};
+use crate::agent::{LawOutput, check_period, damping_matrix, damping_wrench};
+use crate::noise::{MeasurementNoise, attitude_bias, regressor_twist_bias};
 use crate::{ControlError, Gains, Lyapunov};
 
 /// The centralized controller: the team's gains, every vehicle's true point, one estimate.
@@ -135,20 +135,10 @@ impl Centralized {
     pub fn rate(&self, state: &BodyState, reference: &Reference, out: &LawOutput) -> ParamVector {
         let mut ys = out.regressor.transpose() * out.tracking.s;
         if self.noise.is_on() {
-            // Only the regressor's factor is read: the wrench's check is not needed.
-            let estimates = Estimates {
-                a: self.estimate,
-                d: Vector3::zeros(),
-            };
-            ys -= factor_bias(
-                &self.noise,
-                &self.gains,
-                state,
-                reference,
-                &estimates,
-                out,
-                |moved| self.unchecked_law(moved, reference),
-            )
+            ys -= regressor_twist_bias(&self.noise, self.gains.beta, state, reference);
+            ys -= attitude_bias(&self.noise, state, out, |moved| {
+                self.unchecked_law(moved, reference)
+            })
             .regressor;
         }
         -(self.gains.gamma_a * ys)

@@ -44,10 +44,10 @@
 use cotransport_model::dynamics::{angular, linear};
 use cotransport_model::so3::{exp, hat};
 use cotransport_model::{BodyState, ParamVector, Reference};
-use nalgebra::{Matrix3, Vector3, Vector6};
+use nalgebra::{Matrix3, Rotation3, Vector3, Vector6};
 use serde::{Deserialize, Serialize};
 
-use crate::agent::{Estimates, LawOutput, damping_matrix};
+use crate::agent::{Estimates, LawOutput, damping_wrench};
 use crate::{ControlError, Gains};
 
 /// The measurement noise the adaptation compensates: standard deviation per axis and per
@@ -83,21 +83,6 @@ impl MeasurementNoise {
     pub fn is_on(&self) -> bool {
         self.attitude > 0.0 || self.velocity > 0.0 || self.angular_velocity > 0.0
     }
-}
-
-/// The coordinates the noise enters (attitude, velocity, angular velocity; three each).
-pub const NOISE_COORDINATES: usize = 9;
-
-/// `state` moved by `step` along noise coordinate `k` (0–2: the attitude by `exp(step e_k)` on
-/// the left; 3–8: the twist entry `k − 3`).
-pub fn moved(state: &BodyState, k: usize, step: f64) -> BodyState {
-    let mut out = *state;
-    if k < 3 {
-        out.rotation = exp(&Vector3::ith(k, step)) * state.rotation;
-    } else {
-        out.twist += Vector6::ith(k - 3, step);
-    }
-    out
 }
 
 /// The two factors of the adaptation rates at one measurement: `Yᵀ s` (the units of `Yᵀ s`)
@@ -203,18 +188,49 @@ pub fn twist_bias(
     estimates: &Estimates,
     out: &LawOutput,
 ) -> Factors {
+    let sw = noise.angular_velocity * noise.angular_velocity;
+    let beta = gains.beta;
+    let e = reference_rate_slope(&state.rotation, &reference.rotation);
+    let mass = estimates.a[0];
+    let h = state.rotation * Vector3::new(estimates.a[1], estimates.a[2], estimates.a[3]);
+    let (v_r, w_r) = (
+        linear(&out.tracking.reference_twist),
+        angular(&out.tracking.reference_twist),
+    );
+    // D_fω column by column: the damping's force for a unit angular error.
+    let d_fw = Matrix3::from_fn(|i, k| {
+        let unit = Vector6::ith(3 + k, 1.0);
+        damping_wrench(gains, &state.rotation, &estimates.d, &unit, out.kappa)[i]
+    });
+    let slope =
+        beta * hat(&h) * e + hat(&h.cross(&w_r)) + mass * hat(&v_r) - hat(&h) * hat(&w_r) - d_fw;
+    let w = Vector3::new(
+        slope[(1, 2)] - slope[(2, 1)],
+        slope[(2, 0)] - slope[(0, 2)],
+        slope[(0, 1)] - slope[(1, 0)],
+    );
+    Factors {
+        regressor: regressor_twist_bias(noise, beta, state, reference),
+        grasp: sw * (state.rotation.inverse() * w),
+    }
+}
+
+/// The twist's part of `b_a` alone ([`twist_bias`]): `−β (3 σ_v² m + σ_ω² tr(J Rᵀ E R))` as a
+/// 10-vector. It does not depend on the estimates.
+pub fn regressor_twist_bias(
+    noise: &MeasurementNoise,
+    beta: f64,
+    state: &BodyState,
+    reference: &Reference,
+) -> ParamVector {
     let (sv, sw) = (
         noise.velocity * noise.velocity,
         noise.angular_velocity * noise.angular_velocity,
     );
-    let beta = gains.beta;
     let r = state.rotation.matrix();
-    let rd = reference.rotation.matrix();
-    let re = rd.transpose() * r;
-    let e = rd * (0.5 * (re.trace() * Matrix3::identity() - re)) * rd.transpose();
-    let a = r.transpose() * e * r;
-    let mut regressor = ParamVector::zeros();
-    regressor[0] = -3.0 * beta * sv;
+    let a = r.transpose() * reference_rate_slope(&state.rotation, &reference.rotation) * r;
+    let mut b = ParamVector::zeros();
+    b[0] = -3.0 * beta * sv;
     // tr(J A) over J's six entries [xx, xy, xz, yy, yz, zz].
     let j = [
         a[(0, 0)],
@@ -225,27 +241,16 @@ pub fn twist_bias(
         a[(2, 2)],
     ];
     for (k, v) in j.iter().enumerate() {
-        regressor[4 + k] = -beta * sw * v;
+        b[4 + k] = -beta * sw * v;
     }
-    let mass = estimates.a[0];
-    let h = state.rotation * Vector3::new(estimates.a[1], estimates.a[2], estimates.a[3]);
-    let (v_r, w_r) = (
-        linear(&out.tracking.reference_twist),
-        angular(&out.tracking.reference_twist),
-    );
-    let d = damping_matrix(gains, &state.rotation, &estimates.d, out.kappa);
-    let slope = beta * hat(&h) * e + hat(&h.cross(&w_r)) + mass * hat(&v_r)
-        - hat(&h) * hat(&w_r)
-        - d.fixed_view::<3, 3>(0, 3);
-    let w = Vector3::new(
-        slope[(1, 2)] - slope[(2, 1)],
-        slope[(2, 0)] - slope[(0, 2)],
-        slope[(0, 1)] - slope[(1, 0)],
-    );
-    Factors {
-        regressor,
-        grasp: sw * (state.rotation.inverse() * w),
-    }
+    b
+}
+
+/// `E = R_d ½ (tr(R_e) I − R_e) R_dᵀ`, with `∂ξ̇_r/∂ω = −β E`.
+fn reference_rate_slope(rotation: &Rotation3<f64>, desired: &Rotation3<f64>) -> Matrix3<f64> {
+    let rd = desired.matrix();
+    let re = rd.transpose() * rotation.matrix();
+    rd * (0.5 * (re.trace() * Matrix3::identity() - re)) * rd.transpose()
 }
 
 #[cfg(test)]
@@ -256,8 +261,23 @@ mod tests {
     use cotransport_model::inertia::point_shift;
     use cotransport_model::strategies::{body_state, param_vector, reference, rotation, vector3};
     use cotransport_model::{Gravity, Reference};
-    use nalgebra::{Matrix6, Rotation3};
+    use nalgebra::Matrix6;
     use proptest::prelude::*;
+
+    /// The coordinates the noise enters (attitude, velocity, angular velocity; three each).
+    const NOISE_COORDINATES: usize = 9;
+
+    /// `state` moved by `step` along noise coordinate `k` (0–2: the attitude by `exp(step e_k)`
+    /// on the left; 3–8: the twist entry `k − 3`).
+    fn moved(state: &BodyState, k: usize, step: f64) -> BodyState {
+        let mut out = *state;
+        if k < 3 {
+            out.rotation = exp(&Vector3::ith(k, step)) * state.rotation;
+        } else {
+            out.twist += Vector6::ith(k - 3, step);
+        }
+        out
+    }
 
     fn agent(
         feedback: Feedback,
@@ -439,6 +459,57 @@ mod tests {
             let miss_d = (biased.d - at_truth.d - bias_d).norm();
             prop_assert!(miss_d <= tol_d, "{miss_d:e}");
         }
+    }
+
+    /// The centralized baseline's rate, compensated, is unbiased in the same sense (its
+    /// expectation over the sigma points is the noiseless rate at the truth), and uncompensated
+    /// it is not.
+    #[test]
+    fn the_centralized_rate_is_unbiased() {
+        let noise = MeasurementNoise {
+            attitude: 0.005,
+            velocity: 0.02,
+            angular_velocity: 0.03,
+        };
+        let gains = Gains {
+            beta: 0.7,
+            feedback: Feedback::OwnPoint,
+            ..Gains::default()
+        };
+        let points = vec![Vector3::new(1.0, 0.5, 0.1), Vector3::new(-0.8, -0.4, 0.1)];
+        let strategy = (body_state(), reference(), param_vector());
+        let mut runner = proptest::test_runner::TestRunner::deterministic();
+        runner
+            .run(&strategy, |(truth, reference, a)| {
+                let plain =
+                    crate::Centralized::new(gains, Gravity::EARTH, points.clone(), a).unwrap();
+                let compensated = plain.clone().with_noise(noise).unwrap();
+                let rate = |c: &crate::Centralized, x: &BodyState| {
+                    c.rate(x, &reference, &c.law(x, &reference).unwrap())
+                };
+                let expected = |c: &crate::Centralized| {
+                    let spread = (NOISE_COORDINATES as f64).sqrt();
+                    let mut sum = ParamVector::zeros();
+                    for k in 0..NOISE_COORDINATES {
+                        for sign in [1.0, -1.0] {
+                            sum += rate(c, &moved(&truth, k, sign * spread * sigma(&noise, k)));
+                        }
+                    }
+                    sum / (2 * NOISE_COORDINATES) as f64
+                };
+                let at_truth = rate(&plain, &truth);
+                let biased = expected(&plain) - at_truth;
+                let left = expected(&compensated) - at_truth;
+                let scale = at_truth.norm() + 1.0;
+                let rel = 50.0 * (3.0 * noise.attitude).powi(2) + 10.0 * noise.attitude;
+                prop_assert!(
+                    left.norm() <= 1e-9 * scale + rel * biased.norm(),
+                    "{left} against {biased}"
+                );
+                prop_assert!(biased.norm() > 1e-6 * scale, "no bias to remove: {biased}");
+                Ok(())
+            })
+            .unwrap();
     }
 
     /// At rest on the reference in zero gravity, the bias has the closed forms of the module's

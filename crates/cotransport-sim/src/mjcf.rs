@@ -69,6 +69,18 @@ fn inertial(p: &InertialParams) -> String {
 /// Thinnest side drawn for a box, m (a plate's inertia box has no thickness).
 const THINNEST: f64 = 0.005;
 
+/// A geom drawing `p`'s [`inertia_box`] in colour `rgba`.
+fn box_geom(p: &InertialParams, rgba: &str) -> String {
+    let (centre, axes, half) = inertia_box(p);
+    let placement = format!(
+        "pos=\"{}\" quat=\"{}\" size=\"{}\"",
+        v3(&centre),
+        quat(&axes),
+        v3(&half)
+    );
+    geom("box", &placement, rgba)
+}
+
 /// The box of uniform density with `p`'s mass and inertia: its centre (the centre of mass), its
 /// orientation (the principal axes, right-handed) and half sizes. With principal moments
 /// `I₁, I₂, I₃` a box of sides `a, b, c` has `I₁ = m (b² + c²)/12`, so `a/2 = √(1.5 (I₂ + I₃ − I₁)/m)`.
@@ -150,17 +162,7 @@ fn vehicle_geoms(vehicle: &Vehicle) -> Vec<String> {
         .collect();
     let mut geoms = Vec::new();
     if rotors.is_empty() {
-        let (centre, axes, half) = inertia_box(&vehicle.body);
-        geoms.push(geom(
-            "box",
-            &format!(
-                "pos=\"{}\" quat=\"{}\" size=\"{}\"",
-                v3(&centre),
-                quat(&axes),
-                v3(&half)
-            ),
-            BODY_RGBA,
-        ));
+        geoms.push(box_geom(&vehicle.body, BODY_RGBA));
     } else {
         let reach = rotors.iter().map(|p| p.norm()).sum::<f64>() / rotors.len() as f64;
         geoms.push(geom(
@@ -311,22 +313,8 @@ pub fn scene_with(scenario: &Scenario, parts: Parts) -> Result<String, SimError>
     writeln!(w, "      <freejoint name=\"payload\"/>").map_err(fail)?;
     writeln!(w, "      {}", inertial(&scenario.payload)).map_err(fail)?;
     if parts.drawing {
-        let (centre, axes, half) = inertia_box(&scenario.payload);
-        writeln!(
-            w,
-            "      {}",
-            geom(
-                "box",
-                &format!(
-                    "pos=\"{}\" quat=\"{}\" size=\"{}\"",
-                    v3(&centre),
-                    quat(&axes),
-                    v3(&half)
-                ),
-                PAYLOAD_RGBA
-            )
-        )
-        .map_err(fail)?;
+        let payload = box_geom(&scenario.payload, PAYLOAD_RGBA);
+        writeln!(w, "      {payload}").map_err(fail)?;
     }
     writeln!(
         w,
