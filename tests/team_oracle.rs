@@ -14,7 +14,10 @@
 use cotransport::alloc::presets;
 use cotransport::alloc::saturation::REALISED_RTOL;
 use cotransport::model::strategies::{cases, rotation, vector3};
-use cotransport::sim::oracle::{ORACLE_REGULARIZATION, TeamAllocation, TeamVehicle, hover};
+use cotransport::sim::oracle::{
+    ORACLE_REGULARIZATION, REFERENCE_STEP, TeamAllocation, TeamVehicle, along_reference, hover,
+};
+use cotransport::sim::scenario::ReferenceSpec;
 use cotransport::sim::{Mount, Scenario};
 use nalgebra::{DMatrix, DVector, Matrix5, Matrix6xX, Vector6};
 use proptest::prelude::*;
@@ -277,4 +280,138 @@ fn the_hover_test_tells_a_carriable_payload_from_one_that_is_not() {
     .unwrap();
     let h = hover(&heavy).unwrap();
     assert!(!h.carriable && h.shortfall > 0.1, "{h:?}");
+}
+
+/// The reference test on a hold reference is the hover test at every instant: the same demand,
+/// the same survivors after the loss, the same least shortfall; on the 500 kg payload both say
+/// no (the hover test stops at the whole team's shortfall, the reference test goes on to the
+/// survivors' larger one).
+#[test]
+fn the_reference_test_on_a_hold_is_the_hover_test() {
+    let mut s = Scenario::builtin("paper-hexarotor").unwrap();
+    s.reference = ReferenceSpec::Hold {
+        position: [0.0; 3],
+        attitude: [0.0, 0.0, 0.3],
+    };
+    for payload in [37.0_f64, 500.0] {
+        let mut s = s.clone();
+        s.payload = cotransport::model::InertialParams::new(
+            payload,
+            s.payload.com(),
+            s.payload.inertia_com() * (payload / 37.0),
+        )
+        .unwrap();
+        let h = hover(&s).unwrap();
+        let r = along_reference(&s, REFERENCE_STEP).unwrap();
+        assert_eq!(r.carriable, h.carriable, "{h:?} {r:?}");
+        if h.carriable {
+            assert!((r.shortfall - h.shortfall).abs() <= 1e-9, "{h:?} {r:?}");
+        } else {
+            assert!(r.shortfall >= h.shortfall, "{h:?} {r:?}");
+        }
+        for (a, b) in r.worst_demand.iter().zip(&h.demand) {
+            assert!((a - b).abs() <= 1e-9 * (1.0 + b.abs()), "{h:?} {r:?}");
+        }
+    }
+}
+
+/// A path too fast for the team, checked against closed forms the oracle does not use. At a
+/// constant attitude the force the composite needs on the path is `m (p̈_d − g)`, and no split
+/// can give more force than `Σ_j |f_j|max` (the sum of the rotors' largest thrusts), so
+/// `‖r‖ ≥ m |p̈_d − g| − Σ_j |f_j|max`. The default mission's path is within reach; the same
+/// path at 2.5× its frequencies (beyond the rotors' tilt) and at 16× (beyond their sum) passes
+/// the hover test and is refused by the reference test, whose worst demand is the closed form's
+/// and, at 16×, whose shortfall is at least the bound's.
+#[test]
+fn the_reference_test_refuses_a_path_faster_than_the_team_can_push() {
+    let s = Scenario::builtin("paper-hexarotor").unwrap();
+    let r = along_reference(&s, REFERENCE_STEP).unwrap();
+    assert!(r.carriable, "{r:?}");
+    assert_eq!(r.samples, 601);
+    // The largest force any split gives.
+    let largest: f64 = s
+        .team()
+        .unwrap()
+        .iter()
+        .map(|(v, _)| {
+            let e = v.effectiveness().unwrap();
+            (0..e.len())
+                .map(|j| {
+                    let f = e.matrix.fixed_view::<3, 1>(0, j).norm();
+                    f * e.upper[j].abs().max(e.lower[j].abs())
+                })
+                .sum::<f64>()
+        })
+        .sum();
+    for factor in [2.5, 16.0] {
+        let mut fast = s.clone();
+        let ReferenceSpec::Lissajous {
+            amplitude,
+            frequency,
+            ..
+        } = &mut fast.reference
+        else {
+            panic!("the default mission flies a Lissajous path");
+        };
+        *frequency = frequency.map(|w| factor * w);
+        let (a, w) = (*amplitude, *frequency);
+        assert!(hover(&fast).unwrap().carriable);
+        let r = along_reference(&fast, REFERENCE_STEP).unwrap();
+        assert!(!r.carriable, "{factor}: {r:?}");
+        // The force at the worst instant: p_d = (A_x sin ω_x t, A_y cos ω_y t, z₀), R_d = I.
+        let t = r.worst_at;
+        let mass: f64 = 37.0;
+        let accel = nalgebra::Vector3::new(
+            -a[0] * w[0] * w[0] * (w[0] * t).sin(),
+            -a[1] * w[1] * w[1] * (w[1] * t).cos(),
+            9.81,
+        );
+        let force = accel * mass;
+        for k in 0..3 {
+            assert!(
+                (r.worst_demand[k] - force[k]).abs() <= 1e-9 * force.norm(),
+                "{factor}, {k}: {r:?} against {force:?}"
+            );
+        }
+        let demand = Vector6::from_column_slice(&r.worst_demand);
+        let bound = (force.norm() - largest) / demand.norm();
+        if factor > 10.0 {
+            assert!(bound > 0.0, "the path must outrun the closed form: {bound}");
+            assert!(r.shortfall >= bound * (1.0 - 1e-9), "{r:?} below {bound}");
+        }
+    }
+}
+
+/// The survivors meet the reference after a loss, not the whole team: a loss that the hover
+/// test refuses is refused by the reference test after (never before) it; the same scenario
+/// without the loss passes.
+#[test]
+fn the_reference_test_counts_only_the_living_after_a_loss() {
+    let mut s = Scenario::builtin("paper-hexarotor").unwrap();
+    // Heavy enough that four hexarotors can carry it and three cannot.
+    let mut mass = 37.0_f64;
+    let scaled = |s: &Scenario, m: f64| {
+        let mut s = s.clone();
+        s.payload = cotransport::model::InertialParams::new(
+            m,
+            s.payload.com(),
+            s.payload.inertia_com() * (m / 37.0),
+        )
+        .unwrap();
+        s
+    };
+    while hover(&scaled(&s, mass)).unwrap().carriable {
+        mass += 2.0;
+    }
+    s = scaled(&s, mass);
+    let h = hover(&s).unwrap();
+    let at = h.short_after.expect("the survivors cannot, the team can");
+    let r = along_reference(&s, REFERENCE_STEP).unwrap();
+    assert!(
+        !r.carriable && r.worst_at >= at,
+        "{r:?} against the loss at {at} s"
+    );
+    s.events.clear();
+    let h = hover(&s).unwrap();
+    assert!(h.carriable, "{h:?}");
 }

@@ -21,12 +21,14 @@
 //! its norm).
 //!
 //! The same test at hover (the composite's weight, `s = 0`) says whether a team can carry a load
-//! at all: [`hover`].
+//! at all: [`hover`]. Along the reference (the true composite's inverse dynamics on it, sampled)
+//! it says whether any controller could keep the load exactly on that path: [`along_reference`].
 
 use cotransport_alloc::Effectiveness;
 use cotransport_alloc::joint::{JointAllocator, JointSolution};
 use cotransport_alloc::saturation::REALISED_RTOL;
-use cotransport_model::dynamics::{angular, linear, stack};
+use cotransport_model::InertialParams;
+use cotransport_model::dynamics::{RigidBody, angular, linear, stack};
 use nalgebra::{DMatrix, DVector, Matrix6xX, Vector3, Vector6};
 use serde::Serialize;
 
@@ -38,6 +40,11 @@ use crate::scenario::Scenario;
 /// residual by about `ε` over the smallest wrench a full actuator range makes (a few 1e-11 N
 /// here), six orders below [`REALISED_RTOL`].
 pub const ORACLE_REGULARIZATION: f64 = 1e-9;
+
+/// The reference test's sampling step (s): 20 samples a second, 16 or more a period for motion
+/// up to 7.8 rad/s (the built-in missions and the random ones repeat at 0.6 rad/s or slower).
+/// Each sample costs one joint least-squares solve.
+pub const REFERENCE_STEP: f64 = 0.05;
 
 /// One vehicle as the oracle sees it.
 #[derive(Debug, Clone)]
@@ -219,30 +226,12 @@ pub struct HoverCheck {
 /// vehicles) still at the attitude the reference starts at — the whole team, and the survivors
 /// after each agent loss the scenario schedules (a lost vehicle's mass stays on)?
 pub fn hover(scenario: &Scenario) -> Result<HoverCheck, SimError> {
-    let team = scenario.team()?;
-    let mut vehicles = Vec::with_capacity(team.len());
-    let mut matrices = Vec::with_capacity(team.len());
-    let mut composite = cotransport_model::Composite::new(scenario.payload);
-    for (i, (vehicle, mount)) in team.iter().enumerate() {
-        let e = vehicle
-            .effectiveness()
-            .map_err(|e| SimError::invalid(format!("agents[{i}].vehicle"), e.to_string()))?;
-        matrices.push(e);
-        composite.attach(cotransport_model::Part {
-            name: format!("agent {i}"),
-            params: vehicle.body,
-            placement: cotransport_model::Placement {
-                position: mount.centre,
-                rotation: mount.rotation,
-            },
-        });
-    }
-    for (e, (_, mount)) in matrices.iter().zip(&team) {
-        vehicles.push(TeamVehicle::healthy(e, *mount));
-    }
-    let params = composite
-        .params()
-        .map_err(|e| SimError::invalid("composite", e.to_string()))?;
+    let (matrices, mounts, params) = team_and_composite(scenario)?;
+    let mut vehicles: Vec<TeamVehicle<'_>> = matrices
+        .iter()
+        .zip(&mounts)
+        .map(|(e, m)| TeamVehicle::healthy(e, *m))
+        .collect();
     let attitude = scenario.trajectory()?.reference(0.0).rotation;
     let up = attitude.inverse() * Vector3::new(0.0, 0.0, scenario.gravity.0);
     let force = up * params.mass();
@@ -250,16 +239,7 @@ pub fn hover(scenario: &Scenario) -> Result<HoverCheck, SimError> {
     let demand = stack(&force, &torque);
     let mut check = TeamAllocation::oracle(&vehicles)?.check(&demand);
     let mut short_after = None;
-    let mut losses: Vec<(f64, usize)> = scenario
-        .events
-        .iter()
-        .filter_map(|e| match e.kind {
-            crate::scenario::EventKind::AgentLoss { agent } => Some((e.at, agent)),
-            _ => None,
-        })
-        .collect();
-    losses.sort_by(|a, b| a.0.total_cmp(&b.0));
-    for (at, agent) in losses {
+    for (at, agent) in losses(scenario) {
         if check.short {
             break;
         }
@@ -284,5 +264,127 @@ pub fn hover(scenario: &Scenario) -> Result<HoverCheck, SimError> {
         shortfall: check.shortfall,
         carriable: !check.short,
         short_after,
+    })
+}
+
+/// Each vehicle's effectiveness and mount, and the composite's true parameters about `P_s`
+/// (payload and every vehicle, payload frame).
+fn team_and_composite(
+    scenario: &Scenario,
+) -> Result<(Vec<Effectiveness>, Vec<Mount>, InertialParams), SimError> {
+    let team = scenario.team()?;
+    let mut matrices = Vec::with_capacity(team.len());
+    let mut mounts = Vec::with_capacity(team.len());
+    let mut composite = cotransport_model::Composite::new(scenario.payload);
+    for (i, (vehicle, mount)) in team.iter().enumerate() {
+        let e = vehicle
+            .effectiveness()
+            .map_err(|e| SimError::invalid(format!("agents[{i}].vehicle"), e.to_string()))?;
+        matrices.push(e);
+        mounts.push(*mount);
+        composite.attach(cotransport_model::Part {
+            name: format!("agent {i}"),
+            params: vehicle.body,
+            placement: cotransport_model::Placement {
+                position: mount.centre,
+                rotation: mount.rotation,
+            },
+        });
+    }
+    let params = composite
+        .params()
+        .map_err(|e| SimError::invalid("composite", e.to_string()))?;
+    Ok((matrices, mounts, params))
+}
+
+/// The scenario's agent losses `(time s, agent)`, in time order.
+fn losses(scenario: &Scenario) -> Vec<(f64, usize)> {
+    let mut losses: Vec<(f64, usize)> = scenario
+        .events
+        .iter()
+        .filter_map(|e| match e.kind {
+            crate::scenario::EventKind::AgentLoss { agent } => Some((e.at, agent)),
+            _ => None,
+        })
+        .collect();
+    losses.sort_by(|a, b| a.0.total_cmp(&b.0));
+    losses
+}
+
+/// The oracle's test along the reference: could the living team realise, at each sampled
+/// instant, the wrench the reference itself needs?
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct ReferenceCheck {
+    /// The sampling step (s).
+    pub step: f64,
+    /// The number of instants tested (`t = 0, step, …` up to the duration).
+    pub samples: usize,
+    /// The largest least relative shortfall over the samples.
+    pub shortfall: f64,
+    /// When it was largest (s).
+    pub worst_at: f64,
+    /// The demand then: the true composite's `M ξ̇_d + C ξ_d + g` on the reference, payload
+    /// frame, about `P_s`, N and N m.
+    pub worst_demand: [f64; 6],
+    /// Whether every sample was within reach: `shortfall` within [`REALISED_RTOL`].
+    pub carriable: bool,
+}
+
+/// The reference test of `scenario`: the true composite moving exactly on the reference needs the
+/// wrench `W*(t) = M(R_d) ξ̇_d + C(R_d, ξ_d) ξ_d + g(R_d)` about `P_s`; at `t = 0, step, …, T` it
+/// asks the oracle whether the agents alive at `t` (a lost vehicle's mass stays on) can realise
+/// it. A short sample means no controller, however informed, can keep the payload exactly on the
+/// reference then: the reference asks for more than the actuators have. Sampling can miss a
+/// peak between samples, so the test errs towards *carriable*. At rest (a hold reference) it is
+/// the hover test at every instant.
+pub fn along_reference(scenario: &Scenario, step: f64) -> Result<ReferenceCheck, SimError> {
+    if !(step.is_finite() && step > 0.0) {
+        return Err(SimError::invalid(
+            "step",
+            format!("the reference test's step must be finite and > 0 s, got {step}"),
+        ));
+    }
+    let (matrices, mounts, params) = team_and_composite(scenario)?;
+    let mut vehicles: Vec<TeamVehicle<'_>> = matrices
+        .iter()
+        .zip(&mounts)
+        .map(|(e, m)| TeamVehicle::healthy(e, *m))
+        .collect();
+    let body = RigidBody::new(&params, scenario.gravity);
+    let trajectory = scenario.trajectory()?;
+    let losses = losses(scenario);
+    let mut next_loss = 0;
+    let mut oracle = TeamAllocation::oracle(&vehicles)?;
+    let samples = (scenario.duration / step).floor() as usize + 1;
+    let mut worst = (f64::NEG_INFINITY, 0.0, [0.0; 6]);
+    for k in 0..samples {
+        let t = k as f64 * step;
+        let mut changed = false;
+        while next_loss < losses.len() && losses[next_loss].0 <= t {
+            vehicles[losses[next_loss].1].alive = false;
+            next_loss += 1;
+            changed = true;
+        }
+        if changed {
+            oracle = TeamAllocation::oracle(&vehicles)?;
+        }
+        let r = trajectory.reference(t);
+        let xi = stack(&r.velocity, &r.angular_velocity);
+        let xi_dot = stack(&r.acceleration, &r.angular_acceleration);
+        let world = body.inverse_dynamics(&r.rotation, &xi, &xi_dot);
+        let to_body = r.rotation.inverse();
+        let demand = stack(&(to_body * linear(&world)), &(to_body * angular(&world)));
+        let check = oracle.check(&demand);
+        if check.shortfall > worst.0 {
+            worst = (check.shortfall, t, demand.into());
+        }
+    }
+    Ok(ReferenceCheck {
+        step,
+        samples,
+        shortfall: worst.0,
+        worst_at: worst.1,
+        worst_demand: worst.2,
+        carriable: worst.0 <= REALISED_RTOL,
     })
 }

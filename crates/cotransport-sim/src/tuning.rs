@@ -195,7 +195,8 @@ fn excitation(g: f64, a_r: f64) -> f64 {
 /// authority (along the hover direction, or each one's weakest force axis in zero gravity) can
 /// push at `Y = √(g² + a_r²) + MARGIN_ACCELERATION`, less the vehicles' own mass; 0 if the team
 /// cannot lift itself. Torque is not in it: whether a given payload's centre of mass can be held is
-/// the team oracle's hover test ([`crate::oracle::hover`]).
+/// the team oracle's hover test ([`crate::oracle::hover`]), and whether it can follow the
+/// reference its reference test ([`crate::oracle::along_reference`]).
 pub fn capacity(scenario: &Scenario) -> Result<f64, SimError> {
     let a = authority(scenario)?;
     let y = excitation(scenario.gravity.0, reference_acceleration(scenario)?);

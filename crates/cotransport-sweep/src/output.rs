@@ -54,7 +54,7 @@ pub struct Counts {
     pub diverged: u64,
     /// Refused.
     pub refused: u64,
-    /// Uncarriable (the hover test: not flown).
+    /// Uncarriable (the team oracle's hover or reference test: not flown).
     pub uncarriable: u64,
 }
 
@@ -147,9 +147,10 @@ pub fn criterion(sweep: &Sweep) -> String {
     format!(
         "held: the run finished, and at the end of the mission |p - p_d| <= {} m and |e_R| <= \
          {} rad{}; lost: finished otherwise; diverged: stopped on the way; refused: scenario \
-         refused before it ran; uncarriable: not flown, the team oracle's hover test says no \
-         split of the living actuators can hold the composite still (at the start or after a \
-         scheduled loss). Held rate = held / (runs - refused - uncarriable).",
+         refused before it ran; uncarriable: not flown, the team oracle says no split of the \
+         living actuators can hold the composite still (at the start or after a scheduled \
+         loss) or realise the wrench the reference itself needs at some instant (the error \
+         column says which). Held rate = held / (runs - refused - uncarriable).",
         h.position,
         h.attitude,
         if h.feasible {

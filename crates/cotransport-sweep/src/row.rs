@@ -3,7 +3,8 @@
 
 use std::time::Instant;
 
-use cotransport_sim::Summary;
+use cotransport_sim::oracle::{self, REFERENCE_STEP};
+use cotransport_sim::{SimError, Summary};
 use serde::{Deserialize, Serialize};
 
 use crate::spec::{Held, Param, Sweep};
@@ -22,7 +23,9 @@ pub enum Status {
     Refused,
     /// Never flown: no split of the living actuators can hold the composite still, at the
     /// start or after a scheduled agent loss (the team oracle's hover test,
-    /// [`cotransport_sim::oracle::hover`]). A fact of physics, not a failure of the law.
+    /// [`cotransport_sim::oracle::hover`]), or realise the wrench the reference itself needs at
+    /// some instant ([`cotransport_sim::oracle::along_reference`]). A fact of physics, not a
+    /// failure of the law.
     Uncarriable,
 }
 
@@ -186,9 +189,34 @@ impl Row {
     }
 }
 
+/// Why no controller could fly `scenario`, or `None` if the team oracle finds it carriable: the
+/// hover test (can the team, and the survivors of each loss, hold the composite still) and then
+/// the reference test (can the agents alive at each instant realise the wrench the reference
+/// itself needs, every [`REFERENCE_STEP`] s).
+fn carriable(scenario: &cotransport_sim::Scenario) -> Result<Option<String>, SimError> {
+    let h = oracle::hover(scenario)?;
+    if !h.carriable {
+        return Ok(Some(format!(
+            "uncarriable: the team's least relative shortfall at hover is {:.4}{}",
+            h.shortfall,
+            h.short_after
+                .map(|t| format!(" (after the loss at {t} s)"))
+                .unwrap_or_default()
+        )));
+    }
+    let r = oracle::along_reference(scenario, REFERENCE_STEP)?;
+    Ok((!r.carriable).then(|| {
+        format!(
+            "uncarriable: the reference needs more than the living actuators give; least \
+             relative shortfall {:.4} at t = {:.2} s",
+            r.shortfall, r.worst_at
+        )
+    }))
+}
+
 /// Runs run `index` of `sweep` (no files) and returns its row. Never fails: a scenario the
-/// overrides make invalid is a `refused` row, one the oracle's hover test says no team split
-/// could hold an `uncarriable` one (not flown), a mission that stops on the way a `diverged` one,
+/// overrides make invalid is a `refused` row, one the team oracle says no split could hold or
+/// keep on its reference an `uncarriable` one (not flown), a mission that stops on the way a `diverged` one,
 /// each with its error; a panic inside the mission is caught and reported as `diverged` too.
 pub fn run_one(sweep: &Sweep, index: usize) -> Row {
     let start = Instant::now();
@@ -205,21 +233,9 @@ pub fn run_one(sweep: &Sweep, index: usize) -> Row {
         Ok(s) => s,
         Err(e) => return row(Status::Refused, None, Some(e.to_string())),
     };
-    match cotransport_sim::oracle::hover(&scenario) {
-        Ok(h) if !h.carriable => {
-            return row(
-                Status::Uncarriable,
-                None,
-                Some(format!(
-                    "uncarriable: the team's least relative shortfall at hover is {:.4}{}",
-                    h.shortfall,
-                    h.short_after
-                        .map(|t| format!(" (after the loss at {t} s)"))
-                        .unwrap_or_default()
-                )),
-            );
-        }
-        Ok(_) => {}
+    match carriable(&scenario) {
+        Ok(None) => {}
+        Ok(Some(why)) => return row(Status::Uncarriable, None, Some(why)),
         Err(e) => return row(Status::Refused, None, Some(e.to_string())),
     }
     let result = std::panic::catch_unwind(|| cotransport_sim::run(&scenario, None, &mut |_, _| {}));

@@ -1,7 +1,7 @@
 //! Success rates per parameter value or bin, with Wilson score intervals.
 //!
 //! The rate of a group is `held / (runs − refused − uncarriable)`: a refused run never flew, nor
-//! did one the hover test found uncarriable, so neither says anything about holding the payload;
+//! did one the team oracle found uncarriable (hover or reference test), so neither says anything about holding the payload;
 //! a diverged run counts as lost.
 
 use serde::Serialize;
@@ -45,7 +45,7 @@ pub struct Group {
     pub diverged: u64,
     /// Of which refused (not counted in the rate).
     pub refused: u64,
-    /// Of which uncarriable by the hover test (not flown, not counted in the rate).
+    /// Of which uncarriable by the team oracle (not flown, not counted in the rate).
     pub uncarriable: u64,
     /// Of the finished runs, those with a feasible saturation verdict.
     pub feasible: u64,
@@ -244,8 +244,9 @@ pub fn markdown(sweep: &Sweep, total: &Group, breakdowns: &[Breakdown]) -> Strin
     let mut s = format!(
         "# {}\n\n{}\n\nheld: finished with final |p − p_d| ≤ {} m and |e_R| ≤ {} rad{}. Rate: \
          held / (runs − refused − uncarriable), 95 % Wilson interval in brackets; \
-         uncarriable: not flown, the hover test says no split of the living actuators can hold \
-         the composite still. Feasible: every wrench realised after the first second (an \
+         uncarriable: not flown, the team oracle says no split of the living actuators can hold \
+         the composite still or realise the wrench the reference itself needs at some instant. \
+         Feasible: every wrench realised after the first second (an \
          event's transient within 1 % for 2 s), rate over the same runs.\n\n\
          {} runs: {} held, {} lost, {} diverged, {} refused, {} uncarriable; held rate {}; \
          feasible rate {}\n",

@@ -9,7 +9,7 @@ use serde::Serialize;
 use super::columns::PARAMETERS;
 use super::saturation::{SaturationSummary, TickCause, cause, saturation};
 use crate::mission::{Outcome, Tick};
-use crate::oracle::{HoverCheck, hover};
+use crate::oracle::{HoverCheck, REFERENCE_STEP, ReferenceCheck, along_reference, hover};
 use crate::scenario::Scenario;
 
 /// Settled: `|p − p_d|` within this, m, ...
@@ -203,6 +203,10 @@ pub struct Summary {
     /// The team oracle's hover test: whether every actuator of the team together can hold the
     /// composite still at the reference's first attitude (`None` when the oracle is off).
     pub hover: Option<HoverCheck>,
+    /// The team oracle's reference test: whether the agents alive at each instant could realise
+    /// the wrench the reference itself needs, sampled every [`REFERENCE_STEP`] (`None` when the
+    /// oracle is off).
+    pub reference: Option<ReferenceCheck>,
     /// Smallest headroom below an upper bound.
     pub upper_margin: Option<Margin>,
     /// Smallest distance above a lower bound.
@@ -496,6 +500,11 @@ pub fn summarise(scenario: &Scenario, plant: &str, outcome: &Outcome) -> Summary
         saturation: saturation(outcome),
         hover: if scenario.analysis.oracle {
             hover(scenario).ok()
+        } else {
+            None
+        },
+        reference: if scenario.analysis.oracle {
+            along_reference(scenario, REFERENCE_STEP).ok()
         } else {
             None
         },
