@@ -26,11 +26,16 @@
 //! 3. **`β`** (1/s) = `a / 8`, at most [`BETA_CAP`]: the error `e` converges an order slower
 //!    than `s` is damped, so the two loops stay apart.
 //! 4. **Mass adaptation**: the mass estimate and `s` form a second-order mode
-//!    `λ² + a λ + n Γ_m Y² / M = 0`, `Y = √(g² + a_r²) + MARGIN_ACCELERATION` the regressor's
-//!    scale (gravity, the reference's peak acceleration `a_r` and a margin for corrections). `Γ_m = a² M_d / (4 n
-//!    Y²)` (kg²/J) makes it critically damped at `M_d = √(M_min M_max)`, the geometric mean of
-//!    the composite without payload and with the heaviest one the bound allows: damping ratio
-//!    within `(M_min / M_max)^{±1/4}` for every payload in the bound.
+//!    `λ² + (n K_f / M) λ + n Γ_m Y² / M = 0` at composite mass `M`,
+//!    `Y = √(g² + a_r²) + MARGIN_ACCELERATION` the regressor's scale (gravity, the reference's
+//!    peak acceleration `a_r` and a margin for corrections). `Γ_m = a² M_d / (4 n Y²)` (kg²/J)
+//!    puts its natural frequency at `a / 2` for `M_d = √(M_min M_max)`, the geometric mean of
+//!    the composite without payload and with the heaviest one the bound allows
+//!    (`(a / 2) √(M_d / M)` at `M`). The damping `n K_f = a M_min` is the lightest composite's,
+//!    so the damping ratio is `M_min / √(M_d M)`: `M_min / M_d` at the design mass, below 1 for
+//!    every payload. Gains critically damped at `M_d` instead (`Γ_m` smaller by
+//!    `(M_min / M_d)²`, `β` by `M_min / M_d`) settle too slowly: the random missions held
+//!    54.9 % against 80.4 % with these.
 //! 5. **Moments and grasp points** are learned through torque, which each agent makes locally
 //!    only up to its torque authority `τ_a` (the least roll / pitch / yaw authority at its share
 //!    of the design thrust); `ℓ_τ = τ_a / F_a` (m, `F_a` the force authority along the hover
@@ -541,11 +546,17 @@ mod tests {
             let d = derive(&s).unwrap();
             let n = d.agents as f64;
             let y2 = d.excitation * d.excitation;
-            // Critical damping of the mass mode at the design mass: a² = 4 n Γ_m Y² / M_d.
+            // The mass mode λ² + (n K_f / M_d) λ + n Γ_m Y² / M_d at the design mass: natural
+            // frequency a / 2, damping ratio M_min / M_d.
+            let omega2 = n * d.gamma_a[0] * y2 / d.design_mass;
+            assert!(rel(4.0 * omega2, d.rate * d.rate) < 1e-3, "{name}");
+            let zeta = n * d.k[0] / d.design_mass / (2.0 * omega2.sqrt());
+            let m_min = n * d.vehicle_mass;
             assert!(
-                rel(4.0 * n * d.gamma_a[0] * y2 / d.design_mass, d.rate * d.rate) < 1e-3,
-                "{name}"
+                rel(zeta, m_min / d.design_mass) < 2e-3,
+                "{name}: ζ = {zeta}"
             );
+            assert!(zeta < 1.0, "{name}: ζ = {zeta}");
             // The grasp mode at GRASP_RATE of the loop rate.
             let f = d.design_mass / n * d.excitation;
             let mode = n * d.gamma_d[0] * f * f / (d.design_mass * d.radius * d.radius);
