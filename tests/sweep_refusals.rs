@@ -217,3 +217,40 @@ fn refused_and_diverging_runs_are_rows_with_their_error() {
     assert_eq!(csv.matches(",diverged,").count(), 2, "{csv}");
     table.to_parquet().unwrap();
 }
+
+/// A draw the team oracle refuses is an `uncarriable` row, not flown, its error naming the test:
+/// the default path at 1× flies, at 16× its frequencies (beyond the rotors' summed thrust) the
+/// reference test refuses it, and a 500 kg payload the hover test refuses first.
+#[test]
+fn uncarriable_draws_are_rows_naming_the_oracles_test() {
+    let s = Sweep::from_toml(&sweep(
+        "[[vary]]\npath = \"reference.frequency\"\nkind = \"grid\"\nvalues = [[0.5, 0.5], [8.0, 8.0]]",
+    ))
+    .unwrap();
+    let rows: Vec<_> = (0..s.len()).map(|i| run_one(&s, i)).collect();
+    assert_eq!(rows.len(), 4);
+    for r in &rows[..2] {
+        assert_ne!(r.status, Status::Uncarriable, "{r:?}");
+        assert!(r.metrics.is_some(), "{r:?}");
+    }
+    for r in &rows[2..] {
+        assert_eq!(r.status, Status::Uncarriable, "{r:?}");
+        assert!(r.metrics.is_none(), "{r:?}");
+        let e = r.error.as_deref().unwrap();
+        assert!(
+            e.starts_with("uncarriable: the reference needs more than the living actuators give"),
+            "{e}"
+        );
+    }
+    let s = Sweep::from_toml(&sweep(
+        "[[vary]]\npath = \"payload.mass\"\nkind = \"grid\"\nvalues = [500.0]",
+    ))
+    .unwrap();
+    let r = run_one(&s, 0);
+    assert_eq!(r.status, Status::Uncarriable, "{r:?}");
+    let e = r.error.as_deref().unwrap();
+    assert!(
+        e.starts_with("uncarriable: the team's least relative shortfall at hover"),
+        "{e}"
+    );
+}
