@@ -335,8 +335,9 @@ pub struct ReferenceCheck {
 /// asks the oracle whether the agents alive at `t` (a lost vehicle's mass stays on) can realise
 /// it. A short sample means no controller, however informed, can keep the payload exactly on the
 /// reference then: the reference asks for more than the actuators have. Sampling can miss a
-/// peak between samples, so the test errs towards *carriable*. At rest (a hold reference) it is
-/// the hover test at every instant.
+/// peak between samples, so the test errs towards *carriable*; so does its treating stuck or lost
+/// actuators (other than a whole agent's loss) as healthy, like [`hover`]. At rest (a hold
+/// reference) it is the hover test at every instant.
 pub fn along_reference(scenario: &Scenario, step: f64) -> Result<ReferenceCheck, SimError> {
     if !(step.is_finite() && step > 0.0) {
         return Err(SimError::invalid(
