@@ -294,13 +294,7 @@ fn the_reference_test_on_a_hold_is_the_hover_test() {
         attitude: [0.0, 0.0, 0.3],
     };
     for payload in [37.0_f64, 500.0] {
-        let mut s = s.clone();
-        s.payload = cotransport::model::InertialParams::new(
-            payload,
-            s.payload.com(),
-            s.payload.inertia_com() * (payload / 37.0),
-        )
-        .unwrap();
+        let s = with_payload_mass(&s, payload);
         let h = hover(&s).unwrap();
         let r = along_reference(&s, REFERENCE_STEP).unwrap();
         assert_eq!(r.carriable, h.carriable, "{h:?} {r:?}");
@@ -382,36 +376,114 @@ fn the_reference_test_refuses_a_path_faster_than_the_team_can_push() {
     }
 }
 
-/// The survivors meet the reference after a loss, not the whole team: a loss that the hover
-/// test refuses is refused by the reference test after (never before) it; the same scenario
-/// without the loss passes.
+/// The default mission with its payload's mass set to `mass` (kg): inertia scaled with it, the
+/// centre of mass kept.
+fn with_payload_mass(s: &Scenario, mass: f64) -> Scenario {
+    let mut s = s.clone();
+    let p = s.payload;
+    s.payload =
+        cotransport::model::InertialParams::new(mass, p.com(), p.inertia_com() * (mass / p.mass()))
+            .unwrap();
+    s
+}
+
+/// The survivors meet the reference after a loss, not the whole team: on a payload four
+/// hexarotors can carry and three cannot, the reference test refuses the mission, and every
+/// sample before the loss is within reach (the same mission cut short of the loss passes); the
+/// same mission without the loss passes.
 #[test]
 fn the_reference_test_counts_only_the_living_after_a_loss() {
-    let mut s = Scenario::builtin("paper-hexarotor").unwrap();
-    // Heavy enough that four hexarotors can carry it and three cannot.
+    let base = Scenario::builtin("paper-hexarotor").unwrap();
     let mut mass = 37.0_f64;
-    let scaled = |s: &Scenario, m: f64| {
-        let mut s = s.clone();
-        s.payload = cotransport::model::InertialParams::new(
-            m,
-            s.payload.com(),
-            s.payload.inertia_com() * (m / 37.0),
-        )
-        .unwrap();
-        s
-    };
-    while hover(&scaled(&s, mass)).unwrap().carriable {
+    while hover(&with_payload_mass(&base, mass)).unwrap().carriable {
         mass += 2.0;
     }
-    s = scaled(&s, mass);
-    let h = hover(&s).unwrap();
-    let at = h.short_after.expect("the survivors cannot, the team can");
+    let s = with_payload_mass(&base, mass);
+    let at = hover(&s)
+        .unwrap()
+        .short_after
+        .expect("the survivors cannot, the team can");
     let r = along_reference(&s, REFERENCE_STEP).unwrap();
     assert!(
         !r.carriable && r.worst_at >= at,
         "{r:?} against the loss at {at} s"
     );
+    let mut before = s.clone();
+    before.duration = at - 1e-3;
+    let b = along_reference(&before, REFERENCE_STEP).unwrap();
+    assert!(b.carriable, "{b:?}");
+    let mut whole = s.clone();
+    whole.events.clear();
+    let w = along_reference(&whole, REFERENCE_STEP).unwrap();
+    assert!(w.carriable, "{w:?}");
+}
+
+/// A swinging reference (the attitude and angular velocity change, so `R_dᵀ` and the Coriolis
+/// term matter): the worst demand equals the direct Newton–Euler equations of the composite,
+/// built here from its parts, at the reference's pose, twist and acceleration then; and the
+/// test samples the duration itself, not only multiples of the step.
+#[test]
+fn the_reference_tests_demand_is_newton_euler_on_a_swinging_reference() {
+    use cotransport::model::dynamics::{RigidBody, angular, linear, stack};
+    use cotransport::model::{Composite, Part, Placement};
+    let mut s = Scenario::builtin("paper-hexarotor").unwrap();
+    s.reference = ReferenceSpec::SwingingLissajous {
+        amplitude: [1.0, 1.0],
+        frequency: [0.5, 0.5],
+        height: 0.0,
+        attitude: [0.0; 3],
+        swing_axis: [0.6, 0.8, 0.0],
+        swing_amplitude: 0.6,
+        swing_frequency: 2.0,
+    };
+    s.duration = 7.33;
+    let r = along_reference(&s, REFERENCE_STEP).unwrap();
+    assert_eq!(r.samples, 148, "0, 0.05, …, 7.30 and 7.33");
+    let mut c = Composite::new(s.payload);
+    for (i, (v, m)) in s.team().unwrap().iter().enumerate() {
+        c.attach(Part {
+            name: format!("{i}"),
+            params: v.body,
+            placement: Placement {
+                position: m.centre,
+                rotation: m.rotation,
+            },
+        });
+    }
+    let body = RigidBody::new(&c.params().unwrap(), s.gravity);
+    let q = s.trajectory().unwrap().reference(r.worst_at);
+    assert!(q.angular_velocity.norm() > 0.1 || q.angular_acceleration.norm() > 0.1);
+    let world = body.newton_euler(
+        &q.rotation,
+        &stack(&q.velocity, &q.angular_velocity),
+        &stack(&q.acceleration, &q.angular_acceleration),
+    );
+    let expected = stack(
+        &(q.rotation.inverse() * linear(&world)),
+        &(q.rotation.inverse() * angular(&world)),
+    );
+    let got = Vector6::from_column_slice(&r.worst_demand);
+    assert!(
+        (got - expected).norm() <= 1e-9 * expected.norm(),
+        "{got} against {expected}"
+    );
+}
+
+/// A payload-mass event changes the demand from its instant on: a payload the team carries,
+/// made heavier than the team can hold at 20 s, is refused at or after 20 s.
+#[test]
+fn the_reference_test_follows_the_payloads_mass() {
+    let mut s = Scenario::builtin("paper-hexarotor").unwrap();
     s.events.clear();
-    let h = hover(&s).unwrap();
-    assert!(h.carriable, "{h:?}");
+    assert!(along_reference(&s, REFERENCE_STEP).unwrap().carriable);
+    s.events.push(cotransport::sim::Event {
+        at: 20.0,
+        kind: cotransport::sim::EventKind::PayloadMass { mass: 500.0 },
+    });
+    let r = along_reference(&s, REFERENCE_STEP).unwrap();
+    assert!(!r.carriable && r.worst_at >= 20.0, "{r:?}");
+    assert!(
+        hover(&s).unwrap().carriable,
+        "the hover test looks at the start only"
+    );
 }

@@ -240,7 +240,7 @@ pub struct Outcome {
     pub gains: Vec<Gains>,
 }
 
-fn composite(
+pub(crate) fn composite(
     payload: &InertialParams,
     vehicles: &[(InertialParams, Mount)],
 ) -> Result<InertialParams, SimError> {

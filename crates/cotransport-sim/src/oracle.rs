@@ -33,6 +33,7 @@ use nalgebra::{DMatrix, DVector, Matrix6xX, Vector3, Vector6};
 use serde::Serialize;
 
 use crate::error::SimError;
+use crate::mission::composite;
 use crate::plant::Mount;
 use crate::scenario::Scenario;
 
@@ -226,11 +227,12 @@ pub struct HoverCheck {
 /// vehicles) still at the attitude the reference starts at — the whole team, and the survivors
 /// after each agent loss the scenario schedules (a lost vehicle's mass stays on)?
 pub fn hover(scenario: &Scenario) -> Result<HoverCheck, SimError> {
-    let (matrices, mounts, params) = team_and_composite(scenario)?;
+    let (matrices, bodies) = team(scenario)?;
+    let params = composite(&scenario.payload, &bodies)?;
     let mut vehicles: Vec<TeamVehicle<'_>> = matrices
         .iter()
-        .zip(&mounts)
-        .map(|(e, m)| TeamVehicle::healthy(e, *m))
+        .zip(&bodies)
+        .map(|(e, (_, m))| TeamVehicle::healthy(e, *m))
         .collect();
     let attitude = scenario.trajectory()?.reference(0.0).rotation;
     let up = attitude.inverse() * Vector3::new(0.0, 0.0, scenario.gravity.0);
@@ -239,7 +241,11 @@ pub fn hover(scenario: &Scenario) -> Result<HoverCheck, SimError> {
     let demand = stack(&force, &torque);
     let mut check = TeamAllocation::oracle(&vehicles)?.check(&demand);
     let mut short_after = None;
-    for (at, agent) in losses(scenario) {
+    let losses = changes(scenario).into_iter().filter_map(|(at, c)| match c {
+        Change::Loss(agent) => Some((at, agent)),
+        Change::PayloadMass(_) => None,
+    });
+    for (at, agent) in losses {
         if check.short {
             break;
         }
@@ -267,49 +273,49 @@ pub fn hover(scenario: &Scenario) -> Result<HoverCheck, SimError> {
     })
 }
 
-/// Each vehicle's effectiveness and mount, and the composite's true parameters about `P_s`
-/// (payload and every vehicle, payload frame).
-fn team_and_composite(
+/// Each vehicle's effectiveness, and its body and mount (payload frame, about `P_s`).
+fn team(
     scenario: &Scenario,
-) -> Result<(Vec<Effectiveness>, Vec<Mount>, InertialParams), SimError> {
+) -> Result<(Vec<Effectiveness>, Vec<(InertialParams, Mount)>), SimError> {
     let team = scenario.team()?;
     let mut matrices = Vec::with_capacity(team.len());
-    let mut mounts = Vec::with_capacity(team.len());
-    let mut composite = cotransport_model::Composite::new(scenario.payload);
+    let mut bodies = Vec::with_capacity(team.len());
     for (i, (vehicle, mount)) in team.iter().enumerate() {
         let e = vehicle
             .effectiveness()
             .map_err(|e| SimError::invalid(format!("agents[{i}].vehicle"), e.to_string()))?;
         matrices.push(e);
-        mounts.push(*mount);
-        composite.attach(cotransport_model::Part {
-            name: format!("agent {i}"),
-            params: vehicle.body,
-            placement: cotransport_model::Placement {
-                position: mount.centre,
-                rotation: mount.rotation,
-            },
-        });
+        bodies.push((vehicle.body, *mount));
     }
-    let params = composite
-        .params()
-        .map_err(|e| SimError::invalid("composite", e.to_string()))?;
-    Ok((matrices, mounts, params))
+    Ok((matrices, bodies))
 }
 
-/// The scenario's agent losses `(time s, agent)`, in time order.
-fn losses(scenario: &Scenario) -> Vec<(f64, usize)> {
-    let mut losses: Vec<(f64, usize)> = scenario
+/// A change the reference test follows: an agent lost, or the payload's mass changed (kg).
+#[derive(Debug, Clone, Copy)]
+enum Change {
+    Loss(usize),
+    PayloadMass(f64),
+}
+
+/// The scenario's agent losses and payload-mass changes `(time s, change)`, in time order.
+fn changes(scenario: &Scenario) -> Vec<(f64, Change)> {
+    let mut changes: Vec<(f64, Change)> = scenario
         .events
         .iter()
         .filter_map(|e| match e.kind {
-            crate::scenario::EventKind::AgentLoss { agent } => Some((e.at, agent)),
+            crate::scenario::EventKind::AgentLoss { agent } => Some((e.at, Change::Loss(agent))),
+            crate::scenario::EventKind::PayloadMass { mass } => {
+                Some((e.at, Change::PayloadMass(mass)))
+            }
             _ => None,
         })
         .collect();
-    losses.sort_by(|a, b| a.0.total_cmp(&b.0));
-    losses
+    changes.sort_by(|a, b| a.0.total_cmp(&b.0));
+    changes
 }
+
+/// The most samples the reference test takes (one joint solve each).
+pub const REFERENCE_SAMPLES_MAX: usize = 1_000_000;
 
 /// The oracle's test along the reference: could the living team realise, at each sampled
 /// instant, the wrench the reference itself needs?
@@ -317,7 +323,7 @@ fn losses(scenario: &Scenario) -> Vec<(f64, usize)> {
 pub struct ReferenceCheck {
     /// The sampling step (s).
     pub step: f64,
-    /// The number of instants tested (`t = 0, step, …` up to the duration).
+    /// The number of instants tested (`t = 0, step, …` below the duration, and the duration).
     pub samples: usize,
     /// The largest least relative shortfall over the samples.
     pub shortfall: f64,
@@ -330,44 +336,72 @@ pub struct ReferenceCheck {
     pub carriable: bool,
 }
 
-/// The reference test of `scenario`: the true composite moving exactly on the reference needs the
-/// wrench `W*(t) = M(R_d) ξ̇_d + C(R_d, ξ_d) ξ_d + g(R_d)` about `P_s`; at `t = 0, step, …, T` it
-/// asks the oracle whether the agents alive at `t` (a lost vehicle's mass stays on) can realise
-/// it. A short sample means no controller, however informed, can keep the payload exactly on the
+/// The reference test of `scenario`: the true composite moving exactly on the reference needs
+/// the wrench `W*(t) = M(R_d) ξ̇_d + C(R_d, ξ_d) ξ_d + g(R_d)` about `P_s`. At `t = 0, step, …`
+/// below the duration `T`, and at `T`, the oracle says whether the agents alive at `t` (a lost
+/// vehicle's mass stays on) can realise it, with the payload's mass as the events have set it.
+/// A short sample means no controller, however informed, can keep the payload exactly on the
 /// reference then: the reference asks for more than the actuators have. Sampling can miss a
-/// peak between samples, so the test errs towards *carriable*; so does its treating stuck or lost
-/// actuators (other than a whole agent's loss) as healthy, like [`hover`]. At rest (a hold
-/// reference) it is the hover test at every instant.
+/// peak between samples, so the test errs towards *carriable*; so does its treating stuck or
+/// lost actuators (other than a whole agent's loss) as healthy, like [`hover`]. At rest (a
+/// hold reference) it is the hover test at every instant. Refuses a step that is not finite
+/// and positive or gives more than [`REFERENCE_SAMPLES_MAX`] samples, naming `step`.
 pub fn along_reference(scenario: &Scenario, step: f64) -> Result<ReferenceCheck, SimError> {
-    if !(step.is_finite() && step > 0.0) {
+    let duration = scenario.duration;
+    let intervals = (duration / step).ceil();
+    if !(step.is_finite() && step > 0.0 && intervals < REFERENCE_SAMPLES_MAX as f64) {
         return Err(SimError::invalid(
             "step",
-            format!("the reference test's step must be finite and > 0 s, got {step}"),
+            format!(
+                "the reference test's step must be finite, > 0 s and give at most \
+                 {REFERENCE_SAMPLES_MAX} samples over {duration} s, got {step}"
+            ),
         ));
     }
-    let (matrices, mounts, params) = team_and_composite(scenario)?;
+    // t = 0, step, 2 step, … below the duration, and the duration itself.
+    let steps = intervals as usize;
+    let times = (0..steps)
+        .map(|k| k as f64 * step)
+        .filter(|t| *t < duration * (1.0 - 1e-12))
+        .chain(std::iter::once(duration));
+    let (matrices, bodies) = team(scenario)?;
     let mut vehicles: Vec<TeamVehicle<'_>> = matrices
         .iter()
-        .zip(&mounts)
-        .map(|(e, m)| TeamVehicle::healthy(e, *m))
+        .zip(&bodies)
+        .map(|(e, (_, m))| TeamVehicle::healthy(e, *m))
         .collect();
-    let body = RigidBody::new(&params, scenario.gravity);
+    let mut payload = scenario.payload;
+    let mut body = RigidBody::new(&composite(&payload, &bodies)?, scenario.gravity);
     let trajectory = scenario.trajectory()?;
-    let losses = losses(scenario);
-    let mut next_loss = 0;
+    let changes = changes(scenario);
+    let mut next = 0;
     let mut oracle = TeamAllocation::oracle(&vehicles)?;
-    let samples = (scenario.duration / step).floor() as usize + 1;
+    let mut samples = 0;
     let mut worst = (f64::NEG_INFINITY, 0.0, [0.0; 6]);
-    for k in 0..samples {
-        let t = k as f64 * step;
-        let mut changed = false;
-        while next_loss < losses.len() && losses[next_loss].0 <= t {
-            vehicles[losses[next_loss].1].alive = false;
-            next_loss += 1;
-            changed = true;
+    for t in times {
+        let (mut lost, mut reweighed) = (false, false);
+        while next < changes.len() && changes[next].0 <= t {
+            match changes[next].1 {
+                Change::Loss(agent) => {
+                    vehicles[agent].alive = false;
+                    lost = true;
+                }
+                Change::PayloadMass(mass) => {
+                    // As the mission does: the inertia scales, the centre of mass stays.
+                    let ratio = mass / payload.mass();
+                    payload =
+                        InertialParams::new(mass, payload.com(), payload.inertia_com() * ratio)
+                            .map_err(|e| SimError::invalid("events.mass", e.to_string()))?;
+                    reweighed = true;
+                }
+            }
+            next += 1;
         }
-        if changed {
+        if lost {
             oracle = TeamAllocation::oracle(&vehicles)?;
+        }
+        if reweighed {
+            body = RigidBody::new(&composite(&payload, &bodies)?, scenario.gravity);
         }
         let r = trajectory.reference(t);
         let xi = stack(&r.velocity, &r.angular_velocity);
@@ -376,6 +410,7 @@ pub fn along_reference(scenario: &Scenario, step: f64) -> Result<ReferenceCheck,
         let to_body = r.rotation.inverse();
         let demand = stack(&(to_body * linear(&world)), &(to_body * angular(&world)));
         let check = oracle.check(&demand);
+        samples += 1;
         if check.shortfall > worst.0 {
             worst = (check.shortfall, t, demand.into());
         }

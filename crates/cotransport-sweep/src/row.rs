@@ -24,8 +24,8 @@ pub enum Status {
     /// Never flown: no split of the living actuators can hold the composite still, at the
     /// start or after a scheduled agent loss (the team oracle's hover test,
     /// [`cotransport_sim::oracle::hover`]), or realise the wrench the reference itself needs at
-    /// some instant ([`cotransport_sim::oracle::along_reference`]). A fact of physics, not a
-    /// failure of the law.
+    /// some instant ([`cotransport_sim::oracle::along_reference`]): physics, not the law. (A
+    /// reference no controller follows exactly may still end within a loose criterion.)
     Uncarriable,
 }
 
@@ -216,8 +216,9 @@ fn carriable(scenario: &cotransport_sim::Scenario) -> Result<Option<String>, Sim
 
 /// Runs run `index` of `sweep` (no files) and returns its row. Never fails: a scenario the
 /// overrides make invalid is a `refused` row, one the team oracle says no split could hold or
-/// keep on its reference an `uncarriable` one (not flown), a mission that stops on the way a `diverged` one,
-/// each with its error; a panic inside the mission is caught and reported as `diverged` too.
+/// keep on its reference an `uncarriable` one (not flown), a mission that stops on the way a
+/// `diverged` one, each with its error; a panic inside the mission is caught and reported as
+/// `diverged` too.
 pub fn run_one(sweep: &Sweep, index: usize) -> Row {
     let start = Instant::now();
     let parameters = sweep.parameters(index).unwrap_or_default();

@@ -1,8 +1,8 @@
 //! Success rates per parameter value or bin, with Wilson score intervals.
 //!
 //! The rate of a group is `held / (runs − refused − uncarriable)`: a refused run never flew, nor
-//! did one the team oracle found uncarriable (hover or reference test), so neither says anything about holding the payload;
-//! a diverged run counts as lost.
+//! did one the team oracle found uncarriable (hover or reference test), so neither says
+//! anything about holding the payload; a diverged run counts as lost.
 
 use serde::Serialize;
 
