@@ -487,3 +487,15 @@ fn the_reference_test_follows_the_payloads_mass() {
         "the hover test looks at the start only"
     );
 }
+
+/// A step that is not finite and positive, or that would take more than a million samples, is
+/// refused in one line naming `step`.
+#[test]
+fn a_bad_reference_step_is_refused_naming_it() {
+    let s = Scenario::builtin("paper-hexarotor").unwrap();
+    for step in [0.0, -0.05, f64::NAN, f64::INFINITY, 1e-6] {
+        let e = along_reference(&s, step).unwrap_err().to_string();
+        assert!(e.starts_with("step: ") && !e.contains('\n'), "{step}: {e}");
+    }
+    assert!(along_reference(&s, 1e-3).is_ok());
+}
