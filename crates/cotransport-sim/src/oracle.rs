@@ -273,10 +273,11 @@ pub fn hover(scenario: &Scenario) -> Result<HoverCheck, SimError> {
     })
 }
 
+/// Each vehicle's true body and its mount on the payload.
+type Bodies = Vec<(InertialParams, Mount)>;
+
 /// Each vehicle's effectiveness, and its body and mount (payload frame, about `P_s`).
-fn team(
-    scenario: &Scenario,
-) -> Result<(Vec<Effectiveness>, Vec<(InertialParams, Mount)>), SimError> {
+fn team(scenario: &Scenario) -> Result<(Vec<Effectiveness>, Bodies), SimError> {
     let team = scenario.team()?;
     let mut matrices = Vec::with_capacity(team.len());
     let mut bodies = Vec::with_capacity(team.len());
