@@ -8,9 +8,9 @@
 use crate::common;
 
 use common::team::{Mode, TeamCase, team, team_in};
-use cotransport::control::{Agent, EstimateRates, LawOutput};
+use cotransport::control::Agent;
 use cotransport::model::strategies::param_vector;
-use cotransport::model::{BodyState, ParamVector, Reference};
+use cotransport::model::{ParamVector, Reference};
 use cotransport::verify::ClosedLoop;
 use cotransport::verify::closed_loop::Rates;
 use proptest::prelude::*;
@@ -27,18 +27,6 @@ const NEUTRAL_RTOL: f64 = 1e-6;
 /// match is checked to 1e-4 of the spectral scale. (With `1e-6` a case with eigenvalues at
 /// `−0.1` and `−0.0995` failed at `1.3e-6`.)
 const MATCH_RTOL: f64 = 1e-4;
-
-fn flipped(
-    agent: &Agent,
-    state: &BodyState,
-    reference: &Reference,
-    out: &LawOutput,
-) -> EstimateRates {
-    let mut r = agent.rates(state, reference, out);
-    r.a = -r.a;
-    r.d = -r.d;
-    r
-}
 
 fn check(case: &TeamCase, rates: &Rates) -> Result<(), TestCaseError> {
     check_evidence(&closed_loop(case, rates))
@@ -148,7 +136,7 @@ fn a_flipped_adaptation_sign_creates_an_unstable_mode() {
         if case.body.gravity.0 == 0.0 {
             return Ok(());
         }
-        check(&case, &flipped)
+        check(&case, &common::team::flipped_rates(true, true))
     }) {
         Err(proptest::test_runner::TestError::Fail(reason, _)) => {
             assert!(reason.message().contains("unstable mode"), "{reason}");

@@ -35,28 +35,6 @@ type Rates = dyn Fn(&Agent, &BodyState, &Reference, &LawOutput) -> EstimateRates
 /// 1e5 for the sampled bodies) and of each `Γ`.
 const RTOL: f64 = 1e-8;
 
-fn flipped_a(
-    agent: &Agent,
-    state: &BodyState,
-    reference: &Reference,
-    out: &LawOutput,
-) -> EstimateRates {
-    let mut r = agent.rates(state, reference, out);
-    r.a = -r.a;
-    r
-}
-
-fn flipped_d(
-    agent: &Agent,
-    state: &BodyState,
-    reference: &Reference,
-    out: &LawOutput,
-) -> EstimateRates {
-    let mut r = agent.rates(state, reference, out);
-    r.d = -r.d;
-    r
-}
-
 /// `V̇ = prediction` (and `≤ 0` when the prediction is exact realisation).
 fn check(case: &TeamCase, with_errors: bool, rates: &Rates) -> Result<(), TestCaseError> {
     let zeros = vec![Vector6::zeros(); case.agents.len()];
@@ -304,7 +282,12 @@ fn margin_aware_damping_formed_without_kappa_is_caught() {
 #[test]
 fn a_flipped_grasp_adaptation_sign_is_caught_under_own_point_modes() {
     must_fail_in(Mode::ALL[3], &|case| {
-        check_mode(case, &flipped_d, &estimated_points(case), true)
+        check_mode(
+            case,
+            &common::team::flipped_rates(false, true),
+            &estimated_points(case),
+            true,
+        )
     });
 }
 
@@ -377,10 +360,10 @@ fn must_fail(same_gains: bool, rates: &Rates) {
 
 #[test]
 fn a_flipped_parameter_adaptation_sign_is_caught() {
-    must_fail(true, &flipped_a);
+    must_fail(true, &common::team::flipped_rates(true, false));
 }
 
 #[test]
 fn a_flipped_grasp_adaptation_sign_is_caught() {
-    must_fail(false, &flipped_d);
+    must_fail(false, &common::team::flipped_rates(false, true));
 }

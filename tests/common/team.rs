@@ -2,7 +2,8 @@
 //! a reference.
 
 use cotransport::control::{
-    Agent, AgentOptions, Estimates, Feedback, Gains, Matrix10, Sharing, TeamMember,
+    Agent, AgentOptions, EstimateRates, Estimates, Feedback, Gains, LawOutput, Matrix10, Sharing,
+    TeamMember,
 };
 use cotransport::model::strategies::{
     body_state, inertial_params, param_vector, placement, reference, twist, vector3,
@@ -200,4 +201,22 @@ pub fn team_in(mode: Mode, same_gains: bool, losses: bool) -> impl Strategy<Valu
 /// The gravity every agent of the case was built with.
 pub fn gravity_of(case: &TeamCase) -> Gravity {
     case.body.gravity
+}
+
+/// The law's adaptation rates with the sign of the parameter rates (`flip_a`) and/or the grasp
+/// rates (`flip_d`) flipped: a deliberately broken law the checks must catch.
+pub fn flipped_rates(
+    flip_a: bool,
+    flip_d: bool,
+) -> impl Fn(&Agent, &BodyState, &Reference, &LawOutput) -> EstimateRates {
+    move |agent, state, reference, out| {
+        let mut r = agent.rates(state, reference, out);
+        if flip_a {
+            r.a = -r.a;
+        }
+        if flip_d {
+            r.d = -r.d;
+        }
+        r
+    }
 }
