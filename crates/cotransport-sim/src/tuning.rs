@@ -6,36 +6,41 @@
 //!
 //! The rule, step by step (SI units throughout; `n` agents):
 //!
-//! 1. **Loop rate** `a` (1/s): the team's damping rate `n K_f / M`. The loop's delay is
+//! 1. **Loop rate** `a` (1/s): the team's damping rate `n K_f / M_d` at the design mass. The loop's delay is
 //!    `τ_d = 1.5 T` (zero-order hold plus one period of computation, control period `T`) and
 //!    its actuators lag `τ_l` (first order); `a` is the rate at which they cost
 //!    [`PHASE_BUDGET`] of phase, `atan(a τ_l) + a τ_d = φ`, capped at [`RATE_CAP`] and at the
 //!    rate whose correction of an [`ERROR_SCALE`] error, `a β e ≈ a² e / 8`, fits in the team's
 //!    spare acceleration at the design mass, `F / M_d − (Y − MARGIN_ACCELERATION)`, and at the
-//!    rate whose response to measurement noise fits: the damping turns the noise of `s`
-//!    (`σ_v + β σ_p + ℓ (σ_ω + β σ_R)` at a grasp, `β` at [`BETA_CAP`]) into the force
-//!    `a m_v σ` per agent and `σ_ω + β σ_R` into the local torque `K_τ σ`; their
+//!    rate whose response to measurement noise fits: the damping `K_f = a_f m_v`,
+//!    `K_τ = a_τ J_v` (`J_v + m_v ℓ²` under the paper's `−K s` about `P_s`) turns the noise of
+//!    `s` (`σ_v + β σ_p + ℓ (σ_ω + β σ_R)` at a grasp, `β` at [`BETA_CAP`]) into the force
+//!    `a_f m_v σ` per agent and `σ_ω + β σ_R` into the local torque `a_τ J_v σ`; their
 //!    [`NOISE_SIGMAS`] spread stays within half the spare acceleration and half the torque
-//!    authority.
-//! 2. **Damping** per agent, for the lightest composite (no payload, so any payload only slows
-//!    the loop): `K_f = a m_v` (N s/m, `m_v` the team's mean vehicle mass); torque
-//!    `K_τ = a J_v` (N m s/rad, `J_v` the mean largest principal inertia of a vehicle) under
-//!    own-point and margin-aware feedback, whose force damping already covers each vehicle's
-//!    `m_v r²` through its lever arm, and `K_τ = a (J_v + m_v ℓ²)` under the paper's `−K s`
-//!    about `P_s` (`ℓ` the mean grasp distance from `P_s`).
+//!    authority at the noise rates `a_f`, `a_τ` (`a` is at most the lesser).
+//! 2. **Damping** per agent, for the design composite: `n K_f = a M_d`, the loop rate at the
+//!    design mass, with the composite modelled as the team's vehicles scaled by
+//!    `M_d / M_min` (`M_min = n m_v`, the composite without payload): `K_f = a m_v M_d / M_min`
+//!    (N s/m, `m_v` the team's mean vehicle mass) and `K_τ = a J_v M_d / M_min` (N m s/rad,
+//!    `J_v` the mean largest principal inertia of a vehicle) under own-point and margin-aware
+//!    feedback, whose force damping already covers each vehicle's `m_v r²` through its lever
+//!    arm, or `K_τ = a (J_v + m_v ℓ²) M_d / M_min` under the paper's `−K s` about `P_s` (`ℓ`
+//!    the mean grasp distance from `P_s`); each block at most its noise rate's, `a_f m_v` and
+//!    `a_τ J_v`. Lighter composites are damped faster than `a`, heavier ones slower.
 //! 3. **`β`** (1/s) = `a / 8`, at most [`BETA_CAP`]: the error `e` converges an order slower
 //!    than `s` is damped, so the two loops stay apart.
 //! 4. **Mass adaptation**: the mass estimate and `s` form a second-order mode
 //!    `λ² + (n K_f / M) λ + n Γ_m Y² / M = 0` at composite mass `M`,
 //!    `Y = √(g² + a_r²) + MARGIN_ACCELERATION` the regressor's scale (gravity, the reference's
 //!    peak acceleration `a_r` and a margin for corrections). `Γ_m = a² M_d / (4 n Y²)` (kg²/J)
-//!    puts its natural frequency at `a / 2` for `M_d = √(M_min M_max)`, the geometric mean of
-//!    the composite without payload and with the heaviest one the bound allows
-//!    (`(a / 2) √(M_d / M)` at `M`). The damping `n K_f = a M_min` is the lightest composite's,
-//!    so the damping ratio is `M_min / √(M_d M)`: `M_min / M_d` at the design mass, below 1 for
-//!    every payload. Gains critically damped at `M_d` instead (`Γ_m` smaller by
-//!    `(M_min / M_d)²`, `β` by `M_min / M_d`) settle too slowly: the random missions held
-//!    54.9 % against 80.4 % with these.
+//!    with `n K_f = a M_d` makes it `(λ + a / 2)²` at the design mass `M_d = √(M_min M_max)`,
+//!    the geometric mean of the composite without payload and with the heaviest one the bound
+//!    allows: critically damped there, natural frequency `(a / 2) √(M_d / M)` and damping ratio
+//!    `√(M_d / M)` at `M` (overdamped below `M_d`, underdamped above), when noise does not cap
+//!    `K_f`. Damping sized for the lightest composite instead (`n K_f = a M_min`, damping
+//!    ratio `M_min / M_d` at the design mass) held 80.4 % of the random missions against
+//!    85.8 % with these; without the noise cap on `K` 86.2 %, but with 21 % fewer runs free
+//!    of saturation (42.5 % against 61.5 %).
 //! 5. **Moments and grasp points** are learned through torque, which each agent makes locally
 //!    only up to its torque authority `τ_a` (the least roll / pitch / yaw authority at its share
 //!    of the design thrust); `ℓ_τ = τ_a / F_a` (m, `F_a` the force authority along the hover
@@ -327,19 +332,18 @@ pub fn derive(scenario: &Scenario) -> Result<Derivation, SimError> {
     // about `a β e = a² e / 8`, stays within it.
     let spare = (force_team / design_mass - y + MARGIN_ACCELERATION).max(0.0);
     let authority_rate = (8.0 * spare / ERROR_SCALE).sqrt();
-    // Measurement noise: the damping turns the noise of `s` into force and torque; their
-    // NOISE_SIGMAS spread stays within half the spare acceleration and half the torque
-    // authority.
+    // Measurement noise: the damping `K_f = a_f m_v`, `K_τ = a_τ J` turns the noise of `s`
+    // into force and torque; their NOISE_SIGMAS spread stays within half the spare
+    // acceleration at the design mass and half the torque authority at the rates
+    // `a_f`, `a_τ` below.
     let noise = noise_of_s(scenario, radius);
-    let noise_rate = {
-        let force = spare * design_mass / (2.0 * NOISE_SIGMAS * noise.force * own);
-        let inertia = match scenario.controller.feedback {
-            Feedback::MeasurementPoint => j_v + m_v * radius * radius,
-            Feedback::OwnPoint | Feedback::MarginAware => j_v,
-        };
-        let torque = torque / (2.0 * NOISE_SIGMAS * noise.torque * inertia);
-        force.min(torque)
+    let inertia = match scenario.controller.feedback {
+        Feedback::MeasurementPoint => j_v + m_v * radius * radius,
+        Feedback::OwnPoint | Feedback::MarginAware => j_v,
     };
+    let noise_force_rate = spare * design_mass / (2.0 * NOISE_SIGMAS * noise.force * own);
+    let noise_torque_rate = torque / (2.0 * NOISE_SIGMAS * noise.torque * inertia);
+    let noise_rate = noise_force_rate.min(noise_torque_rate);
     let rate = loop_rate(delay, lag).min(authority_rate).min(noise_rate);
     if rate.is_nan() || rate <= 0.0 {
         return Err(SimError::invalid(
@@ -359,11 +363,11 @@ pub fn derive(scenario: &Scenario) -> Result<Derivation, SimError> {
         lever_floor
     };
 
-    let k_f = rate * m_v;
-    let k_tau = match scenario.controller.feedback {
-        Feedback::MeasurementPoint => rate * (j_v + m_v * radius * radius),
-        Feedback::OwnPoint | Feedback::MarginAware => rate * j_v,
-    };
+    // The damping is sized for the design composite (the vehicles scaled by M_d / M_min), each
+    // block at most what its response to noise allows.
+    let scale = design_mass / own;
+    let k_f = (rate * scale).min(noise_force_rate) * m_v;
+    let k_tau = (rate * scale).min(noise_torque_rate) * inertia;
     let beta = (rate / 8.0).min(BETA_CAP);
     let gamma_m = rate * rate * design_mass / (4.0 * nf * y * y);
     let gamma_h = gamma_m * torque_lever * torque_lever;
@@ -546,17 +550,32 @@ mod tests {
             let d = derive(&s).unwrap();
             let n = d.agents as f64;
             let y2 = d.excitation * d.excitation;
-            // The mass mode λ² + (n K_f / M_d) λ + n Γ_m Y² / M_d at the design mass: natural
-            // frequency a / 2, damping ratio M_min / M_d.
+            // The damping: the vehicles' at the loop rate, scaled by M_d / M_min, unless noise
+            // caps it (never above).
+            let scale = d.design_mass / (n * d.vehicle_mass);
+            let k_tau = match s.controller.feedback {
+                Feedback::MeasurementPoint => {
+                    d.vehicle_inertia + d.vehicle_mass * d.radius * d.radius
+                }
+                Feedback::OwnPoint | Feedback::MarginAware => d.vehicle_inertia,
+            } * d.rate
+                * scale;
+            let quiet = s.noise.position == 0.0
+                && s.noise.attitude == 0.0
+                && s.noise.velocity == 0.0
+                && s.noise.angular_velocity == 0.0;
+            assert!(n * d.k[0] <= d.rate * d.design_mass * (1.0 + 1e-3), "{name}");
+            assert!(d.k[3] <= k_tau * (1.0 + 1e-3), "{name}");
+            // The mass mode λ² + (n K_f / M_d) λ + n Γ_m Y² / M_d at the design mass:
+            // natural frequency a / 2; without noise (λ + a / 2)², damping ratio 1.
             let omega2 = n * d.gamma_a[0] * y2 / d.design_mass;
             assert!(rel(4.0 * omega2, d.rate * d.rate) < 1e-3, "{name}");
             let zeta = n * d.k[0] / d.design_mass / (2.0 * omega2.sqrt());
-            let m_min = n * d.vehicle_mass;
-            assert!(
-                rel(zeta, m_min / d.design_mass) < 2e-3,
-                "{name}: ζ = {zeta}"
-            );
-            assert!(zeta < 1.0, "{name}: ζ = {zeta}");
+            if quiet {
+                assert!(rel(n * d.k[0], d.rate * d.design_mass) < 1e-3, "{name}");
+                assert!(rel(d.k[3], k_tau) < 1e-3, "{name}: {} vs {k_tau}", d.k[3]);
+                assert!(rel(zeta, 1.0) < 2e-3, "{name}: ζ = {zeta}");
+            }
             // The grasp mode at GRASP_RATE of the loop rate.
             let f = d.design_mass / n * d.excitation;
             let mode = n * d.gamma_d[0] * f * f / (d.design_mass * d.radius * d.radius);
@@ -565,7 +584,6 @@ mod tests {
                 "{name}: {mode}"
             );
             assert!(rel(d.gamma_a[1], d.gamma_a[0] * d.torque_lever.powi(2)) < 2e-3);
-            assert!(rel(d.k[0], d.rate * d.vehicle_mass) < 1e-3, "{name}");
             assert!(d.beta <= BETA_CAP && rel(d.beta, (d.rate / 8.0).min(BETA_CAP)) < 1e-3);
             // Every gain positive, so a scenario can fly on them.
             assert!(
@@ -596,12 +614,18 @@ mod tests {
         let spare = n * d.force_authority / d.design_mass - d.excitation + MARGIN_ACCELERATION;
         let sigma_w = s.noise.angular_velocity + BETA_CAP * s.noise.attitude;
         let sigma_f = s.noise.velocity + BETA_CAP * s.noise.position + d.radius * sigma_w;
-        let force = NOISE_SIGMAS * d.rate * sigma_f * n * d.vehicle_mass / d.design_mass;
-        let torque = NOISE_SIGMAS * d.rate * sigma_w * d.vehicle_inertia;
+        // The damping's response: the team's force noise over the design mass, and one
+        // agent's local torque noise.
+        let force = NOISE_SIGMAS * n * d.k[0] * sigma_f / d.design_mass;
+        let torque = NOISE_SIGMAS * d.k[3] * sigma_w;
+        // To the four significant figures the gains are rounded to.
         let (f_cap, t_cap) = (spare / 2.0, d.torque_authority / 2.0);
-        assert!(force <= f_cap * (1.0 + 1e-9) && torque <= t_cap * (1.0 + 1e-9));
         assert!(
-            rel(force, f_cap) < 1e-9 || rel(torque, t_cap) < 1e-9,
+            force <= f_cap * (1.0 + 1e-3) && torque <= t_cap * (1.0 + 1e-3),
+            "{force} of {f_cap} m/s², {torque} of {t_cap} N m"
+        );
+        assert!(
+            rel(force, f_cap) < 1e-3 || rel(torque, t_cap) < 1e-3,
             "neither binds: {force} of {f_cap} m/s², {torque} of {t_cap} N m"
         );
     }
