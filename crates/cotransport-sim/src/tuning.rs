@@ -564,7 +564,10 @@ mod tests {
                 && s.noise.attitude == 0.0
                 && s.noise.velocity == 0.0
                 && s.noise.angular_velocity == 0.0;
-            assert!(n * d.k[0] <= d.rate * d.design_mass * (1.0 + 1e-3), "{name}");
+            assert!(
+                n * d.k[0] <= d.rate * d.design_mass * (1.0 + 1e-3),
+                "{name}"
+            );
             assert!(d.k[3] <= k_tau * (1.0 + 1e-3), "{name}");
             // The mass mode λ² + (n K_f / M_d) λ + n Γ_m Y² / M_d at the design mass:
             // natural frequency a / 2; without noise (λ + a / 2)², damping ratio 1.
