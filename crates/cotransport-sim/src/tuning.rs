@@ -6,9 +6,9 @@
 //!
 //! The rule, step by step (SI units throughout; `n` agents):
 //!
-//! 1. **Loop rate** `a` (1/s): the team's damping rate `n K_f / M_d` at the design mass. The loop's delay is
-//!    `τ_d = 1.5 T` (zero-order hold plus one period of computation, control period `T`) and
-//!    its actuators lag `τ_l` (first order); `a` is the rate at which they cost
+//! 1. **Loop rate** `a` (1/s): the team's damping rate `n K_f / M_d` at the design mass. The
+//!    loop's delay is `τ_d = 1.5 T` (zero-order hold plus one period of computation, control
+//!    period `T`) and its actuators lag `τ_l` (first order); `a` is the rate at which they cost
 //!    [`PHASE_BUDGET`] of phase, `atan(a τ_l) + a τ_d = φ`, capped at [`RATE_CAP`] and at the
 //!    rate whose correction of an [`ERROR_SCALE`] error, `a β e ≈ a² e / 8`, fits in the team's
 //!    spare acceleration at the design mass, `F / M_d − (Y − MARGIN_ACCELERATION)`, and at the
@@ -39,8 +39,8 @@
 //!    `√(M_d / M)` at `M` (overdamped below `M_d`, underdamped above), when noise does not cap
 //!    `K_f`. Damping sized for the lightest composite instead (`n K_f = a M_min`, damping
 //!    ratio `M_min / M_d` at the design mass) held 80.4 % of the random missions against
-//!    85.8 % with these; without the noise cap on `K` 86.2 %, but with 21 % fewer runs free
-//!    of saturation (42.5 % against 61.5 %).
+//!    85.8 % with these; without the noise cap on `K` 86.2 %, but only 42.5 % of the runs
+//!    free of saturation against 61.5 %.
 //! 5. **Moments and grasp points** are learned through torque, which each agent makes locally
 //!    only up to its torque authority `τ_a` (the least roll / pitch / yaw authority at its share
 //!    of the design thrust); `ℓ_τ = τ_a / F_a` (m, `F_a` the force authority along the hover
