@@ -122,6 +122,12 @@ pub struct Derivation {
     pub torque_authority: f64,
     /// `ℓ_τ = τ_a / F_a`, m.
     pub torque_lever: f64,
+    /// `M_d / M_min`: the design composite's mass over the vehicles', the factor the damping
+    /// scales the vehicles' by (dimensionless).
+    pub damping_scale: f64,
+    /// Whether measurement noise caps `K`'s force block and torque block below
+    /// `damping_scale` times the vehicles' damping.
+    pub damping_noise_capped: [bool; 2],
     /// `β`, 1/s.
     pub beta: f64,
     /// Diagonal of `K`, N s/m and N m s/rad.
@@ -366,6 +372,10 @@ pub fn derive(scenario: &Scenario) -> Result<Derivation, SimError> {
     // The damping is sized for the design composite (the vehicles scaled by M_d / M_min), each
     // block at most what its response to noise allows.
     let scale = design_mass / own;
+    let noise_capped = [
+        noise_force_rate < rate * scale,
+        noise_torque_rate < rate * scale,
+    ];
     let k_f = (rate * scale).min(noise_force_rate) * m_v;
     let k_tau = (rate * scale).min(noise_torque_rate) * inertia;
     let beta = (rate / 8.0).min(BETA_CAP);
@@ -402,6 +412,8 @@ pub fn derive(scenario: &Scenario) -> Result<Derivation, SimError> {
         force_authority: force,
         torque_authority: torque,
         torque_lever,
+        damping_scale: scale,
+        damping_noise_capped: noise_capped,
         beta,
         k: [k_f, k_f, k_f, k_tau, k_tau, k_tau],
         gamma_a: [
@@ -471,12 +483,19 @@ impl Derivation {
         } else {
             "controller.payload_mass_bound"
         };
+        let capped = match self.damping_noise_capped {
+            [false, false] => "",
+            [true, false] => " (force block capped by measurement noise)",
+            [false, true] => " (torque block capped by measurement noise)",
+            [true, true] => " (both blocks capped by measurement noise)",
+        };
         format!(
             "# Gains derived from the team (docs/tuning.md):\n\
              # {} agents; delay 1.5 T = {:.4} s, actuator lag {:.4} s -> loop rate a = {:.2} 1/s\n\
              # vehicle mass {:.3} kg, largest inertia {:.3} kg m2, grasp radius {:.3} m\n\
              # payload bound {:.2} kg ({bound}); design mass {:.2} kg; regressor scale {:.3} m/s2\n\
-             # force authority {:.1} N, torque authority {:.2} N m per agent -> lever {:.4} m\n",
+             # force authority {:.1} N, torque authority {:.2} N m per agent -> lever {:.4} m\n\
+             # damping for the design composite: the vehicles' x M_d / M_min = {:.3}{capped}\n",
             self.agents,
             self.delay,
             self.lag,
@@ -490,6 +509,7 @@ impl Derivation {
             self.force_authority,
             self.torque_authority,
             self.torque_lever,
+            self.damping_scale,
         )
     }
 }
@@ -574,7 +594,10 @@ mod tests {
             let omega2 = n * d.gamma_a[0] * y2 / d.design_mass;
             assert!(rel(4.0 * omega2, d.rate * d.rate) < 1e-3, "{name}");
             let zeta = n * d.k[0] / d.design_mass / (2.0 * omega2.sqrt());
+            assert!(rel(d.damping_scale, scale) < 1e-12, "{name}");
             if quiet {
+                assert_eq!(d.damping_noise_capped, [false, false], "{name}");
+                assert!(!d.comment().contains("capped"), "{name}");
                 assert!(rel(n * d.k[0], d.rate * d.design_mass) < 1e-3, "{name}");
                 assert!(rel(d.k[3], k_tau) < 1e-3, "{name}: {} vs {k_tau}", d.k[3]);
                 assert!(rel(zeta, 1.0) < 2e-3, "{name}: ζ = {zeta}");
@@ -631,6 +654,13 @@ mod tests {
             rel(force, f_cap) < 1e-3 || rel(torque, t_cap) < 1e-3,
             "neither binds: {force} of {f_cap} m/s², {torque} of {t_cap} N m"
         );
+        // The derivation says which block the noise caps, in the written scenario too.
+        assert_eq!(
+            d.damping_noise_capped,
+            [rel(force, f_cap) < 1e-3, rel(torque, t_cap) < 1e-3]
+        );
+        assert!(d.comment().contains("capped by measurement noise"));
+        assert_eq!(quiet.damping_noise_capped, [false, false]);
     }
 
     /// The capacity against its closed form for the hexarotor team: each of the six rotors
