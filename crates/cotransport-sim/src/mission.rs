@@ -240,6 +240,14 @@ pub struct Outcome {
     pub gains: Vec<Gains>,
 }
 
+/// The payload after a payload-mass event: `mass` (kg), the centre of mass where it was and the
+/// inertia scaled with the mass.
+pub(crate) fn reweighed(payload: &InertialParams, mass: f64) -> Result<InertialParams, SimError> {
+    let ratio = mass / payload.mass();
+    InertialParams::new(mass, payload.com(), payload.inertia_com() * ratio)
+        .map_err(|e| SimError::invalid("events.mass", e.to_string()))
+}
+
 pub(crate) fn composite(
     payload: &InertialParams,
     vehicles: &[(InertialParams, Mount)],
@@ -453,10 +461,7 @@ impl Mission {
                 self.agents[agent].health[actuator] = Health::Lost;
             }
             EventKind::PayloadMass { mass } => {
-                let p = &self.payload;
-                let ratio = mass / p.mass();
-                self.payload = InertialParams::new(mass, p.com(), p.inertia_com() * ratio)
-                    .map_err(|e| SimError::invalid("events.mass", e.to_string()))?;
+                self.payload = reweighed(&self.payload, mass)?;
                 let params = composite(&self.payload, &self.vehicles)?;
                 self.plant.set_body(&params)?;
             }

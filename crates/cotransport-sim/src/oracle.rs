@@ -33,7 +33,7 @@ use nalgebra::{DMatrix, DVector, Matrix6xX, Vector3, Vector6};
 use serde::Serialize;
 
 use crate::error::SimError;
-use crate::mission::composite;
+use crate::mission::{composite, reweighed};
 use crate::plant::Mount;
 use crate::scenario::Scenario;
 
@@ -380,7 +380,7 @@ pub fn along_reference(scenario: &Scenario, step: f64) -> Result<ReferenceCheck,
     let mut samples = 0;
     let mut worst = (f64::NEG_INFINITY, 0.0, [0.0; 6]);
     for t in times {
-        let (mut lost, mut reweighed) = (false, false);
+        let (mut lost, mut mass_changed) = (false, false);
         while next < changes.len() && changes[next].0 <= t {
             match changes[next].1 {
                 Change::Loss(agent) => {
@@ -388,12 +388,8 @@ pub fn along_reference(scenario: &Scenario, step: f64) -> Result<ReferenceCheck,
                     lost = true;
                 }
                 Change::PayloadMass(mass) => {
-                    // As the mission does: the inertia scales, the centre of mass stays.
-                    let ratio = mass / payload.mass();
-                    payload =
-                        InertialParams::new(mass, payload.com(), payload.inertia_com() * ratio)
-                            .map_err(|e| SimError::invalid("events.mass", e.to_string()))?;
-                    reweighed = true;
+                    payload = reweighed(&payload, mass)?;
+                    mass_changed = true;
                 }
             }
             next += 1;
@@ -401,7 +397,7 @@ pub fn along_reference(scenario: &Scenario, step: f64) -> Result<ReferenceCheck,
         if lost {
             oracle = TeamAllocation::oracle(&vehicles)?;
         }
-        if reweighed {
+        if mass_changed {
             body = RigidBody::new(&composite(&payload, &bodies)?, scenario.gravity);
         }
         let r = trajectory.reference(t);

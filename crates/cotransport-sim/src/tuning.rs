@@ -122,11 +122,8 @@ pub struct Derivation {
     pub torque_authority: f64,
     /// `ℓ_τ = τ_a / F_a`, m.
     pub torque_lever: f64,
-    /// `M_d / M_min`: the design composite's mass over the vehicles', the factor the damping
-    /// scales the vehicles' by (dimensionless).
-    pub damping_scale: f64,
     /// Whether measurement noise caps `K`'s force block and torque block below
-    /// `damping_scale` times the vehicles' damping.
+    /// [`Derivation::damping_scale`] times the vehicles' damping.
     pub damping_noise_capped: [bool; 2],
     /// `β`, 1/s.
     pub beta: f64,
@@ -412,7 +409,6 @@ pub fn derive(scenario: &Scenario) -> Result<Derivation, SimError> {
         force_authority: force,
         torque_authority: torque,
         torque_lever,
-        damping_scale: scale,
         damping_noise_capped: noise_capped,
         beta,
         k: [k_f, k_f, k_f, k_tau, k_tau, k_tau],
@@ -509,8 +505,14 @@ impl Derivation {
             self.force_authority,
             self.torque_authority,
             self.torque_lever,
-            self.damping_scale,
+            self.damping_scale(),
         )
+    }
+
+    /// `M_d / M_min`: the design composite's mass over the vehicles', the factor the damping
+    /// scales the vehicles' by (dimensionless).
+    pub fn damping_scale(&self) -> f64 {
+        self.design_mass / (self.agents as f64 * self.vehicle_mass)
     }
 }
 
@@ -594,7 +596,12 @@ mod tests {
             let omega2 = n * d.gamma_a[0] * y2 / d.design_mass;
             assert!(rel(4.0 * omega2, d.rate * d.rate) < 1e-3, "{name}");
             let zeta = n * d.k[0] / d.design_mass / (2.0 * omega2.sqrt());
-            assert!(rel(d.damping_scale, scale) < 1e-12, "{name}");
+            // The factor against the composite without payload, from the team's own bodies.
+            let m_min: f64 = s.team().unwrap().iter().map(|(v, _)| v.body.mass()).sum();
+            assert!(
+                rel(d.damping_scale(), d.design_mass / m_min) < 1e-12,
+                "{name}"
+            );
             if quiet {
                 assert_eq!(d.damping_noise_capped, [false, false], "{name}");
                 assert!(!d.comment().contains("capped"), "{name}");
