@@ -5,7 +5,11 @@
 //! a world angular velocity `ω` moves it as `Ṙ = hat(ω) R`, so `R(t) = exp(t ω) R(0)` for a
 //! constant `ω`.
 //!
-//! The exponential is nalgebra's (Rodrigues with a normalised axis, exact at every angle). The
+//! The exponential is Rodrigues' formula `I + a(θ) Φ + b(θ) Φ²` (`Φ = hat(φ)`, `θ = |φ|`,
+//! `Φ² = φφᵀ − θ² I`) with
+//! `a = sin θ / θ` and `b = (1 − cos θ)/θ²` from their Taylor series below
+//! [`EXP_SERIES_BELOW`] (the step of a rigid body's integrator, where no `sin`/`cos` is needed)
+//! and from `sin(θ/2)`, `cos(θ/2)` above (`b = 2 sin²(θ/2)/θ²`, no cancellation). The
 //! logarithm is written here because nalgebra's `scaled_axis` loses accuracy at both ends: its
 //! angle comes from `acos` (relative error `≈ ε/θ²` for small `θ`) and its axis from the skew part
 //! alone (ill-conditioned as `θ → π`).
@@ -33,10 +37,39 @@ pub fn pa(x: &Matrix3<f64>) -> Matrix3<f64> {
     (x - x.transpose()) * 0.5
 }
 
-/// The exponential map: the rotation by `|φ|` radians about `φ/|φ|` (`exp(hat(φ))`).
+/// Below this angle, rad, [`exp`] takes `sin θ / θ` and `(1 − cos θ)/θ²` from their series to
+/// `θ⁸`: the first term left out is below `θ¹⁰/11! < 3·10⁻¹⁸` of the leading one.
+pub const EXP_SERIES_BELOW: f64 = 0.1;
+
+/// The exponential map: the rotation by `|φ|` radians about `φ/|φ|` (`exp(hat(φ))`), by
+/// Rodrigues' formula (module docs).
 #[inline]
 pub fn exp(phi: &Vector3<f64>) -> Rotation3<f64> {
-    Rotation3::from_scaled_axis(*phi)
+    let t2 = phi.norm_squared();
+    let (a, b) = if t2 < EXP_SERIES_BELOW * EXP_SERIES_BELOW {
+        (
+            1.0 - t2 / 6.0 * (1.0 - t2 / 20.0 * (1.0 - t2 / 42.0 * (1.0 - t2 / 72.0))),
+            0.5 * (1.0 - t2 / 12.0 * (1.0 - t2 / 30.0 * (1.0 - t2 / 56.0 * (1.0 - t2 / 90.0)))),
+        )
+    } else {
+        let t = t2.sqrt();
+        let (s, c) = (0.5 * t).sin_cos();
+        (2.0 * s * c / t, 2.0 * s * s / t2)
+    };
+    // Φ² = φφᵀ − θ² I, written out.
+    let (x, y, z) = (phi.x, phi.y, phi.z);
+    let d = 1.0 - b * t2;
+    Rotation3::from_matrix_unchecked(Matrix3::new(
+        d + b * x * x,
+        b * x * y - a * z,
+        b * x * z + a * y,
+        b * x * y + a * z,
+        d + b * y * y,
+        b * y * z - a * x,
+        b * x * z - a * y,
+        b * y * z + a * x,
+        d + b * z * z,
+    ))
 }
 
 /// The logarithm: the rotation vector `φ` with `|φ| ∈ [0, π]` and `exp(φ) = R`.
@@ -129,6 +162,23 @@ mod tests {
             prop_assert!(close(&(m.transpose() * m), &Matrix3::identity(), 1e-14));
             prop_assert!((m.determinant() - 1.0).abs() <= 1e-14);
             prop_assert!(close(&(m * exp(&-phi).matrix()), &Matrix3::identity(), 1e-14));
+        }
+
+        /// Rodrigues' formula here (series below [`EXP_SERIES_BELOW`]) against nalgebra's
+        /// rotation about a normalised axis, at angles on both sides of the switch.
+        #[test]
+        fn exp_matches_nalgebras_axis_angle_rotation(
+            axis in crate::strategies::unit_vector(),
+            theta in prop_oneof![
+                0.0..1e-6,
+                0.0..EXP_SERIES_BELOW,
+                (EXP_SERIES_BELOW * (1.0 - 1e-9))..(EXP_SERIES_BELOW * (1.0 + 1e-9)),
+                0.0..10.0,
+            ],
+        ) {
+            let ours = exp(&(axis.into_inner() * theta));
+            let theirs = Rotation3::from_axis_angle(&axis, theta);
+            prop_assert!(close(ours.matrix(), theirs.matrix(), 4e-16 * (1.0 + theta)), "θ {theta}: {:e}", (ours.matrix() - theirs.matrix()).norm());
         }
 
         #[test]
