@@ -156,76 +156,101 @@ impl RigidPlant {
         nu: &Vector6<f64>,
         body_wrench: &Vector6<f64>,
     ) -> Vector6<f64> {
+        self.acceleration(
+            &(rotation.inverse() * self.body.gravity.vector()),
+            nu,
+            body_wrench,
+        )
+    }
+
+    /// [`Self::body_acceleration`] with gravity given in the body frame, `Rᵀ g_W` (m/s²).
+    fn acceleration(
+        &self,
+        gb: &Vector3<f64>,
+        nu: &Vector6<f64>,
+        body_wrench: &Vector6<f64>,
+    ) -> Vector6<f64> {
         let b = &self.body;
         let (vb, wb) = (linear(nu), angular(nu));
         let h = b.first_moment;
         // C_b(ν) ν written out (MODEL.md §2; the m v_b × v_b term vanishes).
         let c_top = -(vb.cross(&wb) * b.mass) - wb.cross(&h.cross(&wb));
         let c_bottom = h.cross(&wb.cross(&vb)) + wb.cross(&(b.inertia * wb));
-        let gb = rotation.inverse() * b.gravity.vector();
-        let rhs = body_wrench - stack(&c_top, &c_bottom) + stack(&(gb * b.mass), &h.cross(&gb));
+        let rhs = body_wrench - stack(&c_top, &c_bottom) + stack(&(gb * b.mass), &h.cross(gb));
         self.mass_inverse * rhs
     }
 
+    /// The rates at the stage `R₀ exp(θ×)`, with `g0 = R₀ᵀ g_W`: rotating vectors through
+    /// `exp(θ×)` is cheaper than forming the stage's attitude.
     fn rate(
         &self,
-        rotation: &Rotation3<f64>,
+        r0: &Rotation3<f64>,
+        g0: &Vector3<f64>,
         theta: &Vector3<f64>,
         nu: &Vector6<f64>,
         body_wrench: &Vector6<f64>,
     ) -> Rate {
+        let e = exp(theta);
         Rate {
-            p: rotation * linear(nu),
+            p: r0 * (e * linear(nu)),
             theta: inverse_right_jacobian(theta) * angular(nu),
-            nu: self.body_acceleration(rotation, nu, body_wrench),
+            nu: self.acceleration(&(e.inverse() * g0), nu, body_wrench),
         }
     }
 
     /// One RKMK4 step of `h` seconds under a constant body wrench.
     fn advance(&mut self, body_wrench: &Vector6<f64>, h: f64) {
         let (p0, r0, nu0) = (self.position, self.rotation, self.nu);
-        let stage = |k: &Rate, c: f64| {
-            let theta = k.theta * (c * h);
-            (p0 + k.p * (c * h), theta, nu0 + k.nu * (c * h))
-        };
+        let g0 = r0.inverse() * self.body.gravity.vector();
+        let stage = |k: &Rate, c: f64| (k.theta * (c * h), nu0 + k.nu * (c * h));
         // At θ = 0, J_r⁻¹ = I.
         let k1 = Rate {
             p: r0 * linear(&nu0),
             theta: angular(&nu0).into_owned(),
-            nu: self.body_acceleration(&r0, &nu0, body_wrench),
+            nu: self.acceleration(&g0, &nu0, body_wrench),
         };
-        let (_, th, nu) = stage(&k1, 0.5);
-        let k2 = self.rate(&(r0 * exp(&th)), &th, &nu, body_wrench);
-        let (_, th, nu) = stage(&k2, 0.5);
-        let k3 = self.rate(&(r0 * exp(&th)), &th, &nu, body_wrench);
-        let (_, th, nu) = stage(&k3, 1.0);
-        let k4 = self.rate(&(r0 * exp(&th)), &th, &nu, body_wrench);
+        let (th, nu) = stage(&k1, 0.5);
+        let k2 = self.rate(&r0, &g0, &th, &nu, body_wrench);
+        let (th, nu) = stage(&k2, 0.5);
+        let k3 = self.rate(&r0, &g0, &th, &nu, body_wrench);
+        let (th, nu) = stage(&k3, 1.0);
+        let k4 = self.rate(&r0, &g0, &th, &nu, body_wrench);
         let sum = |f: fn(&Rate) -> Vector6<f64>| {
             (f(&k1) + f(&k2) * 2.0 + f(&k3) * 2.0 + f(&k4)) * (h / 6.0)
         };
         let dp = sum(|k| stack(&k.p, &k.theta));
         self.position = p0 + linear(&dp);
-        let mut r = r0 * exp(&angular(&dp));
-        // nalgebra's renormalization iterates to convergence, which a non-finite matrix never
-        // reaches: leave such a state as it is for the caller's finiteness check to stop.
-        if r.matrix().iter().all(|x| x.is_finite()) {
-            r.renormalize();
-        }
-        self.rotation = r;
+        // One Newton–Schulz step towards the nearest rotation, `R (3I − RᵀR) / 2`: the product
+        // of two rotations is orthogonal to round-off `ε`, and the step leaves `O(ε²)`, so the
+        // error does not accumulate over steps (a non-finite state stays non-finite for the
+        // caller's check to stop).
+        let r = (r0 * exp(&angular(&dp))).into_inner();
+        let r = r * (Matrix3::identity() * 3.0 - r.transpose() * r) * 0.5;
+        self.rotation = Rotation3::from_matrix_unchecked(r);
         self.nu = nu0 + sum(|k| k.nu);
     }
 }
 
-/// `J_r⁻¹(θ)` (module docs), with the series `1/12 + |θ|²/720` for the last coefficient near 0.
+/// Below this `|θ|`, rad, [`inverse_right_jacobian`] takes its last coefficient from the series
+/// `Σ |B₂ₙ| θ²ⁿ⁻² / (2n)! = 1/12 + θ²/720 + θ⁴/30240 + θ⁶/1209600 + θ⁸/47900160` (Bernoulli
+/// numbers; the first term left out is below `10⁻¹⁹` here), which needs no `sin`/`cos`: a stage
+/// of a physics step turns by far less.
+pub const JACOBIAN_SERIES_BELOW: f64 = 0.1;
+
+/// `J_r⁻¹(θ)` (module docs); its last coefficient from the series below
+/// [`JACOBIAN_SERIES_BELOW`].
 pub fn inverse_right_jacobian(theta: &Vector3<f64>) -> Matrix3<f64> {
-    let t = theta.norm();
-    let k = if t < 1e-3 {
-        1.0 / 12.0 + t * t / 720.0
+    let t2 = theta.norm_squared();
+    let k = if t2 < JACOBIAN_SERIES_BELOW * JACOBIAN_SERIES_BELOW {
+        1.0 / 12.0
+            + t2 * (1.0 / 720.0 + t2 * (1.0 / 30240.0 + t2 * (1.0 / 1209600.0 + t2 / 47900160.0)))
     } else {
-        1.0 / (t * t) - (1.0 + t.cos()) / (2.0 * t * t.sin())
+        let t = t2.sqrt();
+        let (s, c) = t.sin_cos();
+        1.0 / t2 - (1.0 + c) / (2.0 * t * s)
     };
-    let x = hat(theta);
-    Matrix3::identity() + x * 0.5 + x * x * k
+    // (θ×)² = θθᵀ − |θ|² I.
+    Matrix3::identity() * (1.0 - k * t2) + hat(theta) * 0.5 + theta * theta.transpose() * k
 }
 
 fn inverse_mass(body: &RigidBody) -> Result<Matrix6<f64>, SimError> {
@@ -275,10 +300,10 @@ impl Plant for RigidPlant {
             });
         }
         if self.held.0 != vehicle_wrenches {
-            self.held = (
-                vehicle_wrenches.to_vec(),
-                self.body_wrench(vehicle_wrenches),
-            );
+            self.held.1 = self.body_wrench(vehicle_wrenches);
+            // Lagging actuators change the wrenches every step: reuse the buffer.
+            self.held.0.clear();
+            self.held.0.extend_from_slice(vehicle_wrenches);
         }
         let w = self.held.1;
         self.advance(&w, dt);
@@ -422,6 +447,34 @@ mod tests {
             let b = r * exp(&(theta + td * h));
             let body_rate = cotransport_model::so3::log(&(a.inverse() * b)) / (2.0 * h);
             prop_assert!((body_rate - w).norm() <= 1e-7, "{body_rate} vs {w}");
+        }
+
+        /// `J_r⁻¹(θ) J_r(θ) = I` with `J_r = I − ((1 − cos θ)/θ²) (θ×) + ((θ − sin θ)/θ³) (θ×)²`
+        /// in closed form, on both sides of [`JACOBIAN_SERIES_BELOW`] (above 0.01 rad, where
+        /// the closed form's cancellation costs less than `10⁻¹¹`).
+        #[test]
+        fn inverse_right_jacobian_inverts_the_right_jacobian(
+            axis in cotransport_model::strategies::unit_vector(),
+            t in prop_oneof![0.01..JACOBIAN_SERIES_BELOW, (JACOBIAN_SERIES_BELOW * 0.999)..(JACOBIAN_SERIES_BELOW * 1.001), 0.01..3.0],
+        ) {
+            let theta = axis.into_inner() * t;
+            let x = hat(&theta);
+            let jr = Matrix3::identity() - x * ((1.0 - t.cos()) / (t * t)) + x * x * ((t - t.sin()) / (t * t * t));
+            let err = (inverse_right_jacobian(&theta) * jr - Matrix3::identity()).norm();
+            prop_assert!(err <= 1e-11, "θ {t}: {err:e}");
+        }
+
+        /// One physics step leaves the attitude a rotation to round-off.
+        #[test]
+        fn a_step_keeps_the_attitude_a_rotation(s in body_state(), w in twist(50.0, 50.0)) {
+            let (params, _) = tumbling();
+            let mut p = plant(&params, Gravity::EARTH, &s);
+            for _ in 0..100 {
+                p.advance(&w, 1e-3);
+            }
+            let r = p.state().rotation.into_inner();
+            prop_assert!((r.transpose() * r - Matrix3::identity()).norm() <= 1e-15);
+            prop_assert!((r.determinant() - 1.0).abs() <= 1e-15);
         }
 
         /// Lifting a vehicle wrench to `P_s` in the payload frame agrees with the controller's
