@@ -26,7 +26,9 @@ pub use agent::{
 };
 pub use centralized::Centralized;
 pub use gains::{Feedback, Gains, Matrix10};
-pub use lyapunov::{Lyapunov, LyapunovRate, TeamMember, lyapunov, lyapunov_rate, wrench_on_body};
+pub use lyapunov::{
+    Lyapunov, LyapunovRate, TeamMember, TeamMetric, lyapunov, lyapunov_rate, wrench_on_body,
+};
 pub use noise::MeasurementNoise;
 pub use reference::{Hold, Lissajous, SwingingLissajous, Trajectory};
 pub use sharing::Sharing;
@@ -86,6 +88,9 @@ pub enum ControlError {
     /// Living agents with different `β` do not share one composite error.
     #[error("agents of one team must share beta")]
     MixedBeta,
+    /// `V`'s metric ([`lyapunov::TeamMetric`]) was formed for another team or living set.
+    #[error("team: not the agents (or not the living set) the metric was formed for")]
+    OtherTeam,
     /// A list of the wrong length.
     #[error("{field} has {found} entries, expected {expected}")]
     Length {

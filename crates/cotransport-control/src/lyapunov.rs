@@ -87,22 +87,24 @@ fn common_beta(team: &[TeamMember<'_>]) -> Result<f64, ControlError> {
     Ok(beta)
 }
 
-/// The team's parameter error `ã = Σ_alive â_i − a` and the Cholesky factor of its gain
-/// `Γ = Σ_alive Γ_{a,i}` (positive definite: a sum of positive definite gains).
-fn team_parameters(
-    body: &RigidBody,
-    team: &[TeamMember<'_>],
-) -> Result<(ParamVector, Cholesky<f64, Const<10>>), ControlError> {
+/// The team's parameter error `ã = Σ_alive â_i − a`.
+fn parameter_error(body: &RigidBody, team: &[TeamMember<'_>]) -> ParamVector {
     let mut error = -body.parameter_vector();
-    let mut gain = Matrix10::zeros();
     for m in alive(team) {
         error += m.agent.estimates().a;
+    }
+    error
+}
+
+/// The Cholesky factor of the team's gain `Γ = Σ_alive Γ_{a,i}` (positive definite: a sum of
+/// positive definite gains).
+fn team_gain(team: &[TeamMember<'_>]) -> Result<Cholesky<f64, Const<10>>, ControlError> {
+    let mut gain = Matrix10::zeros();
+    for m in alive(team) {
         gain += m.agent.gains().gamma_a;
     }
-    let gain = gain
-        .cholesky()
-        .ok_or(ControlError::NotPositiveDefinite { field: "gamma_a" })?;
-    Ok((error, gain))
+    gain.cholesky()
+        .ok_or(ControlError::NotPositiveDefinite { field: "gamma_a" })
 }
 
 /// Cholesky factor of an agent's `Γ_d` (validated positive definite at construction).
@@ -119,6 +121,64 @@ fn grasp_error(m: &TeamMember<'_>) -> Vector3<f64> {
     m.point - m.agent.estimates().d
 }
 
+/// The factors `V`'s metric needs for one living set: `Γ = Σ_alive Γ_{a,i}` and each living
+/// agent's `Γ_{d,i}`, with the common `β`. The gains are constant, so a caller that evaluates
+/// `V` every tick forms these once per living set ([`TeamMetric::lyapunov`]) instead of once
+/// per call ([`lyapunov`]); the value is the same to the bit.
+#[derive(Debug, Clone)]
+pub struct TeamMetric {
+    beta: f64,
+    gain: Cholesky<f64, Const<10>>,
+    /// Per agent, its `Γ_d`'s factor if alive.
+    grasp: Vec<Option<Cholesky<f64, Const<3>>>>,
+}
+
+impl TeamMetric {
+    /// The factors for `team` (its living agents must share `β`).
+    pub fn new(team: &[TeamMember<'_>]) -> Result<Self, ControlError> {
+        let beta = common_beta(team)?;
+        let gain = team_gain(team)?;
+        let grasp = team
+            .iter()
+            .map(|m| m.alive.then(|| grasp_gain(m)).transpose())
+            .collect::<Result<_, _>>()?;
+        Ok(Self { beta, gain, grasp })
+    }
+
+    /// `V` for the true `body` (the whole composite, dead vehicles included), at `state`, for
+    /// the same living set this metric was formed for (else an error naming `team`).
+    pub fn lyapunov(
+        &self,
+        body: &RigidBody,
+        state: &BodyState,
+        reference: &Reference,
+        team: &[TeamMember<'_>],
+    ) -> Result<Lyapunov, ControlError> {
+        if team.len() != self.grasp.len()
+            || team
+                .iter()
+                .zip(&self.grasp)
+                .any(|(m, g)| m.alive != g.is_some())
+        {
+            return Err(ControlError::OtherTeam);
+        }
+        let s = cotransport_model::TrackingError::new(state, reference, self.beta).s;
+        let error = parameter_error(body, team);
+        let mut v = Lyapunov {
+            kinetic: 0.5 * s.dot(&(body.mass_matrix(&state.rotation) * s)),
+            parameters: 0.5 * error.dot(&self.gain.solve(&error)),
+            grasp: 0.0,
+        };
+        for (m, g) in team.iter().zip(&self.grasp) {
+            if let Some(g) = g {
+                let d = grasp_error(m);
+                v.grasp += 0.5 * d.dot(&g.solve(&d));
+            }
+        }
+        Ok(v)
+    }
+}
+
 /// `V` for the true `body` (the whole composite, dead vehicles included), at `state`.
 pub fn lyapunov(
     body: &RigidBody,
@@ -126,19 +186,7 @@ pub fn lyapunov(
     reference: &Reference,
     team: &[TeamMember<'_>],
 ) -> Result<Lyapunov, ControlError> {
-    let beta = common_beta(team)?;
-    let s = cotransport_model::TrackingError::new(state, reference, beta).s;
-    let (error, gain) = team_parameters(body, team)?;
-    let mut v = Lyapunov {
-        kinetic: 0.5 * s.dot(&(body.mass_matrix(&state.rotation) * s)),
-        parameters: 0.5 * error.dot(&gain.solve(&error)),
-        grasp: 0.0,
-    };
-    for m in alive(team) {
-        let d = grasp_error(m);
-        v.grasp += 0.5 * d.dot(&grasp_gain(m)?.solve(&d));
-    }
-    Ok(v)
+    TeamMetric::new(team)?.lyapunov(body, state, reference, team)
 }
 
 /// The wrench agent `m` puts on the body about `P_s` (world frame) when it applies `applied`
@@ -171,7 +219,8 @@ pub fn lyapunov_rate(
         });
     }
     common_beta(team)?;
-    let (error, gain) = team_parameters(body, team)?;
+    let error = parameter_error(body, team);
+    let gain = team_gain(team)?;
     let mut total = Vector6::zeros();
     let mut outputs = Vec::with_capacity(team.len());
     for (m, dw) in team.iter().zip(realisation_errors) {
@@ -302,5 +351,12 @@ mod tests {
         let half = a / 2.0;
         let expected = 0.5 * half.dot(&gains.gamma_a.cholesky().unwrap().solve(&half));
         assert!((v.parameters - expected).abs() <= 1e-12 * expected);
+        // A metric formed once gives the same V to the bit, and only for its own living set.
+        let metric = TeamMetric::new(&one).unwrap();
+        assert_eq!(metric.lyapunov(&body, &state, &r, &one).unwrap(), v);
+        for other in [&both[..], &one[..1]] {
+            let e = metric.lyapunov(&body, &state, &r, other).unwrap_err();
+            assert!(matches!(e, ControlError::OtherTeam), "{e}");
+        }
     }
 }

@@ -20,8 +20,8 @@
 use cotransport_alloc::saturation::SaturationReport;
 use cotransport_alloc::{Allocation, SaturationLog, Status};
 use cotransport_control::{
-    Agent, Centralized, Estimates, Gains, Lyapunov, Matrix10, Sharing, TeamMember, Trajectory,
-    lyapunov,
+    Agent, Centralized, Estimates, Gains, Lyapunov, Matrix10, Sharing, TeamMember, TeamMetric,
+    Trajectory,
 };
 use cotransport_model::dynamics::{stack, twist_rotation};
 use cotransport_model::so3::exp;
@@ -206,6 +206,9 @@ pub struct Mission {
     command_units: Vec<Vec<&'static str>>,
     /// The team oracle of the current living set and actuator health, if the scenario asks.
     oracle: Option<TeamOracle>,
+    /// `V`'s metric for the current living set (formed at its first tick; the gains are
+    /// constant).
+    metric: Option<TeamMetric>,
     /// Under centralized sharing (which needs communication): the one controller and the joint
     /// allocation over every living actuator.
     central: Option<Central>,
@@ -353,6 +356,7 @@ impl Mission {
             lag: (lag > 0.0).then(|| Lag::new(lag, scenario.physics_step)),
             command_units,
             oracle: None,
+            metric: None,
             central: None,
         })
         .and_then(|mut m| {
@@ -548,6 +552,7 @@ impl Mission {
             any = true;
         }
         if any {
+            self.metric = None;
             self.rebuild_oracle()?;
         }
         Ok(())
@@ -556,7 +561,7 @@ impl Mission {
     /// Step 3: `V` on the true state with the current estimates, re-based on the survivors
     /// (0 once every agent is dead).
     fn lyapunov(
-        &self,
+        &mut self,
         body: &cotransport_model::RigidBody,
         truth: &BodyState,
         reference: &Reference,
@@ -583,8 +588,15 @@ impl Mission {
                 grasp: 0.0,
             });
         }
-        lyapunov(body, truth, reference, &team)
-            .map_err(|e| SimError::invalid("lyapunov", e.to_string()))
+        let invalid =
+            |e: cotransport_control::ControlError| SimError::invalid("lyapunov", e.to_string());
+        let metric = match &mut self.metric {
+            Some(m) => m,
+            slot => slot.insert(TeamMetric::new(&team).map_err(invalid)?),
+        };
+        metric
+            .lyapunov(body, truth, reference, &team)
+            .map_err(invalid)
     }
 
     /// Step 4: each living agent's wrench from the measurement, rotated into its vehicle frame
