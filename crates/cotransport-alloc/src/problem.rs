@@ -293,8 +293,18 @@ impl AllocationProblem {
     /// `J(u)`.
     pub fn objective(&self, u: &DVector<f64>, w: &Vector6<f64>) -> f64 {
         let r = self.effectiveness.wrench(u) - w;
-        let d = u - &self.preferred;
-        r.component_mul(&r).dot(&self.axis_weight_sq) + d.component_mul(&d).dot(&self.reg_weight_sq)
+        let axes: f64 = r
+            .iter()
+            .zip(self.axis_weight_sq.iter())
+            .map(|(r, q)| r * r * q)
+            .sum();
+        let regularization: f64 = u
+            .iter()
+            .zip(self.preferred.iter())
+            .zip(self.reg_weight_sq.iter())
+            .map(|((u, p), q)| (u - p) * (u - p) * q)
+            .sum();
+        axes + regularization
     }
 
     /// `∇J(u) = 2 (H u + c)`.
