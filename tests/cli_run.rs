@@ -186,12 +186,13 @@ fn a_fault_leaves_no_complete_looking_output() {
     run_into(&dir, "paper-tug");
     assert!(dir.join("summary.json").exists());
     let base = cotransport::sim::scenario::builtin_text("paper-tug").unwrap();
-    // A spin of thousands of rad/s, far beyond what the 1 ms physics step resolves: the plant
-    // diverges within a few ticks (the bounded actuators and estimates cannot blow it up).
+    // A spin of thousands of rad/s (7 rad per 1 ms physics step, far beyond what Runge–Kutta
+    // resolves): the plant overflows in the second tick, after one row (the bounded actuators
+    // and estimates cannot blow it up).
     let old = "[initial]\n";
     assert!(base.contains(old));
     let file = tmp.path().join("diverges.toml");
-    let spin = "[initial]\nangular_velocity = [2e3, 3e3, 1e3]\n";
+    let spin = "[initial]\nangular_velocity = [4e3, 6e3, 2e3]\n";
     std::fs::write(&file, base.replacen(old, spin, 1)).unwrap();
     let out = cotransport(&[
         "run",

@@ -196,9 +196,9 @@ fn refused_and_diverging_runs_are_rows_with_their_error() {
     }
 
     // A spin of thousands of rad/s, far beyond what the physics step resolves: the plant
-    // diverges within the 2 s, and the run is a `diverged` row with the mission's error.
+    // overflows in the second tick, and the run is a `diverged` row with the mission's error.
     let s = Sweep::from_toml(&sweep(
-        "[[vary]]\npath = \"initial.angular_velocity\"\nkind = \"grid\"\nvalues = [[0.0, 0.0, 0.0], [2e3, 3e3, 1e3]]",
+        "[[vary]]\npath = \"initial.angular_velocity\"\nkind = \"grid\"\nvalues = [[0.0, 0.0, 0.0], [4e3, 6e3, 2e3]]",
     ))
     .unwrap();
     let rows: Vec<_> = (0..s.len()).map(|i| run_one(&s, i)).collect();
