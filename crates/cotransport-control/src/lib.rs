@@ -88,8 +88,9 @@ pub enum ControlError {
     /// Living agents with different `β` do not share one composite error.
     #[error("agents of one team must share beta")]
     MixedBeta,
-    /// `V`'s metric ([`lyapunov::TeamMetric`]) was formed for another team or living set.
-    #[error("team: not the agents (or not the living set) the metric was formed for")]
+    /// `V`'s metric ([`lyapunov::TeamMetric`]) was formed for another living set (or team
+    /// size); it does not compare the agents' gains.
+    #[error("team: not the living set the metric was formed for")]
     OtherTeam,
     /// A list of the wrong length.
     #[error("{field} has {found} entries, expected {expected}")]

@@ -146,7 +146,8 @@ impl TeamMetric {
     }
 
     /// `V` for the true `body` (the whole composite, dead vehicles included), at `state`, for
-    /// the same living set this metric was formed for (else an error naming `team`).
+    /// the team and living set this metric was formed for (another living set or team size is
+    /// refused, naming `team`; the gains are the caller's to keep the same).
     pub fn lyapunov(
         &self,
         body: &RigidBody,

@@ -408,8 +408,8 @@ mod tests {
         );
     }
 
-    /// A non-finite wrench gives a non-finite state, promptly: nalgebra's rotation
-    /// renormalization never converges on NaN and once hung a fuzzed run here.
+    /// A non-finite wrench gives a non-finite state, promptly (an iterative renormalization
+    /// would never converge on NaN: the Newton–Schulz step is a fixed computation).
     #[test]
     fn a_non_finite_wrench_ends_in_a_non_finite_state() {
         let (params, s0) = tumbling();
