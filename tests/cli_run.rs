@@ -178,50 +178,63 @@ fn readme_figure_is_the_default_runs() {
 }
 
 /// A run stopped by a fault leaves nothing that looks complete: the earlier run's files in the
-/// same folder are gone, and only the rows so far and the error remain, under names that say so.
+/// same folder are gone, and only the rows so far and the error remain, under names that say so
+/// (the error alone when the run stopped before its first row: no header-less CSV).
 #[test]
 fn a_fault_leaves_no_complete_looking_output() {
     let tmp = tempfile::tempdir().unwrap();
-    let dir = tmp.path().join("out");
-    run_into(&dir, "paper-tug");
-    assert!(dir.join("summary.json").exists());
     let base = cotransport::sim::scenario::builtin_text("paper-tug").unwrap();
-    // A spin of thousands of rad/s (7 rad per 1 ms physics step, far beyond what Runge–Kutta
-    // resolves): the plant overflows in the second tick, after one row (the bounded actuators
-    // and estimates cannot blow it up).
     let old = "[initial]\n";
     assert!(base.contains(old));
-    let file = tmp.path().join("diverges.toml");
-    let spin = "[initial]\nangular_velocity = [4e3, 6e3, 2e3]\n";
-    std::fs::write(&file, base.replacen(old, spin, 1)).unwrap();
-    let out = cotransport(&[
-        "run",
-        file.to_str().unwrap(),
-        "--quiet",
-        "--out",
-        dir.to_str().unwrap(),
-    ]);
-    let err = String::from_utf8_lossy(&out.stderr);
-    assert_eq!(out.status.code(), Some(2), "{err}");
-    assert_eq!(err.trim_end().lines().count(), 1, "{err}");
-    assert!(
-        err.contains("non-finite between t = ") && err.contains("error.json"),
-        "{err}"
-    );
-    let mut left: Vec<String> = std::fs::read_dir(&dir)
-        .unwrap()
-        .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
-        .collect();
-    left.sort();
-    assert_eq!(left, ["error.json", "trajectory.incomplete.csv"]);
-    let error: serde_json::Value =
-        serde_json::from_str(&std::fs::read_to_string(dir.join("error.json")).unwrap()).unwrap();
-    assert_eq!(error["complete"], false);
-    let rows = std::fs::read_to_string(dir.join("trajectory.incomplete.csv")).unwrap();
-    assert_eq!(
-        rows.lines().count(),
-        1 + error["ticks_completed"].as_u64().unwrap() as usize
-    );
+    // Spins far beyond what Runge–Kutta resolves at the 1 ms physics step (the bounded
+    // actuators and estimates cannot blow the plant up): 7 rad per step overflows in the
+    // second tick, after one row; 37 rad per step in the first.
+    for (spin, rows, files) in [
+        (
+            "[4e3, 6e3, 2e3]",
+            1,
+            &["error.json", "trajectory.incomplete.csv"][..],
+        ),
+        ("[2e4, 3e4, 1e4]", 0, &["error.json"][..]),
+    ] {
+        let dir = tmp.path().join(format!("out-{rows}"));
+        run_into(&dir, "paper-tug");
+        assert!(dir.join("summary.json").exists());
+        let file = tmp.path().join("diverges.toml");
+        let set = format!("[initial]\nangular_velocity = {spin}\n");
+        std::fs::write(&file, base.replacen(old, &set, 1)).unwrap();
+        let out = cotransport(&[
+            "run",
+            file.to_str().unwrap(),
+            "--quiet",
+            "--out",
+            dir.to_str().unwrap(),
+        ]);
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert_eq!(out.status.code(), Some(2), "{err}");
+        assert_eq!(err.trim_end().lines().count(), 1, "{err}");
+        assert!(
+            err.contains("non-finite between t = ")
+                && err.contains(&format!("holds only {}", files.join(" and "))),
+            "{err}"
+        );
+        let mut left: Vec<String> = std::fs::read_dir(&dir)
+            .unwrap()
+            .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+            .collect();
+        left.sort();
+        assert_eq!(left, files, "{spin}");
+        let error: serde_json::Value =
+            serde_json::from_str(&std::fs::read_to_string(dir.join("error.json")).unwrap())
+                .unwrap();
+        assert_eq!(error["complete"], false);
+        assert_eq!(error["ticks_completed"], rows);
+        assert_eq!(error["files"], serde_json::json!(files));
+        if rows > 0 {
+            let csv = std::fs::read_to_string(dir.join("trajectory.incomplete.csv")).unwrap();
+            assert_eq!(csv.lines().count(), 1 + rows, "{spin}");
+        }
+    }
 }
 
 #[test]

@@ -2,7 +2,7 @@
 
 use crate::error::SimError;
 use crate::mission::{self, Mission, Outcome, Tick};
-use crate::report::files::{INCOMPLETE_FILES, prepare, write_incomplete};
+use crate::report::files::{prepare, write_incomplete};
 use crate::report::{self, Summary, Timing};
 use crate::scenario::Scenario;
 
@@ -25,7 +25,8 @@ pub struct Run {
 ///
 /// The folder is checked and cleared of an earlier run's outputs first. If the run fails (a
 /// non-finite state, an agent refusing its input), the folder holds only
-/// [`INCOMPLETE_FILES`]: the rows computed so far and the error.
+/// [`INCOMPLETE_FILES`](crate::report::files::INCOMPLETE_FILES): the rows computed so far and
+/// the error (the error alone if it stopped before its first row).
 pub fn run(
     scenario: &Scenario,
     out: Option<&std::path::Path>,
@@ -85,7 +86,7 @@ pub fn run_on(
             (csv, result)
         });
         if let Err(e) = result {
-            write_incomplete(dir, &e, csv.as_deref().unwrap_or_default(), ticks.len());
+            let files = write_incomplete(dir, &e, csv.as_deref().unwrap_or_default(), ticks.len());
             return Err(SimError::invalid(
                 e.field(),
                 format!(
@@ -93,7 +94,7 @@ pub fn run_on(
                     e.reason(),
                     ticks.len(),
                     dir.display(),
-                    INCOMPLETE_FILES.join(" and ")
+                    files.join(" and ")
                 ),
             ));
         }

@@ -157,8 +157,15 @@ pub(crate) fn prepare(dir: &Path) -> Result<(), SimError> {
 }
 
 /// After a fault: the rows so far as `trajectory.incomplete.csv` and the reason as
-/// `error.json`, so the partial outputs cannot pass for a complete run.
-pub(crate) fn write_incomplete(dir: &Path, error: &SimError, csv: &[u8], ticks: usize) {
+/// `error.json`, so the partial outputs cannot pass for a complete run. A run that stopped
+/// before its first row has no columns to write: then `error.json` alone. Returns the files
+/// written.
+pub(crate) fn write_incomplete(
+    dir: &Path,
+    error: &SimError,
+    csv: &[u8],
+    ticks: usize,
+) -> &'static [&'static str] {
     #[derive(serde::Serialize)]
     struct Failure<'a> {
         complete: bool,
@@ -166,14 +173,22 @@ pub(crate) fn write_incomplete(dir: &Path, error: &SimError, csv: &[u8], ticks: 
         ticks_completed: usize,
         files: &'a [&'a str],
     }
+    let files: &'static [&'static str] = if ticks == 0 {
+        &INCOMPLETE_FILES[..1]
+    } else {
+        &INCOMPLETE_FILES
+    };
     let failure = Failure {
         complete: false,
         error: error.to_string(),
         ticks_completed: ticks,
-        files: &INCOMPLETE_FILES,
+        files,
     };
     let json = serde_json::to_string_pretty(&failure).unwrap_or_default() + "\n";
     // Best effort: the run's own error is what the caller reports.
-    let _ = write_atomic(&dir.join("trajectory.incomplete.csv"), csv);
+    if ticks > 0 {
+        let _ = write_atomic(&dir.join("trajectory.incomplete.csv"), csv);
+    }
     let _ = write_atomic(&dir.join("error.json"), json.as_bytes());
+    files
 }
