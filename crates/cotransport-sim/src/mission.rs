@@ -630,21 +630,17 @@ impl Mission {
             })?;
             let w_u = step.vehicle_wrench;
             demand += a.robot.mount().lift(&w_u);
-            let allocation = step.allocation;
-            a.set_targets(&allocation.commands, first);
+            a.set_targets(&step.allocation.commands, first);
             let delivered = a.wrench(&a.target);
             let residual = w_u - delivered;
             let demand = a.robot.allocator().problem().unconstrained(&w_u);
-            a.log.record(
-                t,
-                period,
-                &Allocation {
-                    realised: delivered,
-                    residual,
-                    ..allocation.clone()
-                },
-                &demand,
-            );
+            // What the actuators' targets deliver (faults included), not what was allocated.
+            let allocation = Allocation {
+                realised: delivered,
+                residual,
+                ..step.allocation
+            };
+            a.log.record(t, period, &allocation, &demand);
             records.push(AgentTick {
                 alive: true,
                 estimates,
