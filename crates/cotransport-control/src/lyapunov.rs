@@ -219,16 +219,15 @@ pub fn lyapunov_rate(
             found: realisation_errors.len(),
         });
     }
-    common_beta(team)?;
+    let metric = TeamMetric::new(team)?;
     let error = parameter_error(body, team);
-    let gain = team_gain(team)?;
     let mut total = Vector6::zeros();
     let mut outputs = Vec::with_capacity(team.len());
-    for (m, dw) in team.iter().zip(realisation_errors) {
-        if m.alive {
+    for ((m, dw), grasp) in team.iter().zip(realisation_errors).zip(&metric.grasp) {
+        if let Some(grasp) = grasp {
             let out = m.agent.law(state, reference)?;
             total += wrench_on_body(state, &m.point, &out.applied) + dw;
-            outputs.push((m, out, dw));
+            outputs.push((m, grasp, out, dw));
         }
     }
     let r = &state.rotation;
@@ -237,20 +236,20 @@ pub fn lyapunov_rate(
             field: "body mass matrix",
         },
     )?;
-    let tracking = outputs[0].1.tracking;
+    let tracking = outputs[0].2.tracking;
     let s = tracking.s;
     let s_dot = xi_dot - tracking.reference_twist_rate;
     let mm = body.mass_matrix(r);
     let om = twist_omega(&state.twist);
     let m_dot = om * mm - mm * om;
 
-    let weighted_error = gain.solve(&error);
+    let weighted_error = metric.gain.solve(&error);
     let mut terms = vec![s.dot(&(mm * s_dot)), 0.5 * s.dot(&(m_dot * s))];
     let mut predicted = 0.0;
-    for (m, out, dw) in &outputs {
+    for (m, grasp, out, dw) in &outputs {
         let rate = rates(m.agent, state, reference, out);
         terms.push(weighted_error.dot(&rate.a));
-        terms.push(-grasp_error(m).dot(&grasp_gain(m)?.solve(&rate.d)));
+        terms.push(-grasp_error(m).dot(&grasp.solve(&rate.d)));
         predicted += -s.dot(&(m.agent.damping(r) * s)) + s.dot(dw);
     }
     Ok(LyapunovRate {
