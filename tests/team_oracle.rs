@@ -13,9 +13,11 @@
 
 use cotransport::alloc::presets;
 use cotransport::alloc::saturation::REALISED_RTOL;
+use cotransport::model::Gravity;
 use cotransport::model::strategies::{cases, rotation, vector3};
 use cotransport::sim::oracle::{
-    ORACLE_REGULARIZATION, REFERENCE_STEP, TeamAllocation, TeamVehicle, along_reference, hover,
+    HOVER_MARGIN_HALVINGS, HOVER_MARGIN_MAX, ORACLE_REGULARIZATION, REFERENCE_STEP, TeamAllocation,
+    TeamVehicle, along_reference, hover, hover_margin,
 };
 use cotransport::sim::scenario::ReferenceSpec;
 use cotransport::sim::{Mount, Scenario};
@@ -218,6 +220,153 @@ proptest! {
             prop_assert!(residual <= bound, "inside, yet residual {residual} > {bound}");
         }
     }
+}
+
+/// The factors `λ` with `λ h` in the attainable set, from its facets: each facet's
+/// `|nᵀ(λ h − c)| ≤ Σ_j |nᵀ g_j|` bounds `λ` on both sides; `[lo, hi]` is their intersection
+/// (empty if `lo > hi`).
+fn facet_factors(
+    a: &DMatrix<f64>,
+    lo: &DVector<f64>,
+    hi: &DVector<f64>,
+    h: &Vector6<f64>,
+) -> [f64; 2] {
+    let n = a.ncols();
+    let g = DMatrix::from_fn(6, n, |r, c| a[(r, c)] * 0.5 * (hi[c] - lo[c]));
+    let centre = Vector6::from_column_slice((a * ((lo + hi) * 0.5)).as_slice());
+    let mut range = [f64::NEG_INFINITY, f64::INFINITY];
+    for nrm in subsets(n).iter().filter_map(|s| normal(&g, s)) {
+        let support: f64 = (0..n)
+            .map(|j| nrm.dot(&g.column(j).into_owned()).abs())
+            .sum();
+        let (along, at) = (nrm.dot(h), nrm.dot(&centre));
+        if along.abs() <= 1e-12 * h.norm() {
+            continue;
+        }
+        let (x, y) = ((at - support) / along, (at + support) / along);
+        range[0] = range[0].max(x.min(y));
+        range[1] = range[1].min(x.max(y));
+    }
+    range
+}
+
+/// The bracket [`TeamAllocation::largest_factor`] ends within: its halvings' width, and the
+/// oracle's tolerance on "realised" ([`REALISED_RTOL`] and the regularization's pull).
+fn factor_tolerance(lambda: f64) -> f64 {
+    (HOVER_MARGIN_MAX - 1.0) / 2f64.powi(HOVER_MARGIN_HALVINGS as i32) + 2e-4 * lambda
+}
+
+/// Checks `oracle`'s largest factor on `h` against the facets of `t`'s attainable set.
+fn check_factor(
+    oracle: &mut TeamAllocation,
+    t: &Team,
+    h: &Vector6<f64>,
+) -> Result<(), TestCaseError> {
+    let (a, lo, hi) = t.stacked();
+    let [low, high] = facet_factors(&a, &lo, &hi, h);
+    let got = oracle.largest_factor(h);
+    let tol = factor_tolerance(high);
+    if low > 1.0 + tol || high < 1.0 - tol {
+        prop_assert!(
+            got.is_none(),
+            "facets [{low}, {high}] leave out 1, oracle {got:?}"
+        );
+    } else if low < 1.0 - tol && high > 1.0 + tol {
+        let got =
+            got.ok_or_else(|| TestCaseError::fail(format!("facets [{low}, {high}], oracle none")))?;
+        let want = high.min(HOVER_MARGIN_MAX);
+        prop_assert!(
+            (got - want).abs() <= factor_tolerance(want),
+            "oracle {got}, facets {want}"
+        );
+    }
+    Ok(())
+}
+
+proptest! {
+    #![proptest_config(cases(48))]
+
+    /// The largest factor on a wrench the team realises is the facets' largest factor, for
+    /// demands scaled so that the facets' factor is `target` (up to past the cap).
+    #[test]
+    fn largest_factor_agrees_with_the_attainable_sets_facets(
+        t in team(), u in proptest::collection::vec(0.0..=1.0f64, 24), target in 1.02..20.0f64,
+    ) {
+        let (a, lo, hi) = t.stacked();
+        let n = a.ncols();
+        let inside = DVector::from_fn(n, |j, _| lo[j] + (hi[j] - lo[j]) * u[j % u.len()]);
+        let w = Vector6::from_column_slice((&a * &inside).as_slice());
+        let [_, high] = facet_factors(&a, &lo, &hi, &w);
+        prop_assume!(high.is_finite() && high > 0.0);
+        let h = w * (high / target);
+        check_factor(&mut TeamAllocation::oracle(&t.vehicles()).unwrap(), &t, &h)?;
+    }
+}
+
+/// The factor check can fail: an oracle that lost one of the pair's vehicles gives a smaller
+/// factor on the pair's mid-range wrench at half size than the pair's facets allow.
+#[test]
+fn a_factor_from_a_team_missing_a_vehicle_is_caught() {
+    let e = presets::by_name("hexarotor")
+        .and_then(|v| v.effectiveness())
+        .unwrap();
+    let mount = |x: f64| Mount {
+        centre: nalgebra::Vector3::new(x, 0.0, 0.0),
+        rotation: nalgebra::Rotation3::identity(),
+    };
+    let t = Team {
+        matrices: vec![e.matrix.clone(), e.matrix.clone()],
+        bounds: vec![(e.lower.clone(), e.upper.clone()); 2],
+        mounts: vec![mount(1.0), mount(-1.0)],
+    };
+    let (a, lo, hi) = t.stacked();
+    let h = Vector6::from_column_slice((&a * ((&lo + &hi) * 0.5)).as_slice()) * 0.5;
+    check_factor(&mut TeamAllocation::oracle(&t.vehicles()).unwrap(), &t, &h).unwrap();
+    let mut vehicles = t.vehicles();
+    vehicles[1].alive = false;
+    let broken = check_factor(&mut TeamAllocation::oracle(&vehicles).unwrap(), &t, &h);
+    assert!(
+        broken.is_err(),
+        "one vehicle's factor passed for the pair's"
+    );
+}
+
+/// The hover margin of the default mission is the gravity factor at which the hover test turns:
+/// the team holds the composite at `λ g` and not beyond (the hover wrench is linear in `g`);
+/// the agent loss lowers it below the whole team's; zero gravity has none, and a payload
+/// the team cannot hold has none.
+#[test]
+fn the_hover_margin_is_where_the_hover_test_turns() {
+    let s = Scenario::builtin("paper-hexarotor").unwrap();
+    let with_gravity = |s: &Scenario, g: f64| {
+        let mut s = s.clone();
+        s.gravity = Gravity(g);
+        s
+    };
+    let lambda = hover_margin(&s)
+        .unwrap()
+        .expect("the default team holds its panel");
+    assert!(lambda > 1.0 && lambda < HOVER_MARGIN_MAX, "{lambda}");
+    let tol = factor_tolerance(lambda);
+    assert!(
+        hover(&with_gravity(&s, 9.81 * lambda)).unwrap().carriable,
+        "{lambda}"
+    );
+    assert!(
+        !hover(&with_gravity(&s, 9.81 * (lambda + 2.0 * tol)))
+            .unwrap()
+            .carriable,
+        "{lambda}"
+    );
+    let mut whole = s.clone();
+    whole.events.clear();
+    let whole = hover_margin(&whole).unwrap().unwrap();
+    assert!(
+        whole > lambda + tol,
+        "the loss must lower it: {whole} against {lambda}"
+    );
+    assert_eq!(hover_margin(&with_gravity(&s, 0.0)).unwrap(), None);
+    assert_eq!(hover_margin(&with_payload_mass(&s, 500.0)).unwrap(), None);
 }
 
 /// The facet reference can fail: an oracle that lost one vehicle's columns says a demand on the

@@ -200,6 +200,32 @@ impl TeamAllocation {
         (solution, check)
     }
 
+    /// The largest factor `λ` in `[1, HOVER_MARGIN_MAX]` with `λ demand` realised (payload
+    /// frame, about `P_s`), or `None` if `demand` itself is not. The attainable set is convex,
+    /// so the factors it realises along `demand` form an interval: every factor between 1 and a
+    /// realised one is realised, and [`HOVER_MARGIN_HALVINGS`] halvings of
+    /// `[1, HOVER_MARGIN_MAX]` bracket the largest; the lower end of the last bracket is
+    /// returned, a factor the oracle realised.
+    pub fn largest_factor(&mut self, demand: &Vector6<f64>) -> Option<f64> {
+        let mut realised = |l: f64| !self.check(&(demand * l)).short;
+        if !realised(1.0) {
+            return None;
+        }
+        if realised(HOVER_MARGIN_MAX) {
+            return Some(HOVER_MARGIN_MAX);
+        }
+        let (mut lo, mut hi) = (1.0, HOVER_MARGIN_MAX);
+        for _ in 0..HOVER_MARGIN_HALVINGS {
+            let mid = 0.5 * (lo + hi);
+            if realised(mid) {
+                lo = mid;
+            } else {
+                hi = mid;
+            }
+        }
+        Some(lo)
+    }
+
     /// Which vehicle and actuator each free column is.
     pub fn columns(&self) -> &[(usize, usize)] {
         &self.columns
@@ -234,11 +260,7 @@ pub fn hover(scenario: &Scenario) -> Result<HoverCheck, SimError> {
         .zip(&bodies)
         .map(|(e, (_, m))| TeamVehicle::healthy(e, *m))
         .collect();
-    let attitude = scenario.trajectory()?.reference(0.0).rotation;
-    let up = attitude.inverse() * Vector3::new(0.0, 0.0, scenario.gravity.0);
-    let force = up * params.mass();
-    let torque = (params.com() * params.mass()).cross(&up);
-    let demand = stack(&force, &torque);
+    let demand = hover_wrench(scenario, &params)?;
     let mut check = TeamAllocation::oracle(&vehicles)?.check(&demand);
     let mut short_after = None;
     let losses = changes(scenario).into_iter().filter_map(|(at, c)| match c {
@@ -271,6 +293,53 @@ pub fn hover(scenario: &Scenario) -> Result<HoverCheck, SimError> {
         carriable: !check.short,
         short_after,
     })
+}
+
+/// The largest factor [`TeamAllocation::largest_factor`] (and so [`hover_margin`]) reports
+/// (dimensionless).
+pub const HOVER_MARGIN_MAX: f64 = 16.0;
+/// Halvings of `[1, HOVER_MARGIN_MAX]` in [`TeamAllocation::largest_factor`]: a bracket
+/// 15 / 2¹⁴ = 9.2e-4 wide.
+pub const HOVER_MARGIN_HALVINGS: u32 = 14;
+
+/// The hover margin of `scenario`'s team: the largest factor `λ` on the hover wrench of
+/// [`hover`] (the composite's weight, at its centre of mass, at the reference's first attitude)
+/// that every living actuator together realises, the least over the whole team and the
+/// survivors after each scheduled loss (a lost vehicle's mass stays on). Dimensionless, at least
+/// 1; hover then takes `1/λ` of the living team's authority along that wrench. `None` in zero
+/// gravity, where hover needs no wrench, and where the whole team or the survivors of a loss
+/// cannot hold the composite still at all ([`hover`]'s shortfall says by how much).
+pub fn hover_margin(scenario: &Scenario) -> Result<Option<f64>, SimError> {
+    if scenario.gravity.0 <= 0.0 {
+        return Ok(None);
+    }
+    let (matrices, bodies) = team(scenario)?;
+    let params = composite(&scenario.payload, &bodies)?;
+    let mut vehicles: Vec<TeamVehicle<'_>> = matrices
+        .iter()
+        .zip(&bodies)
+        .map(|(e, (_, m))| TeamVehicle::healthy(e, *m))
+        .collect();
+    let demand = hover_wrench(scenario, &params)?;
+    let mut least = TeamAllocation::oracle(&vehicles)?.largest_factor(&demand);
+    for (_, change) in changes(scenario) {
+        if let Change::Loss(agent) = change {
+            vehicles[agent].alive = false;
+            let after = TeamAllocation::oracle(&vehicles)?.largest_factor(&demand);
+            least = least.zip(after).map(|(a, b)| a.min(b));
+        }
+    }
+    Ok(least)
+}
+
+/// The wrench that holds the composite `params` still against gravity at the reference's first
+/// attitude: `[m g Rᵀe_z; (m c) × (g Rᵀe_z)]`, payload frame, about `P_s`, N and N m.
+fn hover_wrench(scenario: &Scenario, params: &InertialParams) -> Result<Vector6<f64>, SimError> {
+    let attitude = scenario.trajectory()?.reference(0.0).rotation;
+    let up = attitude.inverse() * Vector3::new(0.0, 0.0, scenario.gravity.0);
+    let force = up * params.mass();
+    let torque = (params.com() * params.mass()).cross(&up);
+    Ok(stack(&force, &torque))
 }
 
 /// Each vehicle's true body and its mount on the payload.
