@@ -18,7 +18,7 @@ use cotransport_model::{Gravity, InertialParams};
 use cotransport_sim::scenario::{
     AgentSpec, Event, EventKind, InitialSpec, NoiseSpec, ReferenceSpec,
 };
-use cotransport_sim::{Scenario, tuning};
+use cotransport_sim::{Scenario, oracle, tuning};
 use nalgebra::{Matrix3, Vector3};
 use rand_chacha::ChaCha8Rng;
 use rand_chacha::rand_core::Rng;
@@ -318,6 +318,19 @@ pub fn columns(rules: &RandomMissions) -> Vec<ParamColumn> {
             "s",
             "when it is lost (-1: no loss)",
             Grouping::None,
+        ),
+        col(
+            "hover_load",
+            ParamType::Float,
+            "",
+            "the share of the living team's authority that holding the composite still takes, \
+             at its weakest (after the loss, if any): 1/λ for the team oracle's hover margin λ \
+             (cotransport_sim::oracle::hover_margin); -1 in zero gravity or where the team \
+             cannot hold it",
+            Grouping::Bins {
+                range: Some([0.0, 1.0]),
+                bins: 10,
+            },
         ),
     ]
 }
@@ -737,8 +750,17 @@ pub fn draw(
         Param::Bool(lost),
         Param::Int(if lost { lost_agent as i64 } else { -1 }),
         Param::Float(if lost { loss_time } else { -1.0 }),
+        Param::Float(hover_load(&s)?),
     ];
     Ok((s, params))
+}
+
+/// `1/λ` for the team oracle's hover margin `λ` of `scenario` (its weakest phase), or -1 where
+/// there is none (zero gravity, or a composite the living team cannot hold still).
+fn hover_load(scenario: &Scenario) -> Result<f64, SweepError> {
+    let margin = oracle::hover_margin(scenario)
+        .map_err(|e| SweepError::invalid("random", format!("the hover margin: {e}")))?;
+    Ok(margin.map_or(-1.0, |l| 1.0 / l))
 }
 
 #[cfg(test)]
@@ -913,6 +935,15 @@ mod tests {
             prop_assert_eq!(s.payload.mass(), *mass);
             let capacity = tuning::capacity(&s).unwrap();
             prop_assert!((mass - ratio * capacity).abs() <= 1e-9 * capacity.max(1.0));
+            // The hover load: -1 in zero gravity and where the oracle's hover test refuses the
+            // draw, else in (0, 1].
+            let Param::Float(load) = p[13] else { panic!("{p:?}") };
+            let holds = oracle::hover(&s).unwrap().carriable;
+            if aerial && holds {
+                prop_assert!(load > 0.0 && load <= 1.0, "{load}");
+            } else {
+                prop_assert_eq!(load, -1.0);
+            }
             let lag = s.actuators.lag;
             let range = if aerial { rules.rotor_lag } else { rules.thruster_lag };
             prop_assert!(range[0] <= lag && lag < range[1]);
