@@ -923,6 +923,10 @@ mod tests {
             let rules = RandomMissions::default();
             let s = sweep.scenario(index).unwrap();
             let p = sweep.parameters(index).unwrap();
+            // One draw gives both, as two give each.
+            let (p1, s1) = sweep.parameters_and_scenario(index).unwrap();
+            prop_assert_eq!(&p1, &p);
+            prop_assert_eq!(s1.unwrap().to_toml().unwrap(), s.to_toml().unwrap());
             let (Param::Text(team), Param::Int(n)) = (&p[0], &p[1]) else { panic!("{p:?}") };
             prop_assert_eq!(s.agents.len(), *n as usize);
             prop_assert!(rules.team_sizes.contains(&s.agents.len()));

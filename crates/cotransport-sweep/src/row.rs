@@ -221,7 +221,10 @@ fn carriable(scenario: &cotransport_sim::Scenario) -> Result<Option<String>, Sim
 /// `diverged` too.
 pub fn run_one(sweep: &Sweep, index: usize) -> Row {
     let start = Instant::now();
-    let parameters = sweep.parameters(index).unwrap_or_default();
+    let (parameters, scenario) = match sweep.parameters_and_scenario(index) {
+        Ok(both) => both,
+        Err(e) => (Vec::new(), Err(e)),
+    };
     let row = |status, metrics, error| Row {
         run: index as u64,
         parameters: parameters.clone(),
@@ -230,7 +233,7 @@ pub fn run_one(sweep: &Sweep, index: usize) -> Row {
         error,
         wall_s: start.elapsed().as_secs_f64(),
     };
-    let scenario = match sweep.scenario(index) {
+    let scenario = match scenario {
         Ok(s) => s,
         Err(e) => return row(Status::Refused, None, Some(e.to_string())),
     };

@@ -740,7 +740,31 @@ impl Sweep {
     /// leaves out derived from its team. Its name is `<sweep name>#<index>`.
     pub fn scenario(&self, index: usize) -> Result<Scenario, SweepError> {
         let (_, overrides) = self.overrides(index)?;
-        let (_, mut base) = self.mission(index)?;
+        let (_, base) = self.mission(index)?;
+        self.finish_scenario(index, base, &overrides)
+    }
+
+    /// Run `index`'s parameters ([`Sweep::parameters`]) and scenario ([`Sweep::scenario`]) from
+    /// one draw of its random mission. The parameters come even when the scenario is refused
+    /// (an override it cannot take): the error is the second member's.
+    pub fn parameters_and_scenario(
+        &self,
+        index: usize,
+    ) -> Result<(Vec<Param>, Result<Scenario, SweepError>), SweepError> {
+        let (params, overrides) = self.overrides(index)?;
+        let (drawn, base) = self.mission(index)?;
+        let scenario = self.finish_scenario(index, base, &overrides);
+        Ok((drawn.into_iter().chain(params).collect(), scenario))
+    }
+
+    /// `base` with the run's overrides applied, validated, its derived keys derived, and named
+    /// `<sweep name>#<index>`.
+    fn finish_scenario(
+        &self,
+        index: usize,
+        mut base: Scenario,
+        overrides: &Overrides,
+    ) -> Result<Scenario, SweepError> {
         base.analysis.oracle = self.file.oracle;
         let mut s = base.with_overrides(overrides.iter().map(|(p, v)| (p.as_str(), v.clone())))?;
         s.name = format!("{}#{index}", self.file.name);
