@@ -277,3 +277,35 @@ fn plant_mujoco_needs_the_feature() {
         assert_eq!(stderr.trim_end().lines().count(), 1, "{stderr}");
     }
 }
+
+/// `tune` gives the hover load with the whole team and after the worst single loss, the team
+/// oracle's figures (`1/λ`), above `[controller]`; the printed scenario still parses.
+#[test]
+fn tune_prints_the_hover_load_before_and_after_the_worst_single_loss() {
+    let out = cotransport(&["tune", "paper-hexarotor"]);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let text = String::from_utf8(out.stdout).unwrap();
+    let s = Scenario::builtin("paper-hexarotor").unwrap();
+    let m = cotransport::sim::oracle::single_loss_margins(&s)
+        .unwrap()
+        .unwrap();
+    let (agent, Some(after)) = m.worst().unwrap() else {
+        panic!("the default team survives any single loss")
+    };
+    let whole = format!("{:.2} with the whole team,", 1.0 / m.whole);
+    let worst = format!(
+        "# {:.2} after losing agent {agent} (the worst single loss)",
+        1.0 / after
+    );
+    let at = text.find("# Hover load").expect(&text);
+    let controller = text.find("[controller]").unwrap();
+    assert!(at < controller, "{text}");
+    assert!(text[at..controller].contains(&whole), "{text}");
+    assert!(text[at..controller].contains(&worst), "{text}");
+    assert_ne!(whole, worst);
+    Scenario::from_toml(&text).unwrap();
+}

@@ -17,7 +17,7 @@ use cotransport::model::Gravity;
 use cotransport::model::strategies::{cases, rotation, vector3};
 use cotransport::sim::oracle::{
     HOVER_MARGIN_HALVINGS, HOVER_MARGIN_MAX, ORACLE_REGULARIZATION, REFERENCE_STEP, TeamAllocation,
-    TeamVehicle, along_reference, hover, hover_margin,
+    TeamVehicle, along_reference, hover, hover_margin, single_loss_margins,
 };
 use cotransport::sim::scenario::ReferenceSpec;
 use cotransport::sim::{Mount, Scenario};
@@ -367,6 +367,45 @@ fn the_hover_margin_is_where_the_hover_test_turns() {
     );
     assert_eq!(hover_margin(&with_gravity(&s, 0.0)).unwrap(), None);
     assert_eq!(hover_margin(&with_payload_mass(&s, 500.0)).unwrap(), None);
+}
+
+/// The margins after each single loss: none exceeds the whole team's (losing actuators shrinks
+/// the attainable set, and the lost vehicle's mass stays on), the one for the scheduled loss is
+/// the scheduled mission's hover margin, and the worst is their least.
+#[test]
+fn single_loss_margins_are_below_the_whole_teams_and_match_the_scheduled_loss() {
+    let s = Scenario::builtin("paper-hexarotor").unwrap();
+    let m = single_loss_margins(&s)
+        .unwrap()
+        .expect("the default team holds its panel");
+    let mut whole = s.clone();
+    whole.events.clear();
+    assert_eq!(Some(m.whole), hover_margin(&whole).unwrap());
+    assert_eq!(m.after_loss.len(), s.agents.len());
+    for after in &m.after_loss {
+        let after = after.expect("the default team survives any single loss");
+        assert!(
+            after <= m.whole + factor_tolerance(m.whole),
+            "{after} > {}",
+            m.whole
+        );
+    }
+    let Some(cotransport::sim::EventKind::AgentLoss { agent }) = s.events.first().map(|e| e.kind)
+    else {
+        panic!("the default mission loses an agent");
+    };
+    assert_eq!(m.after_loss[agent], hover_margin(&s).unwrap());
+    let (worst, margin) = m.worst().unwrap();
+    let least = m
+        .after_loss
+        .iter()
+        .map(|l| l.unwrap())
+        .fold(f64::INFINITY, f64::min);
+    assert_eq!(margin, Some(least));
+    assert_eq!(m.after_loss[worst], Some(least));
+    let mut space = s.clone();
+    space.gravity = Gravity(0.0);
+    assert_eq!(single_loss_margins(&space).unwrap(), None);
 }
 
 /// The facet reference can fail: an oracle that lost one vehicle's columns says a demand on the

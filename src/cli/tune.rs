@@ -1,6 +1,7 @@
 //! `cotransport tune`: a scenario with its gains derived from its team, as commented TOML.
 
 use cotransport::sim::Scenario;
+use cotransport::sim::oracle::single_loss_margins;
 
 /// Arguments of `cotransport tune`.
 #[derive(clap::Args)]
@@ -50,9 +51,11 @@ pub fn run(args: &TuneArgs) -> Result<bool, String> {
     .filter(|(key, _, same)| !same && !g.derived.contains(key))
     .map(|(key, value, _)| format!("# the file's {key} = {value}"))
     .collect();
+    let load = hover_load(&tuned)?;
     let mut out = String::new();
     for line in text.lines() {
-        if line.trim() == "[controller]" && !differing.is_empty() {
+        if line.trim() == "[controller]" {
+            out.push_str(&load);
             for d in &differing {
                 out.push_str(d);
                 out.push('\n');
@@ -63,4 +66,28 @@ pub fn run(args: &TuneArgs) -> Result<bool, String> {
     }
     super::emit(out.trim_end())?;
     Ok(true)
+}
+
+/// The hover load before and after the worst single loss, as comment lines: the share of the
+/// living team's authority that holding the composite still takes (`1/λ` of the team oracle's
+/// hover margin). Empty in zero gravity.
+fn hover_load(scenario: &Scenario) -> Result<String, String> {
+    let Some(m) = single_loss_margins(scenario).map_err(|e| e.to_string())? else {
+        return Ok(String::new());
+    };
+    let after = match m.worst() {
+        None => String::new(),
+        Some((i, Some(l))) => format!(
+            ",\n# {:.2} after losing agent {i} (the worst single loss)",
+            1.0 / l
+        ),
+        Some((i, None)) => {
+            format!(",\n# and after losing agent {i} the survivors cannot hold it")
+        }
+    };
+    Ok(format!(
+        "# Hover load (the share of the living team's authority that holding the composite still\n\
+         # takes; docs/sweeps.md, \"Against the physical limit\"): {:.2} with the whole team{after}\n",
+        1.0 / m.whole
+    ))
 }

@@ -332,6 +332,57 @@ pub fn hover_margin(scenario: &Scenario) -> Result<Option<f64>, SimError> {
     Ok(least)
 }
 
+/// The hover margins of a team before and after each single loss ([`single_loss_margins`]).
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct LossMargins {
+    /// The whole team's hover margin (dimensionless, at least 1).
+    pub whole: f64,
+    /// The survivors' hover margin after losing agent `i`, for each `i`; `None` where they
+    /// cannot hold the composite still.
+    pub after_loss: Vec<Option<f64>>,
+}
+
+impl LossMargins {
+    /// The worst single loss: the agent, and the survivors' margin (`None`: they cannot hold
+    /// it); `None` for a team of one.
+    pub fn worst(&self) -> Option<(usize, Option<f64>)> {
+        let key = |m: &Option<f64>| m.unwrap_or(0.0);
+        self.after_loss
+            .iter()
+            .enumerate()
+            .min_by(|a, b| key(a.1).total_cmp(&key(b.1)))
+            .map(|(i, m)| (i, *m))
+    }
+}
+
+/// The hover margin ([`hover_margin`]) of `scenario`'s whole team and of its survivors after
+/// each possible single loss, whatever its events schedule: how much of a loss the team can
+/// absorb before it flies. `None` in zero gravity and where the whole team cannot hold the
+/// composite still.
+pub fn single_loss_margins(scenario: &Scenario) -> Result<Option<LossMargins>, SimError> {
+    if scenario.gravity.0 <= 0.0 {
+        return Ok(None);
+    }
+    let (matrices, bodies) = team(scenario)?;
+    let params = composite(&scenario.payload, &bodies)?;
+    let mut vehicles: Vec<TeamVehicle<'_>> = matrices
+        .iter()
+        .zip(&bodies)
+        .map(|(e, (_, m))| TeamVehicle::healthy(e, *m))
+        .collect();
+    let demand = hover_wrench(scenario, &params)?;
+    let Some(whole) = TeamAllocation::oracle(&vehicles)?.largest_factor(&demand) else {
+        return Ok(None);
+    };
+    let mut after_loss = Vec::with_capacity(vehicles.len());
+    for i in 0..vehicles.len() {
+        vehicles[i].alive = false;
+        after_loss.push(TeamAllocation::oracle(&vehicles)?.largest_factor(&demand));
+        vehicles[i].alive = true;
+    }
+    Ok(Some(LossMargins { whole, after_loss }))
+}
+
 /// The wrench that holds the composite `params` still against gravity at the reference's first
 /// attitude: `[m g Rᵀe_z; (m c) × (g Rᵀe_z)]`, payload frame, about `P_s`, N and N m.
 fn hover_wrench(scenario: &Scenario, params: &InertialParams) -> Result<Vector6<f64>, SimError> {
