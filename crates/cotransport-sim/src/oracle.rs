@@ -253,14 +253,8 @@ pub struct HoverCheck {
 /// vehicles) still at the attitude the reference starts at — the whole team, and the survivors
 /// after each agent loss the scenario schedules (a lost vehicle's mass stays on)?
 pub fn hover(scenario: &Scenario) -> Result<HoverCheck, SimError> {
-    let (matrices, bodies) = team(scenario)?;
-    let params = composite(&scenario.payload, &bodies)?;
-    let mut vehicles: Vec<TeamVehicle<'_>> = matrices
-        .iter()
-        .zip(&bodies)
-        .map(|(e, (_, m))| TeamVehicle::healthy(e, *m))
-        .collect();
-    let demand = hover_wrench(scenario, &params)?;
+    let (matrices, bodies, demand) = hover_problem(scenario)?;
+    let mut vehicles = healthy(&matrices, &bodies);
     let mut check = TeamAllocation::oracle(&vehicles)?.check(&demand);
     let mut short_after = None;
     let losses = changes(scenario).into_iter().filter_map(|(at, c)| match c {
@@ -313,14 +307,8 @@ pub fn hover_margin(scenario: &Scenario) -> Result<Option<f64>, SimError> {
     if scenario.gravity.0 <= 0.0 {
         return Ok(None);
     }
-    let (matrices, bodies) = team(scenario)?;
-    let params = composite(&scenario.payload, &bodies)?;
-    let mut vehicles: Vec<TeamVehicle<'_>> = matrices
-        .iter()
-        .zip(&bodies)
-        .map(|(e, (_, m))| TeamVehicle::healthy(e, *m))
-        .collect();
-    let demand = hover_wrench(scenario, &params)?;
+    let (matrices, bodies, demand) = hover_problem(scenario)?;
+    let mut vehicles = healthy(&matrices, &bodies);
     let mut least = TeamAllocation::oracle(&vehicles)?.largest_factor(&demand);
     for (_, change) in changes(scenario) {
         if let Change::Loss(agent) = change {
@@ -363,14 +351,8 @@ pub fn single_loss_margins(scenario: &Scenario) -> Result<Option<LossMargins>, S
     if scenario.gravity.0 <= 0.0 {
         return Ok(None);
     }
-    let (matrices, bodies) = team(scenario)?;
-    let params = composite(&scenario.payload, &bodies)?;
-    let mut vehicles: Vec<TeamVehicle<'_>> = matrices
-        .iter()
-        .zip(&bodies)
-        .map(|(e, (_, m))| TeamVehicle::healthy(e, *m))
-        .collect();
-    let demand = hover_wrench(scenario, &params)?;
+    let (matrices, bodies, demand) = hover_problem(scenario)?;
+    let mut vehicles = healthy(&matrices, &bodies);
     let Some(whole) = TeamAllocation::oracle(&vehicles)?.largest_factor(&demand) else {
         return Ok(None);
     };
@@ -383,14 +365,28 @@ pub fn single_loss_margins(scenario: &Scenario) -> Result<Option<LossMargins>, S
     Ok(Some(LossMargins { whole, after_loss }))
 }
 
-/// The wrench that holds the composite `params` still against gravity at the reference's first
-/// attitude: `[m g Rᵀe_z; (m c) × (g Rᵀe_z)]`, payload frame, about `P_s`, N and N m.
-fn hover_wrench(scenario: &Scenario, params: &InertialParams) -> Result<Vector6<f64>, SimError> {
+/// The hover problem of `scenario`'s team: each vehicle's effectiveness, its body and mount,
+/// and the wrench that holds the composite still against gravity at the reference's first
+/// attitude, `[m g Rᵀe_z; (m c) × (g Rᵀe_z)]` (payload frame, about `P_s`, N and N m).
+fn hover_problem(
+    scenario: &Scenario,
+) -> Result<(Vec<Effectiveness>, Bodies, Vector6<f64>), SimError> {
+    let (matrices, bodies) = team(scenario)?;
+    let params = composite(&scenario.payload, &bodies)?;
     let attitude = scenario.trajectory()?.reference(0.0).rotation;
     let up = attitude.inverse() * Vector3::new(0.0, 0.0, scenario.gravity.0);
     let force = up * params.mass();
     let torque = (params.com() * params.mass()).cross(&up);
-    Ok(stack(&force, &torque))
+    Ok((matrices, bodies, stack(&force, &torque)))
+}
+
+/// Every vehicle of a team, healthy and alive.
+fn healthy<'a>(matrices: &'a [Effectiveness], bodies: &Bodies) -> Vec<TeamVehicle<'a>> {
+    matrices
+        .iter()
+        .zip(bodies)
+        .map(|(e, (_, m))| TeamVehicle::healthy(e, *m))
+        .collect()
 }
 
 /// Each vehicle's true body and its mount on the payload.
