@@ -308,4 +308,24 @@ fn tune_prints_the_hover_load_before_and_after_the_worst_single_loss() {
     assert!(text[at..controller].contains(&worst), "{text}");
     assert_ne!(whole, worst);
     Scenario::from_toml(&text).unwrap();
+    // A payload the team cannot hold: said so; in zero gravity: nothing.
+    let tmp = tempfile::tempdir().unwrap();
+    let mut heavy = s.clone();
+    heavy.payload = cotransport::model::InertialParams::new(
+        500.0,
+        heavy.payload.com(),
+        heavy.payload.inertia_com() * 100.0,
+    )
+    .unwrap();
+    let file = tmp.path().join("heavy.toml");
+    std::fs::write(&file, heavy.to_toml().unwrap()).unwrap();
+    let out = cotransport(&["tune", file.to_str().unwrap()]);
+    let text = String::from_utf8_lossy(&out.stdout);
+    assert!(
+        text.contains("the whole team cannot hold the composite still"),
+        "{text}"
+    );
+    let out = cotransport(&["tune", "paper-tug"]);
+    assert!(out.status.success());
+    assert!(!String::from_utf8_lossy(&out.stdout).contains("Hover load"));
 }

@@ -70,10 +70,17 @@ pub fn run(args: &TuneArgs) -> Result<bool, String> {
 
 /// The hover load before and after the worst single loss, as comment lines: the share of the
 /// living team's authority that holding the composite still takes (`1/λ` of the team oracle's
-/// hover margin). Empty in zero gravity.
+/// hover margin), or that the team cannot hold it at all. Empty in zero gravity.
 fn hover_load(scenario: &Scenario) -> Result<String, String> {
     let Some(m) = single_loss_margins(scenario).map_err(|e| e.to_string())? else {
-        return Ok(String::new());
+        if scenario.gravity.0 <= 0.0 {
+            return Ok(String::new());
+        }
+        return Ok(
+            "# Hover load: above 1, the whole team cannot hold the composite still \
+                   (the team oracle's hover test)\n"
+                .to_owned(),
+        );
     };
     let after = match m.worst() {
         None => String::new(),
