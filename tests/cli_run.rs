@@ -310,13 +310,7 @@ fn tune_prints_the_hover_load_before_and_after_the_worst_single_loss() {
     Scenario::from_toml(&text).unwrap();
     // A payload the team cannot hold: said so; in zero gravity: nothing.
     let tmp = tempfile::tempdir().unwrap();
-    let mut heavy = s.clone();
-    heavy.payload = cotransport::model::InertialParams::new(
-        500.0,
-        heavy.payload.com(),
-        heavy.payload.inertia_com() * 100.0,
-    )
-    .unwrap();
+    let heavy = common::with_payload_mass(&s, 500.0);
     let file = tmp.path().join("heavy.toml");
     std::fs::write(&file, heavy.to_toml().unwrap()).unwrap();
     let out = cotransport(&["tune", file.to_str().unwrap()]);

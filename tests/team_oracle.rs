@@ -20,6 +20,8 @@ use cotransport::sim::oracle::{
     TeamVehicle, along_reference, hover, hover_margin, single_loss_margins,
 };
 use cotransport::sim::scenario::ReferenceSpec;
+
+use crate::common::with_payload_mass;
 use cotransport::sim::{Mount, Scenario};
 use nalgebra::{DMatrix, DVector, Matrix5, Matrix6xX, Vector6};
 use proptest::prelude::*;
@@ -459,14 +461,7 @@ fn the_hover_test_tells_a_carriable_payload_from_one_that_is_not() {
     assert!(h.carriable, "{h:?}");
     let weight = 9.81 * 37.0;
     assert!((h.demand[2] - weight).abs() <= 1e-9 * weight, "{h:?}");
-    let mut heavy = s.clone();
-    heavy.payload = cotransport::model::InertialParams::new(
-        500.0,
-        heavy.payload.com(),
-        heavy.payload.inertia_com() * 100.0,
-    )
-    .unwrap();
-    let h = hover(&heavy).unwrap();
+    let h = hover(&with_payload_mass(&s, 500.0)).unwrap();
     assert!(!h.carriable && h.shortfall > 0.1, "{h:?}");
 }
 
@@ -562,17 +557,6 @@ fn the_reference_test_refuses_a_path_faster_than_the_team_can_push() {
             assert!(r.shortfall >= bound * (1.0 - 1e-9), "{r:?} below {bound}");
         }
     }
-}
-
-/// The default mission with its payload's mass set to `mass` (kg): inertia scaled with it, the
-/// centre of mass kept.
-fn with_payload_mass(s: &Scenario, mass: f64) -> Scenario {
-    let mut s = s.clone();
-    let p = s.payload;
-    s.payload =
-        cotransport::model::InertialParams::new(mass, p.com(), p.inertia_com() * (mass / p.mass()))
-            .unwrap();
-    s
 }
 
 /// The survivors meet the reference after a loss, not the whole team: on a payload four

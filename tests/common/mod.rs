@@ -81,3 +81,14 @@ pub fn assert_tidy(message: &str) {
         "stray space: {message:?}"
     );
 }
+
+/// `s` with its payload's mass set to `mass` (kg): inertia scaled with it, the centre of mass
+/// kept.
+pub fn with_payload_mass(s: &cotransport::sim::Scenario, mass: f64) -> cotransport::sim::Scenario {
+    let mut s = s.clone();
+    let p = s.payload;
+    s.payload =
+        cotransport::model::InertialParams::new(mass, p.com(), p.inertia_com() * (mass / p.mass()))
+            .unwrap();
+    s
+}
