@@ -32,6 +32,10 @@ fn run_writes_every_output_and_reruns_byte_identically() {
     let stdout = String::from_utf8_lossy(&out.stdout);
     assert!(stdout.contains("paper-tug on the rigid plant"), "{stdout}");
     assert!(stdout.contains("agent 0 lost"), "{stdout}");
+    assert!(
+        !stdout.contains("hover load"),
+        "zero gravity has none: {stdout}"
+    );
     for name in FILES {
         let (x, y) = (
             std::fs::read(a.join(name)).unwrap(),
@@ -160,12 +164,24 @@ fn bad_scenarios_fail_with_one_line_naming_the_field() {
 }
 
 /// The figure in the README is the default run's `error.svg`, byte for byte (regenerate with
-/// `cargo run --release -- run && cp runs/paper-hexarotor/error.svg docs/figures/paper-hexarotor-error.svg`).
+/// `cargo run --release -- run && cp runs/paper-hexarotor/error.svg docs/figures/paper-hexarotor-error.svg`),
+/// and the hover load line of its printout is the one the README shows.
 #[test]
 fn readme_figure_is_the_default_runs() {
     let tmp = tempfile::tempdir().unwrap();
     let out = cotransport(&["run", "--quiet", "--out", tmp.path().to_str().unwrap()]);
     assert!(out.status.success());
+    // Its printout carries the oracle's hover load after the loss, as the README shows.
+    let s = Scenario::builtin("paper-hexarotor").unwrap();
+    let load = 1.0 / cotransport::sim::oracle::hover_margin(&s).unwrap().unwrap();
+    let line = format!("hover load (team oracle, weakest phase): {load:.2}");
+    let stdout = String::from_utf8_lossy(&out.stdout);
+    assert!(stdout.contains(&line), "{stdout}");
+    let readme = std::fs::read_to_string(Path::new(env!("CARGO_MANIFEST_DIR")).join("README.md"));
+    assert!(
+        readme.unwrap().contains(&line),
+        "README.md does not show {line:?}"
+    );
     let fresh = std::fs::read(tmp.path().join("error.svg")).unwrap();
     let docs = std::fs::read(
         Path::new(env!("CARGO_MANIFEST_DIR")).join("docs/figures/paper-hexarotor-error.svg"),

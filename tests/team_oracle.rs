@@ -15,10 +15,12 @@ use cotransport::alloc::presets;
 use cotransport::alloc::saturation::REALISED_RTOL;
 use cotransport::model::Gravity;
 use cotransport::model::strategies::{cases, rotation, vector3};
+use cotransport::sim::mission::Mission;
 use cotransport::sim::oracle::{
     HOVER_MARGIN_HALVINGS, HOVER_MARGIN_MAX, ORACLE_REGULARIZATION, REFERENCE_STEP, TeamAllocation,
     TeamVehicle, along_reference, hover, hover_margin, single_loss_margins,
 };
+use cotransport::sim::report::summarise;
 use cotransport::sim::scenario::ReferenceSpec;
 
 use crate::common::with_payload_mass;
@@ -369,6 +371,37 @@ fn the_hover_margin_is_where_the_hover_test_turns() {
     );
     assert_eq!(hover_margin(&with_gravity(&s, 0.0)).unwrap(), None);
     assert_eq!(hover_margin(&with_payload_mass(&s, 500.0)).unwrap(), None);
+}
+
+/// A mission's summary carries the hover load of its weakest phase, `1/λ` for the scenario's
+/// hover margin (after the scheduled loss on the default mission, above the whole team's), and
+/// none with the oracle off or in zero gravity.
+#[test]
+fn the_summary_reports_the_hover_load_of_the_weakest_phase() {
+    // Short missions, the default's loss moved into them.
+    let load = |s: &Scenario| {
+        let out = Mission::new(s).unwrap().run(&mut |_, _| {}).unwrap();
+        summarise(s, "rigid", &out).hover_load
+    };
+    let short = |name: &str| {
+        let mut s = Scenario::builtin(name).unwrap();
+        s.duration = 0.05;
+        for e in &mut s.events {
+            e.at = 0.02;
+        }
+        s
+    };
+    let s = short("paper-hexarotor");
+    let after_loss = load(&s).expect("the default team holds its panel");
+    assert_eq!(after_loss, 1.0 / hover_margin(&s).unwrap().unwrap());
+    let mut whole = s.clone();
+    whole.events.clear();
+    let whole = load(&whole).unwrap();
+    assert!(whole < after_loss, "{whole} against {after_loss}");
+    let mut off = s.clone();
+    off.analysis.oracle = false;
+    assert_eq!(load(&off), None);
+    assert_eq!(load(&short("paper-tug")), None);
 }
 
 /// The margins after each single loss: none exceeds the whole team's (losing actuators shrinks

@@ -130,6 +130,10 @@ fn table(s: &Summary, timing: &sim::Timing) -> String {
         .take(1)
         .map(|(_, e, truth)| format!("Σ m̂_i = {e:.3} kg (truth {truth:.3} kg)"))
         .collect();
+    let load = s
+        .hover_load
+        .map(|l| format!("\nhover load (team oracle, weakest phase): {l:.2}"))
+        .unwrap_or_default();
     let e = &s.excitation;
     let excitation = if e.parameters_moved && e.points_moved {
         String::new()
@@ -137,7 +141,7 @@ fn table(s: &Summary, timing: &sim::Timing) -> String {
         format!("\nestimates: {}", e.note)
     };
     format!(
-        "{} on the {} plant, {} allocator, sharing {}, feedback {}: {} s in {:.3} s wall ({:.0}× real time)\n{t}\n{}{excitation}\nsaturation: {}",
+        "{} on the {} plant, {} allocator, sharing {}, feedback {}: {} s in {:.3} s wall ({:.0}× real time)\n{t}\n{}{load}{excitation}\nsaturation: {}",
         s.scenario,
         s.plant,
         s.allocator,
