@@ -320,6 +320,14 @@ pub fn hover_margin(scenario: &Scenario) -> Result<Option<f64>, SimError> {
     Ok(least)
 }
 
+/// The hover load of `scenario`: `1/λ` for its [`hover_margin`] `λ`, the share of the living
+/// actuators' authority (along the hover wrench) that holding the composite still takes at the
+/// mission's weakest phase, the whole team or the survivors of a scheduled loss
+/// (dimensionless, at most 1). `None` where [`hover_margin`] is.
+pub fn hover_load(scenario: &Scenario) -> Result<Option<f64>, SimError> {
+    Ok(hover_margin(scenario)?.map(|l| 1.0 / l))
+}
+
 /// The hover margins of a team before and after each single loss ([`single_loss_margins`]).
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct LossMargins {

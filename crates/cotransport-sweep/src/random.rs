@@ -755,12 +755,12 @@ pub fn draw(
     Ok((s, params))
 }
 
-/// `1/λ` for the team oracle's hover margin `λ` of `scenario` (its weakest phase), or -1 where
-/// there is none (zero gravity, or a composite the living team cannot hold still).
+/// The team oracle's hover load of `scenario` ([`oracle::hover_load`]), or -1 where there is
+/// none (zero gravity, or a composite the living team cannot hold still).
 fn hover_load(scenario: &Scenario) -> Result<f64, SweepError> {
-    let margin = oracle::hover_margin(scenario)
+    let load = oracle::hover_load(scenario)
         .map_err(|e| SweepError::invalid("random", format!("the hover margin: {e}")))?;
-    Ok(margin.map_or(-1.0, |l| 1.0 / l))
+    Ok(load.unwrap_or(-1.0))
 }
 
 #[cfg(test)]

@@ -10,7 +10,7 @@ use super::columns::PARAMETERS;
 use super::saturation::{SaturationSummary, TickCause, cause, saturation};
 use crate::mission::{Outcome, Tick};
 use crate::oracle::{
-    HoverCheck, REFERENCE_STEP, ReferenceCheck, along_reference, hover, hover_margin,
+    HoverCheck, REFERENCE_STEP, ReferenceCheck, along_reference, hover, hover_load,
 };
 use crate::scenario::Scenario;
 
@@ -205,11 +205,10 @@ pub struct Summary {
     /// The team oracle's hover test: whether every actuator of the team together can hold the
     /// composite still at the reference's first attitude (`None` when the oracle is off).
     pub hover: Option<HoverCheck>,
-    /// The team oracle's hover load: `1/λ` for its hover margin `λ`
-    /// ([`crate::oracle::hover_margin`]), the share of the living actuators' authority that
-    /// holding the composite still takes, at its weakest over the whole team and the survivors
-    /// of each scheduled loss (dimensionless, at most 1). `None` in zero gravity, when the team
-    /// cannot hold the composite still, or when the oracle is off.
+    /// The team oracle's hover load ([`crate::oracle::hover_load`]): the share of the living
+    /// actuators' authority that holding the composite still takes at the mission's weakest
+    /// phase (dimensionless, at most 1). `None` in zero gravity, when the team cannot hold the
+    /// composite still, or when the oracle is off.
     pub hover_load: Option<f64>,
     /// The team oracle's reference test: whether the agents alive at each instant could realise
     /// the wrench the reference itself needs, sampled every [`REFERENCE_STEP`] (`None` when the
@@ -512,7 +511,7 @@ pub fn summarise(scenario: &Scenario, plant: &str, outcome: &Outcome) -> Summary
             None
         },
         hover_load: if scenario.analysis.oracle {
-            hover_margin(scenario).ok().flatten().map(|l| 1.0 / l)
+            hover_load(scenario).ok().flatten()
         } else {
             None
         },
