@@ -42,7 +42,7 @@ pub const FILES: [(&str, &str); 7] = [
 pub const TIMING: &str = "timing.csv";
 
 /// Counts of a folder's rows.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize)]
 pub struct Counts {
     /// Rows.
     pub runs: u64,
@@ -60,16 +60,24 @@ pub struct Counts {
 
 impl Counts {
     /// The counts of `rows`.
-    pub fn of(rows: &[Row]) -> Self {
-        let c = |s: Status| rows.iter().filter(|r| r.status == s).count() as u64;
-        Self {
-            runs: rows.len() as u64,
-            held: c(Status::Held),
-            lost: c(Status::Lost),
-            diverged: c(Status::Diverged),
-            refused: c(Status::Refused),
-            uncarriable: c(Status::Uncarriable),
+    pub fn of<'a>(rows: impl IntoIterator<Item = &'a Row>) -> Self {
+        let mut counts = Self::default();
+        for r in rows {
+            counts.runs += 1;
+            *match r.status {
+                Status::Held => &mut counts.held,
+                Status::Lost => &mut counts.lost,
+                Status::Diverged => &mut counts.diverged,
+                Status::Refused => &mut counts.refused,
+                Status::Uncarriable => &mut counts.uncarriable,
+            } += 1;
         }
+        counts
+    }
+
+    /// Runs the rate counts: all but the refused and the uncarriable.
+    pub fn tried(&self) -> u64 {
+        self.runs - self.refused - self.uncarriable
     }
 
     /// Runs that did not hold for a reason of their own (diverged or refused).

@@ -6,7 +6,8 @@
 
 use serde::Serialize;
 
-use crate::row::{Metrics, Row, Status};
+use crate::output::Counts;
+use crate::row::{Metrics, Row};
 use crate::spec::{Grouping, Param, Sweep};
 
 /// The normal quantile of a two-sided 95 % interval, `Φ⁻¹(0.975)`.
@@ -35,18 +36,11 @@ pub struct Group {
     pub value: String,
     /// For a bin, its bounds.
     pub bin: Option<[f64; 2]>,
-    /// Runs in the group.
-    pub runs: u64,
-    /// Of which held.
-    pub held: u64,
-    /// Of which lost (finished, missed the criterion).
-    pub lost: u64,
-    /// Of which diverged.
-    pub diverged: u64,
-    /// Of which refused (not counted in the rate).
-    pub refused: u64,
-    /// Of which uncarriable by the team oracle (not flown, not counted in the rate).
-    pub uncarriable: u64,
+    /// Its runs by status (in `summary.json` as the group's own keys `runs`, `held`, `lost`,
+    /// `diverged`, `refused`, `uncarriable`; refused and uncarriable runs are not counted in
+    /// the rate).
+    #[serde(flatten)]
+    pub counts: Counts,
     /// Of the finished runs, those with a feasible saturation verdict.
     pub feasible: u64,
     /// `held / (runs − refused − uncarriable)`; `None` if no run flew.
@@ -86,15 +80,8 @@ pub struct Breakdown {
 }
 
 fn group(value: String, bin: Option<[f64; 2]>, rows: &[&Row]) -> Group {
-    let count = |s: Status| rows.iter().filter(|r| r.status == s).count() as u64;
-    let (held, lost, diverged, refused) = (
-        count(Status::Held),
-        count(Status::Lost),
-        count(Status::Diverged),
-        count(Status::Refused),
-    );
-    let uncarriable = count(Status::Uncarriable);
-    let tried = rows.len() as u64 - refused - uncarriable;
+    let counts = Counts::of(rows.iter().copied());
+    let (held, tried) = (counts.held, counts.tried());
     let feasible = rows
         .iter()
         .filter(|r| r.metrics.as_ref().is_some_and(|m| m.feasible))
@@ -125,12 +112,7 @@ fn group(value: String, bin: Option<[f64; 2]>, rows: &[&Row]) -> Group {
             .reduce(f64::max),
         value,
         bin,
-        runs: rows.len() as u64,
-        held,
-        lost,
-        diverged,
-        refused,
-        uncarriable,
+        counts,
         feasible,
         rate: (tried > 0).then(|| held as f64 / tried as f64),
         feasible_rate: (tried > 0).then(|| feasible as f64 / tried as f64),
@@ -259,12 +241,12 @@ pub fn markdown(sweep: &Sweep, total: &Group, breakdowns: &[Breakdown]) -> Strin
         } else {
             ""
         },
-        total.runs,
-        total.held,
-        total.lost,
-        total.diverged,
-        total.refused,
-        total.uncarriable,
+        total.counts.runs,
+        total.counts.held,
+        total.counts.lost,
+        total.counts.diverged,
+        total.counts.refused,
+        total.counts.uncarriable,
         pct(total),
         fpct(total)
     );
@@ -280,12 +262,12 @@ pub fn markdown(sweep: &Sweep, total: &Group, breakdowns: &[Breakdown]) -> Strin
             s.push_str(&format!(
                 "| {} | {} | {} | {} | {} | {} | {} | {} | {} | {} |\n",
                 g.value,
-                g.runs,
-                g.held,
-                g.lost,
-                g.diverged,
-                g.refused,
-                g.uncarriable,
+                g.counts.runs,
+                g.counts.held,
+                g.counts.lost,
+                g.counts.diverged,
+                g.counts.refused,
+                g.counts.uncarriable,
                 g.feasible,
                 pct(g),
                 fpct(g)
@@ -302,7 +284,7 @@ pub fn markdown(sweep: &Sweep, total: &Group, breakdowns: &[Breakdown]) -> Strin
 fn causes_markdown(b: &Breakdown) -> String {
     if b.groups
         .iter()
-        .any(|g| g.ticks_short_split.is_none() && g.runs > g.refused)
+        .any(|g| g.ticks_short_split.is_none() && g.counts.runs > g.counts.refused)
     {
         return String::new();
     }
@@ -369,9 +351,9 @@ pub fn grid_markdown(sweep: &Sweep, rows: &[Row]) -> String {
         }
         s.push_str(&format!(
             " {} | {} | {} | {} | {} |\n",
-            g.runs,
-            g.held,
-            g.diverged,
+            g.counts.runs,
+            g.counts.held,
+            g.counts.diverged,
             g.feasible,
             g.rate.map_or("–".to_owned(), |r| format!(
                 "{:.1} % [{:.1}, {:.1}]",
@@ -387,6 +369,7 @@ pub fn grid_markdown(sweep: &Sweep, rows: &[Row]) -> String {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::row::Status;
 
     #[test]
     fn wilson_matches_the_closed_form() {
@@ -437,7 +420,7 @@ mod tests {
         let (_, b) = breakdowns(sw, rows);
         b[0].groups
             .iter()
-            .map(|g| (g.value.clone(), g.runs))
+            .map(|g| (g.value.clone(), g.counts.runs))
             .collect()
     }
 
