@@ -18,7 +18,7 @@ use cotransport::model::strategies::{cases, rotation, vector3};
 use cotransport::sim::mission::Mission;
 use cotransport::sim::oracle::{
     HOVER_MARGIN_HALVINGS, HOVER_MARGIN_MAX, ORACLE_REGULARIZATION, REFERENCE_STEP, TeamAllocation,
-    TeamVehicle, along_reference, hover, hover_margin, single_loss_margins,
+    TeamVehicle, along_reference, hover, hover_margin, hover_split, single_loss_margins,
 };
 use cotransport::sim::report::summarise;
 use cotransport::sim::scenario::ReferenceSpec;
@@ -371,6 +371,60 @@ fn the_hover_margin_is_where_the_hover_test_turns() {
     );
     assert_eq!(hover_margin(&with_gravity(&s, 0.0)).unwrap(), None);
     assert_eq!(hover_margin(&with_payload_mass(&s, 500.0)).unwrap(), None);
+}
+
+/// The oracle's hover split: lifted to `P_s`, the vehicles' forces and local torques sum to the
+/// hover wrench of `hover` (one agent mounted tilted, so the mount's rotation counts), a lost
+/// agent gives nothing, every command lies in its range; none in zero gravity or where no split
+/// holds the composite, and an agent the team lacks is refused by name.
+#[test]
+fn the_hover_split_sums_to_the_hover_wrench() {
+    let mut s = Scenario::builtin("paper-hexarotor").unwrap();
+    let mut tilted = presets::hexarotor();
+    tilted.mounting = nalgebra::Rotation3::from_euler_angles(0.2, -0.1, 0.7);
+    s.vehicles.insert("tilted".into(), tilted);
+    s.agents[1].vehicle = "tilted".into();
+    s.events.clear();
+    let demand = Vector6::from_column_slice(&hover(&s).unwrap().demand);
+    let team = s.team().unwrap();
+    for lost in [None, Some(0), Some(1)] {
+        let split = hover_split(&s, lost)
+            .unwrap()
+            .expect("the team holds its panel");
+        let mut sum = Vector6::zeros();
+        for (part, (_, mount)) in split.iter().zip(&team) {
+            let (f, t) = (
+                nalgebra::Vector3::from(part.force),
+                nalgebra::Vector3::from(part.torque),
+            );
+            // Back to the vehicle frame, then lifted as the plant lifts a vehicle's wrench.
+            let (fv, tv) = (mount.rotation.inverse() * f, mount.rotation.inverse() * t);
+            sum += mount.lift(&Vector6::new(fv.x, fv.y, fv.z, tv.x, tv.y, tv.z));
+            assert_eq!(part.alive, Some(part.agent) != lost, "{part:?}");
+            if !part.alive {
+                assert_eq!((f.norm(), t.norm(), part.command_fraction), (0.0, 0.0, 0.0));
+            }
+            assert!(
+                (0.0..=1.0 + 1e-12).contains(&part.command_fraction),
+                "{part:?}"
+            );
+        }
+        assert!(
+            (sum - demand).norm() <= 1e-6 * demand.norm(),
+            "lost {lost:?}: {sum} against {demand}"
+        );
+    }
+    let mut zero = s.clone();
+    zero.gravity = Gravity(0.0);
+    assert_eq!(hover_split(&zero, None).unwrap(), None);
+    assert_eq!(
+        hover_split(&with_payload_mass(&s, 500.0), None).unwrap(),
+        None
+    );
+    assert_eq!(
+        hover_split(&s, Some(4)).unwrap_err().to_string(),
+        "lost: no agent 4 (the team has 4)"
+    );
 }
 
 /// A mission's summary carries the hover load of its weakest phase, `1/λ` for the scenario's

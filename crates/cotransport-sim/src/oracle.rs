@@ -373,6 +373,89 @@ pub fn single_loss_margins(scenario: &Scenario) -> Result<Option<LossMargins>, S
     Ok(Some(LossMargins { whole, after_loss }))
 }
 
+/// One vehicle's part of the team oracle's hover split ([`hover_split`]).
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct AgentHover {
+    /// The agent.
+    pub agent: usize,
+    /// Whether it is alive in this split (a lost one gives nothing).
+    pub alive: bool,
+    /// Its force, payload frame, N.
+    pub force: [f64; 3],
+    /// Its local torque about its vehicle's centre of mass, payload frame, N m.
+    pub torque: [f64; 3],
+    /// The largest of its commands' positions in their ranges, `(u − u_min) / (u_max − u_min)`
+    /// (dimensionless, 0–1; 0 for a lost vehicle).
+    pub command_fraction: f64,
+}
+
+/// The team oracle's split of the hover wrench of [`hover`] over every actuator of the team with
+/// agent `lost` lost (if any; a lost vehicle's mass stays on): each vehicle's force and local
+/// torque, the exact split farthest from the bounds in the least-squares sense (the oracle's
+/// regularization toward mid-range), one of the many splits that hold the composite still.
+/// Lifted to `P_s` ([`Mount::lift`]) the parts sum to the hover wrench. `None` in zero gravity
+/// and where no split holds it (`hover`'s shortfall says by how much).
+pub fn hover_split(
+    scenario: &Scenario,
+    lost: Option<usize>,
+) -> Result<Option<Vec<AgentHover>>, SimError> {
+    if scenario.gravity.0 <= 0.0 {
+        return Ok(None);
+    }
+    let (matrices, bodies, demand) = hover_problem(scenario)?;
+    let mut vehicles = healthy(&matrices, &bodies);
+    if let Some(i) = lost {
+        let Some(v) = vehicles.get_mut(i) else {
+            return Err(SimError::invalid(
+                "lost",
+                format!("no agent {i} (the team has {})", matrices.len()),
+            ));
+        };
+        v.alive = false;
+    }
+    let mut oracle = TeamAllocation::oracle(&vehicles)?;
+    let (solution, check) = oracle.allocate(&demand);
+    let Some(solution) = solution.filter(|_| !check.short) else {
+        return Ok(None);
+    };
+    let mut commands: Vec<DVector<f64>> = matrices.iter().map(|e| e.lower.clone()).collect();
+    for (c, &(i, j)) in oracle.columns().iter().enumerate() {
+        commands[i][j] = solution.commands[c];
+    }
+    Ok(Some(
+        vehicles
+            .iter()
+            .zip(&matrices)
+            .zip(&commands)
+            .enumerate()
+            .map(|(agent, ((v, e), u))| {
+                let (w, fraction) = if v.alive {
+                    let range = &e.upper - &e.lower;
+                    let fraction = (u - &e.lower)
+                        .component_div(&range)
+                        .iter()
+                        .fold(0.0, |a: f64, &b| a.max(b));
+                    (
+                        Vector6::from_iterator((&e.matrix * u).iter().copied()),
+                        fraction,
+                    )
+                } else {
+                    (Vector6::zeros(), 0.0)
+                };
+                let force = v.mount.rotation * linear(&w);
+                let torque = v.mount.rotation * angular(&w);
+                AgentHover {
+                    agent,
+                    alive: v.alive,
+                    force: force.into(),
+                    torque: torque.into(),
+                    command_fraction: fraction,
+                }
+            })
+            .collect(),
+    ))
+}
+
 /// The hover problem of `scenario`'s team: each vehicle's effectiveness, its body and mount,
 /// and the wrench that holds the composite still against gravity at the reference's first
 /// attitude, `[m g Rᵀe_z; (m c) × (g Rᵀe_z)]` (payload frame, about `P_s`, N and N m).
