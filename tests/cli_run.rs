@@ -323,6 +323,21 @@ fn tune_prints_the_hover_load_before_and_after_the_worst_single_loss() {
     assert!(text[at..controller].contains(&whole), "{text}");
     assert!(text[at..controller].contains(&worst), "{text}");
     assert_ne!(whole, worst);
+    // Then the oracle's split after that loss, one line per survivor.
+    let split = cotransport::sim::oracle::hover_split(&s, Some(agent))
+        .unwrap()
+        .unwrap();
+    let head = format!("# The oracle's hover split after losing agent {agent} ");
+    let from = text.find(&head).expect(&text);
+    assert!(at < from && from < controller, "{text}");
+    for p in &split {
+        let line = format!("#   agent {}: force (", p.agent);
+        assert_eq!(text[from..controller].contains(&line), p.alive, "{text}");
+        if p.alive {
+            let up = format!("{:.0}) N, local torque", p.force[2]);
+            assert!(text[from..controller].contains(&up), "{up} in {text}");
+        }
+    }
     Scenario::from_toml(&text).unwrap();
     // A payload the team cannot hold: said so; in zero gravity: nothing.
     let tmp = tempfile::tempdir().unwrap();

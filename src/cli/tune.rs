@@ -1,7 +1,7 @@
 //! `cotransport tune`: a scenario with its gains derived from its team, as commented TOML.
 
 use cotransport::sim::Scenario;
-use cotransport::sim::oracle::single_loss_margins;
+use cotransport::sim::oracle::{hover_split, single_loss_margins};
 
 /// Arguments of `cotransport tune`.
 #[derive(clap::Args)]
@@ -92,9 +92,42 @@ fn hover_load(scenario: &Scenario) -> Result<String, String> {
             format!(",\n# and after losing agent {i} the survivors cannot hold it")
         }
     };
+    let split = match m.worst() {
+        Some((i, Some(_))) => split_lines(scenario, i)?,
+        _ => String::new(),
+    };
     Ok(format!(
         "# Hover load (the share of the living team's authority that holding the composite still\n\
-         # takes; docs/sweeps.md, \"Against the physical limit\"): {:.2} with the whole team{after}\n",
+         # takes; docs/sweeps.md, \"Against the physical limit\"): {:.2} with the whole team{after}\n\
+         {split}",
         1.0 / m.whole
     ))
+}
+
+/// The team oracle's hover split after losing agent `lost`, as comment lines: each survivor's
+/// force and local torque (payload frame) and how far into its range its busiest command is.
+fn split_lines(scenario: &Scenario, lost: usize) -> Result<String, String> {
+    let Some(split) = hover_split(scenario, Some(lost)).map_err(|e| e.to_string())? else {
+        return Ok(String::new());
+    };
+    let mut out = format!(
+        "# The oracle's hover split after losing agent {lost} (one of the splits that hold it; \
+         payload frame):\n"
+    );
+    // Rounded first, so that a small negative figure prints as 0, not -0.
+    let at = |x: f64, digits: i32| {
+        let scale = 10f64.powi(digits);
+        (x * scale).round() / scale + 0.0
+    };
+    for p in split.iter().filter(|p| p.alive) {
+        let [fx, fy, fz] = p.force.map(|x| at(x, 0));
+        let [tx, ty, tz] = p.torque.map(|x| at(x, 1));
+        out.push_str(&format!(
+            "#   agent {}: force ({fx:.0}, {fy:.0}, {fz:.0}) N, local torque ({tx:.1}, {ty:.1}, \
+             {tz:.1}) N m about its centre of mass, busiest command at {:.0} % of its range\n",
+            p.agent,
+            at(100.0 * p.command_fraction, 0)
+        ));
+    }
+    Ok(out)
 }
