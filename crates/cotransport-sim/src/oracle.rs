@@ -28,7 +28,7 @@ use cotransport_alloc::Effectiveness;
 use cotransport_alloc::joint::{JointAllocator, JointSolution};
 use cotransport_alloc::saturation::REALISED_RTOL;
 use cotransport_model::InertialParams;
-use cotransport_model::dynamics::{RigidBody, angular, linear, stack};
+use cotransport_model::dynamics::{RigidBody, angular, linear, stack, twist_rotation};
 use nalgebra::{DMatrix, DVector, Matrix6xX, Vector3, Vector6};
 use serde::Serialize;
 
@@ -418,7 +418,9 @@ pub fn hover_split(
     let Some(solution) = solution.filter(|_| !check.short) else {
         return Ok(None);
     };
-    let mut commands: Vec<DVector<f64>> = matrices.iter().map(|e| e.lower.clone()).collect();
+    // Every actuator of a living vehicle is free: each column is one of them.
+    let mut commands: Vec<DVector<f64>> =
+        matrices.iter().map(|e| DVector::zeros(e.len())).collect();
     for (c, &(i, j)) in oracle.columns().iter().enumerate() {
         commands[i][j] = solution.commands[c];
     }
@@ -435,20 +437,17 @@ pub fn hover_split(
                         .component_div(&range)
                         .iter()
                         .fold(0.0, |a: f64, &b| a.max(b));
-                    (
-                        Vector6::from_iterator((&e.matrix * u).iter().copied()),
-                        fraction,
-                    )
+                    (e.wrench(u), fraction)
                 } else {
                     (Vector6::zeros(), 0.0)
                 };
-                let force = v.mount.rotation * linear(&w);
-                let torque = v.mount.rotation * angular(&w);
+                // Both halves into the payload frame, the torque still about the vehicle.
+                let w = twist_rotation(&v.mount.rotation) * w;
                 AgentHover {
                     agent,
                     alive: v.alive,
-                    force: force.into(),
-                    torque: torque.into(),
+                    force: linear(&w).into(),
+                    torque: angular(&w).into(),
                     command_fraction: fraction,
                 }
             })
