@@ -11,6 +11,7 @@
 mod common;
 
 mod bad_input_corpus;
+mod centralized_baseline;
 mod cli_allocate;
 mod cli_run;
 mod cli_vehicle;

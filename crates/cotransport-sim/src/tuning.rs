@@ -17,7 +17,10 @@
 //!    `s` (`σ_v + β σ_p + ℓ (σ_ω + β σ_R)` at a grasp, `β` at [`BETA_CAP`]) into the force
 //!    `a_f m_v σ` per agent and `σ_ω + β σ_R` into the local torque `a_τ J_v σ`; their
 //!    [`NOISE_SIGMAS`] spread stays within half the spare acceleration and half the torque
-//!    authority at the noise rates `a_f`, `a_τ` (`a` is at most the lesser).
+//!    authority at the noise rates `a_f`, `a_τ` (`a` is at most the lesser); and at most the
+//!    sampled loop's rate ([`sampled_rate`]): the team's damping at step 2's `K` makes at
+//!    most [`SAMPLED_GAIN`] of `T λ_max(M_min⁻¹ D)` per tick on the vehicles alone, so on
+//!    every payload.
 //! 2. **Damping** per agent, for the design composite: `n K_f = a M_d`, the loop rate at the
 //!    design mass, with the composite modelled as the team's vehicles scaled by
 //!    `M_d / M_min` (`M_min = n m_v`, the composite without payload): `K_f = a m_v M_d / M_min`
@@ -63,9 +66,10 @@
 use cotransport_alloc::analysis::{Zonotope, torque_authority};
 use cotransport_control::Feedback;
 use cotransport_control::Sharing;
+use cotransport_control::agent::point_to_reference;
 use cotransport_model::inertia::shift_point;
-use cotransport_model::{InertialParams, ParamVector};
-use nalgebra::{Vector3, Vector6};
+use cotransport_model::{InertialParams, ParamVector, RigidBody};
+use nalgebra::{Matrix6, Rotation3, Vector3, Vector6};
 use serde::Serialize;
 
 use crate::error::SimError;
@@ -100,6 +104,9 @@ pub struct Derivation {
     pub lag: f64,
     /// Loop rate `a`, 1/s.
     pub rate: f64,
+    /// The highest loop rate the sampled loop allows ([`sampled_rate`]), 1/s: `a` is at most
+    /// this.
+    pub sampled_rate: f64,
     /// Mean vehicle mass `m_v`, kg.
     pub vehicle_mass: f64,
     /// Mean largest principal inertia of a vehicle `J_v`, kg m².
@@ -288,6 +295,64 @@ pub fn loop_rate(delay: f64, lag: f64) -> f64 {
     lo
 }
 
+/// The largest per-tick correction the derived damping may make of the fastest mode of the
+/// lightest composite, `T λ_max(M_min⁻¹ D)` (dimensionless). A control tick holds the wrench
+/// `−D s_k` over the period `T`, so the sampled loop steps `s_{k+1} ≈ (I − T M⁻¹ D) s_k`: it
+/// oscillates from tick to tick beyond 1 and diverges beyond 2, where actuator limits turn the
+/// divergence into a limit cycle. 1 keeps every mode monotone, with a gain margin of 2.
+pub const SAMPLED_GAIN: f64 = 1.0;
+
+/// The highest loop rate `a` the sampled loop allows, 1/s: the rate at which the team's damping
+/// `D = Σ_i D_i` (`D_i = K` under the paper's `−K s`, `G(r_i) K G(r_i)ᵀ` at the vehicle's centre
+/// of mass `r_i` otherwise; every damping in the scenario's `feedback`), with `K` the rule's
+/// damping at that rate before any noise cap (`diag(per_rate) · a · scale`), makes
+/// `T λ_max(M_min⁻¹ D)` = [`SAMPLED_GAIN`]. `M_min` is the mass matrix about `P_s` of the
+/// composite without payload, the team's vehicles alone: a payload adds a positive
+/// semi-definite mass matrix, which only lowers `λ_max`, so the bound holds for every payload
+/// the team may carry. `D` is linear in `a`, so the rate is a closed form; the force and torque
+/// blocks of `K` are isotropic, so `λ_max` does not depend on the attitude.
+pub fn sampled_rate(
+    scenario: &Scenario,
+    team: &[(cotransport_alloc::Vehicle, crate::Mount)],
+    scale: f64,
+    per_rate: [f64; 6],
+) -> Result<f64, SimError> {
+    let mut vehicles = ParamVector::zeros();
+    let k = Matrix6::from_diagonal(&Vector6::from_column_slice(&per_rate)) * scale;
+    let mut damping = Matrix6::zeros();
+    for (i, (vehicle, mount)) in team.iter().enumerate() {
+        vehicles += cotransport_model::Placement {
+            position: mount.centre,
+            rotation: mount.rotation,
+        }
+        .express(&vehicle.body)
+        .map_err(|e| SimError::invalid(format!("agents[{i}].vehicle"), e.to_string()))?
+        .to_vector();
+        damping += match scenario.controller.feedback {
+            Feedback::MeasurementPoint => k,
+            Feedback::OwnPoint | Feedback::MarginAware => {
+                let g = point_to_reference(&mount.centre);
+                g * k * g.transpose()
+            }
+        };
+    }
+    let body = InertialParams::from_vector(&vehicles)
+        .map_err(|e| SimError::invalid("agents", format!("the vehicles together: {e}")))?;
+    let mass = RigidBody::new(&body, scenario.gravity).mass_matrix(&Rotation3::identity());
+    // λ_max(M⁻¹ D) = λ_max(L⁻¹ D L⁻ᵀ) with M = L Lᵀ: a symmetric eigenproblem.
+    let l = mass
+        .cholesky()
+        .ok_or_else(|| SimError::invalid("agents", "the vehicles' mass matrix is singular"))?
+        .l();
+    let l_inv = l
+        .solve_lower_triangular(&Matrix6::identity())
+        .ok_or_else(|| SimError::invalid("agents", "the vehicles' mass matrix is singular"))?;
+    let fastest = (l_inv * damping * l_inv.transpose())
+        .symmetric_eigenvalues()
+        .max();
+    Ok(SAMPLED_GAIN / (scenario.control_period * fastest))
+}
+
 /// Derives the gains and first estimate for `scenario`'s team (its own gains are not read).
 pub fn derive(scenario: &Scenario) -> Result<Derivation, SimError> {
     let team = scenario.team()?;
@@ -347,7 +412,16 @@ pub fn derive(scenario: &Scenario) -> Result<Derivation, SimError> {
     let noise_force_rate = spare * design_mass / (2.0 * NOISE_SIGMAS * noise.force * own);
     let noise_torque_rate = torque / (2.0 * NOISE_SIGMAS * noise.torque * inertia);
     let noise_rate = noise_force_rate.min(noise_torque_rate);
-    let rate = loop_rate(delay, lag).min(authority_rate).min(noise_rate);
+    let sampled_rate = sampled_rate(
+        scenario,
+        &team,
+        design_mass / own,
+        [m_v, m_v, m_v, inertia, inertia, inertia],
+    )?;
+    let rate = loop_rate(delay, lag)
+        .min(authority_rate)
+        .min(noise_rate)
+        .min(sampled_rate);
     if rate.is_nan() || rate <= 0.0 {
         return Err(SimError::invalid(
             "controller",
@@ -398,6 +472,7 @@ pub fn derive(scenario: &Scenario) -> Result<Derivation, SimError> {
         delay,
         lag,
         rate,
+        sampled_rate,
         vehicle_mass: m_v,
         vehicle_inertia: j_v,
         radius,
@@ -488,6 +563,7 @@ impl Derivation {
         format!(
             "# Gains derived from the team (docs/tuning.md):\n\
              # {} agents; delay 1.5 T = {:.4} s, actuator lag {:.4} s -> loop rate a = {:.2} 1/s\n\
+             # (the sampled loop allows at most {:.2} 1/s on the vehicles alone)\n\
              # vehicle mass {:.3} kg, largest inertia {:.3} kg m2, grasp radius {:.3} m\n\
              # payload bound {:.2} kg ({bound}); design mass {:.2} kg; regressor scale {:.3} m/s2\n\
              # force authority {:.1} N, torque authority {:.2} N m per agent -> lever {:.4} m\n\
@@ -496,6 +572,7 @@ impl Derivation {
             self.delay,
             self.lag,
             self.rate,
+            self.sampled_rate,
             self.vehicle_mass,
             self.vehicle_inertia,
             self.radius,
