@@ -2,6 +2,7 @@
 //! when and by how much, as data ([`SaturationSummary`]) and as JSON and CSV text.
 
 use cotransport_alloc::saturation::{REALISED_RTOL, SaturationReport};
+use cotransport_model::dynamics::{angular, linear};
 use serde::Serialize;
 
 use crate::error::SimError;
@@ -229,6 +230,23 @@ pub(crate) fn saturation(outcome: &Outcome) -> SaturationSummary {
             }
         }
     }
+    // Short ticks but no agent's own allocation short: the shortfall is the team's joint
+    // allocation's (the centralized baseline), measured by the oracle's residual for the same
+    // demand, about P_s.
+    let joint = total > 0 && outcome.saturation.iter().all(|r| r.unrealised_ticks == 0);
+    if joint {
+        for t in outcome.ticks.iter().filter(|t| short(t)) {
+            if let Some(c) = &t.team {
+                let (f, tau) = (linear(&c.residual).norm(), angular(&c.residual).norm());
+                if f > worst_force[0] {
+                    worst_force = [f, t.t];
+                }
+                if tau > worst_torque[0] {
+                    worst_torque = [tau, t.t];
+                }
+            }
+        }
+    }
     let n = outcome.ticks.len();
     let start = total - late.len();
     let verdict = if total == 0 {
@@ -258,6 +276,11 @@ pub(crate) fn saturation(outcome: &Outcome) -> SaturationSummary {
                     100.0 * r.unrealised_ticks as f64 / r.ticks.max(1) as f64
                 ));
             }
+        }
+        if joint {
+            who.push(format!(
+                "the team's joint allocation on {total} ticks (its residual about P_s)"
+            ));
         }
         format!(
             "NOT FEASIBLE with these actuator limits: wrenches went unrealised on {total} of {n} \
