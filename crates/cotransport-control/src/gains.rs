@@ -18,7 +18,6 @@ pub type Matrix10 = cotransport_model::ParamMatrix;
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
 pub enum Feedback {
     /// `−K s` about the measurement point `P_s` (the paper's law).
-    #[default]
     #[serde(rename = "p_s")]
     MeasurementPoint,
     /// `−G_i K G_iᵀ s`: the damping acts at the agent's own (estimated) point.
@@ -30,7 +29,8 @@ pub enum Feedback {
     /// ([`crate::Agent::step_with`]). `V̇ = −Σ (G_iᵀ s)ᵀ S_i K S_i (G_iᵀ s) ≤ 0` whatever the
     /// `κ_i`: `K` does not enter `V`. An agent near its idle thrust has little roll and pitch
     /// authority; it then damps rotation through its force (the lever arm to `P_s`), which
-    /// costs thrust it has, instead of through local torque it lacks.
+    /// costs thrust it has, instead of through local torque it lacks. The default.
+    #[default]
     #[serde(rename = "margin-aware")]
     MarginAware,
 }

@@ -23,9 +23,10 @@ use crate::Matrix10;
 #[serde(rename_all = "kebab-case")]
 pub enum Sharing {
     /// The same estimate and gain about `P_s` for every agent (the paper's).
-    #[default]
     Equal,
-    /// The estimate and gain about each agent's own nominal point (MODEL.md §7b).
+    /// The estimate and gain about each agent's own nominal point (docs/model.md, agent-frame
+    /// sharing): the default.
+    #[default]
     OwnPoint,
     /// **Needs communication**: one estimate of the whole composite (the sum of the agents'
     /// own-point starts, with the sum of their gains) and the team's total wrench allocated

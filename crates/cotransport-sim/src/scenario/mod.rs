@@ -78,7 +78,9 @@ pub struct Scenario {
     pub vehicles: BTreeMap<String, Vehicle>,
     /// The team.
     pub agents: Vec<AgentSpec>,
-    /// Gains and initial estimates, the same for every agent.
+    /// Gains and initial estimates, the same for every agent; left out, the default law with
+    /// every gain derived.
+    #[serde(default)]
     pub controller: ControllerSpec,
     /// The allocation QP.
     #[serde(default)]
@@ -146,16 +148,16 @@ pub struct AgentSpec {
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(from = "RawController")]
 pub struct ControllerSpec {
-    /// How the team's parameters are split: `"equal"` (the paper's; default), `"own-point"`
-    /// (each agent's `gamma_a` and `initial_a` are read about its own `initial_d` and moved to
-    /// `P_s` once, MODEL.md §7b), or `"centralized"` — a baseline that **needs communication**:
+    /// How the team's parameters are split: `"own-point"` (the default: each agent's `gamma_a`
+    /// and `initial_a` are read about its own `initial_d` and moved to `P_s` once), `"equal"`
+    /// (the paper's), or `"centralized"` — a baseline that **needs communication**:
     /// one estimate (the sum of the own-point starts, with the sum of their gains) and the
     /// team's total wrench allocated jointly over every living actuator (MODEL.md §8).
     pub sharing: Sharing,
-    /// Where `K` acts: `"p_s"` (the paper's `−K s`; default), `"own-point"`
-    /// (`−G_i K G_iᵀ s`, MODEL.md §7a), or `"margin-aware"` (own-point, with each agent's
-    /// torque damping weighed each tick by what its own actuators can realise, down to
-    /// `kappa_min` of it; docs/load-sharing.md).
+    /// Where `K` acts: `"margin-aware"` (the default: own-point, with each agent's torque
+    /// damping weighed each tick by what its own actuators can realise, down to `kappa_min` of
+    /// it; docs/load-sharing.md), `"own-point"` (`−G_i K G_iᵀ s`), or `"p_s"` (the paper's
+    /// `−K s`).
     pub feedback: Feedback,
     /// `κ_min` ∈ (0, 1] under `feedback = "margin-aware"`: the smallest fraction of `k`'s torque
     /// entries an agent keeps (default 0.05).
@@ -202,7 +204,7 @@ pub struct ControllerSpec {
     pub derived: Vec<&'static str>,
 }
 
-/// [`ControllerSpec`] as written: the gains may be left out.
+/// [`ControllerSpec`] as written: every key may be left out.
 #[derive(Deserialize)]
 #[serde(deny_unknown_fields)]
 struct RawController {
@@ -223,6 +225,28 @@ struct RawController {
     deadband: f64,
     noise: Option<cotransport_control::MeasurementNoise>,
     payload_mass_bound: Option<f64>,
+}
+
+impl Default for ControllerSpec {
+    /// The section left out: the default law, every gain derived.
+    fn default() -> Self {
+        RawController {
+            sharing: Sharing::default(),
+            feedback: Feedback::default(),
+            kappa_min: kappa_min(),
+            beta: None,
+            k: None,
+            gamma_a: None,
+            gamma_d: None,
+            initial_a: None,
+            mass_max: None,
+            grasp_error_max: None,
+            deadband: 0.0,
+            noise: None,
+            payload_mass_bound: None,
+        }
+        .into()
+    }
 }
 
 impl From<RawController> for ControllerSpec {
@@ -837,6 +861,38 @@ mod tests {
             let again = Scenario::from_toml(&s.to_toml().unwrap()).unwrap();
             assert_eq!(again, s, "{name}");
         }
+    }
+
+    /// The default mission's text without its `[controller]` section, or without the two law
+    /// keys, flies the default law on derived gains; the paper's law must be asked for.
+    #[test]
+    fn a_file_that_leaves_the_law_out_flies_the_default_law() {
+        let text = builtin_text(DEFAULT).unwrap();
+        let mut in_controller = false;
+        let without_section: String = text
+            .lines()
+            .filter(|l| {
+                if l.starts_with('[') {
+                    in_controller = l.trim() == "[controller]";
+                }
+                !in_controller
+            })
+            .map(|l| format!("{l}\n"))
+            .collect();
+        assert!(!without_section.contains("[controller]"));
+        let without_keys: String = text
+            .lines()
+            .filter(|l| !l.starts_with("sharing") && !l.starts_with("feedback"))
+            .map(|l| format!("{l}\n"))
+            .collect();
+        for text in [without_section, without_keys] {
+            let s = Scenario::from_toml(&text).unwrap();
+            assert_eq!(s.controller.sharing, Sharing::OwnPoint);
+            assert_eq!(s.controller.feedback, Feedback::MarginAware);
+            s.validate().unwrap();
+        }
+        let s = with("\nsharing = \"own-point\"", "\nsharing = \"equal\"").unwrap();
+        assert_eq!(s.controller.sharing, Sharing::Equal);
     }
 
     fn with(old: &str, new: &str) -> Result<Scenario, SimError> {
