@@ -1,6 +1,6 @@
 //! One agent's control step: the composite error, the regressor, the law and the adaptation
 //! update (`Agent::step`), under the paper's law (`agent_step`) and under agent-frame sharing
-//! with own-point feedback (`agent_step_own_point`, MODEL.md §7: its `Γ_a` is a full 10×10
+//! with own-point feedback (`agent_step_own_point`, docs/model.md §7: its `Γ_a` is a full 10×10
 //! `T Γ_θ Tᵀ` formed once, and the damping acts at the agent's point). Target: median ≤ 1 µs
 //! on the project machine. `agent_step_own_point_noise_compensated`: the same with the rates'
 //! noise bias removed (motion capture's attitude, velocity and angular-velocity noise: 18 more

@@ -11,7 +11,7 @@ use cotransport::model::InertialParams;
 use nalgebra::{Rotation3, Unit, Vector3, Vector6};
 
 fn main() -> Result<(), Box<dyn std::error::Error>> {
-    // A hexarotor with rotors tilted ±25° about their 0.4 m arms (the MODEL.md §5 convention).
+    // A hexarotor with rotors tilted ±25° about their 0.4 m arms (the docs/model.md §5 convention).
     let actuators = (0..6)
         .map(|j| {
             let yaw = Rotation3::from_axis_angle(

@@ -1,4 +1,4 @@
-//! Side by side: the paper's law against agent-frame load sharing (MODEL.md §7) on the paper's
+//! Side by side: the paper's law against agent-frame load sharing (docs/model.md §7) on the paper's
 //! missions, and the default mission with each agent lost in turn. Prints Markdown tables (the
 //! README's). Run: `cargo run --release --example sharing_modes [SCENARIO ...]` (default:
 //! `paper-hexarotor paper-tug`).

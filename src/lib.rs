@@ -5,11 +5,11 @@
 //!
 //! - [`model`] (`cotransport-model`): SO(3) helpers, inertial parameters, the composite body, the
 //!   world-frame dynamics `M`, `C`, `g` about the measurement point, the regressor and the
-//!   composite tracking error (MODEL.md §1–3);
+//!   composite tracking error (docs/model.md §1–3);
 //! - [`alloc`] (`cotransport-alloc`): vehicles, effectiveness, the allocation QP and its solvers,
-//!   saturation accounting (MODEL.md §5);
+//!   saturation accounting (docs/model.md §5);
 //! - [`control`] (`cotransport-control`): reference trajectories, the per-agent adaptive law and
-//!   the Lyapunov function of the proof (MODEL.md §4);
+//!   the Lyapunov function of the proof (docs/model.md §4);
 //! - [`sim`] (`cotransport-sim`): the truth plant, scenarios and events, the mission loop and its
 //!   outputs (trajectory CSV, summary, saturation report, SVG plots);
 //! - [`sweep`] (`cotransport-sweep`): Monte-Carlo sweeps of missions, one row per run, Parquet

@@ -90,7 +90,7 @@ fn uneven_split(case: &TeamCase, offsets: &[ParamVector]) -> Vec<ParamVector> {
 proptest! {
     #![proptest_config(common::cases(10_000))]
 
-    /// Own-point sharing, own-point feedback, or both (MODEL.md §7), at an uneven split: the
+    /// Own-point sharing, own-point feedback, or both (docs/model.md §7), at an uneven split: the
     /// tracking modes are `−β` and `eig(−M⁻¹ Σ D_i)` with `D_i = G_i K_i G_iᵀ` for own-point
     /// feedback, strictly stable, and no mode is unstable.
     #[test]

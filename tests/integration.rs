@@ -34,3 +34,4 @@ mod skew_symmetry;
 mod sweep_determinism;
 mod sweep_refusals;
 mod team_oracle;
+mod user_docs_stand_alone;

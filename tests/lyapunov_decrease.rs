@@ -1,4 +1,4 @@
-//! The proof's central claim (MODEL.md §4): with every agent's wrench realised exactly, the
+//! The proof's central claim (docs/model.md §4): with every agent's wrench realised exactly, the
 //! Lyapunov function `V = ½sᵀMs + ½Σãᵀ Γ_a⁻¹ ã + ½Σd̃ᵀ Γ_d⁻¹ d̃` decreases as `V̇ = −sᵀ(Σ K_i)s`
 //! (`−n sᵀKs` for identical gains), and with realisation errors `Δw_i` it changes by
 //! `sᵀ Σ Δw_i` more. Here `V̇` is computed from the physics — the true composite's forward
@@ -6,7 +6,7 @@
 //! with that prediction over random teams of 1 to 12 agents, random bodies, grasp points,
 //! estimates, gains, states and references. After losses, `V` is re-based on the survivors.
 //!
-//! The same holds under each choice of MODEL.md §7 — own-point sharing (`Γ_{a,i} = T(d_i⁰) Γ_θ
+//! The same holds under each choice of docs/model.md §7 — own-point sharing (`Γ_{a,i} = T(d_i⁰) Γ_θ
 //! T(d_i⁰)ᵀ`) and own-point feedback (`−G_i K G_iᵀ s`, then `V̇ = −Σ (G_iᵀ s)ᵀ K_i (G_iᵀ s)`) —
 //! with the prediction formed here from `G_i` built from each agent's `d̂_i`, not by the library.
 //!
@@ -291,7 +291,7 @@ fn a_flipped_grasp_adaptation_sign_is_caught_under_own_point_modes() {
     });
 }
 
-/// The parameter term of `V` is the least over the splits of `a`: never above MODEL.md §4's
+/// The parameter term of `V` is the least over the splits of `a`: never above docs/model.md §4's
 /// `½ Σ (â_i − a/n)ᵀ Γ_{a,i}⁻¹ (â_i − a/n)` nor any other split, and equal to it when the gains
 /// and estimates are equal (the paper's case).
 #[test]
@@ -329,7 +329,7 @@ fn v_parameter_term_is_the_least_over_splits() {
             Ok(())
         })
         .unwrap();
-    // equal gains and estimates: the same number as MODEL.md §4's form
+    // equal gains and estimates: the same number as docs/model.md §4's form
     let mut runner = proptest::test_runner::TestRunner::new(common::cases(500));
     runner
         .run(&team(true, false), |mut case| {

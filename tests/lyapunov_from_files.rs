@@ -1,6 +1,6 @@
 //! An outside check needs only a run's files. `s` and every term of `V` are recomputed from
 //! `trajectory.csv`, `scenario.toml` and `summary.json` (truth points, each agent's gains) with
-//! MODEL.md's formulas to round-off; and for `V̇`: `scenario.toml` states the law (sharing, feedback,
+//! docs/model.md's formulas to round-off; and for `V̇`: `scenario.toml` states the law (sharing, feedback,
 //! `K`) and `trajectory.csv` carries `s`, the attitude, each agent's `d̂_i` and its `κ_i`, so the
 //! proof's `V̇ = −Σ_alive (G_iᵀ s)ᵀ S_i K S_i (G_iᵀ s)` (`G_i = [I 0; (R d̂_i)× I]`,
 //! `S_i = diag(I, √κ_i I)`, or `−n sᵀKs` for feedback about `P_s`) can be formed from them and
@@ -217,7 +217,7 @@ fn rows_of(value: &serde_json::Value) -> Vec<Vec<f64>> {
 }
 
 /// The bar: `s`, `ξ_r` and every term of `V` recomputed from `trajectory.csv`,
-/// `scenario.toml` and `summary.json` with MODEL.md's formulas and the data dictionary alone
+/// `scenario.toml` and `summary.json` with docs/model.md's formulas and the data dictionary alone
 /// (nothing from the library), against the file's own columns. Two deliberate misreadings —
 /// the grasp point taken for the vehicle's point, equal-share gains for own-point sharing —
 /// are told apart.
@@ -262,7 +262,7 @@ fn s_and_v_recomputed_from_the_files_alone() {
     let close = |a: f64, b: f64| (a - b).abs() <= 1e-9 * (1.0 + a.abs().max(b.abs()));
     let (mut worst, mut wrong_point, mut wrong_gain) = (0.0_f64, 0.0_f64, 0.0_f64);
     for row in &t.rows {
-        // ξ_r and s (MODEL.md §3).
+        // ξ_r and s (docs/model.md §3).
         let r = attitude(&t, row, "");
         let rd = attitude(&t, row, "ref_");
         let re = rd.transpose() * r;
@@ -283,7 +283,7 @@ fn s_and_v_recomputed_from_the_files_alone() {
         {
             assert!(close(s[k], t.get(row, c)), "{c} at t = {}", t.get(row, "t"));
         }
-        // V's kinetic term with the true M(R) = T M_b Tᵀ (MODEL.md §2).
+        // V's kinetic term with the true M(R) = T M_b Tᵀ (docs/model.md §2).
         let a = params(&t, row, "true_");
         let h = Vector3::new(a[1], a[2], a[3]);
         let j = Matrix3::new(a[4], a[5], a[6], a[5], a[7], a[8], a[6], a[8], a[9]);

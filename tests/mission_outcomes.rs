@@ -1,7 +1,7 @@
 //! Both paper missions end to end on the rigid plant: tracking before and after the loss of
 //! agent 0, bounded estimates, `V` non-increasing wherever every wrench was realised, and the
 //! detumble mission bringing its client to rest. The default mission — the realistic 0.9 m
-//! hexarotor under agent-frame sharing (MODEL.md §7) — meets its targets with any agent lost;
+//! hexarotor under agent-frame sharing (docs/model.md §7) — meets its targets with any agent lost;
 //! the same mission under the paper's equal-share law is reported infeasible.
 
 use cotransport::control::{Feedback, Sharing};

@@ -1,4 +1,4 @@
-//! The controller's `ξ̇_r` (MODEL.md §3, with the attitude-error derivative
+//! The controller's `ξ̇_r` (docs/model.md §3, with the attitude-error derivative
 //! `ė_R = ½(tr(R_e)I − R_e)u`) is the time derivative of the reference twist `ξ_r` along the
 //! motion. The body moves with a constant world twist (`R(t) = exp(tω)R₀`, `p(t) = p₀ + tv`) and
 //! tracks the swinging Lissajous reference; a fourth-order central difference of `ξ_r(t)` must

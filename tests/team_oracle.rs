@@ -1,4 +1,4 @@
-//! The team oracle (MODEL.md §8) says a total wrench is out of the team's reach exactly when no
+//! The team oracle (docs/model.md §8) says a total wrench is out of the team's reach exactly when no
 //! split over the living actuators realises it, checked against an exact reference independent
 //! of its solver: the facets of the team's attainable set.
 //!

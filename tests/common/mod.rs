@@ -7,7 +7,7 @@ use cotransport::model::{Gravity, RigidBody, paper};
 use proptest::prelude::*;
 use proptest::test_runner::Config;
 
-/// Cases per property for the identity checks of MODEL.md §1–3: the bar is at least 1000 random
+/// Cases per property for the identity checks of docs/model.md §1–3: the bar is at least 1000 random
 /// states per property and body family. `PROPTEST_CASES` overrides it (e.g. for a soak).
 pub fn config() -> Config {
     cases(1000)
@@ -35,7 +35,7 @@ pub fn gravity() -> impl Strategy<Value = Gravity> {
     ]
 }
 
-/// The paper's payload (MODEL.md §6) under a gravity from [`gravity`].
+/// The paper's payload (docs/model.md §6) under a gravity from [`gravity`].
 pub fn paper_body() -> impl Strategy<Value = RigidBody> {
     let payload = paper::payload().expect("the paper's payload is physical");
     gravity().prop_map(move |g| RigidBody::new(&payload, g))

@@ -34,7 +34,7 @@ pub fn gains(beta: f64, feedback: Feedback) -> impl Strategy<Value = Gains> {
     })
 }
 
-/// The two choices of MODEL.md §7.
+/// The two choices of docs/model.md §7.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Mode {
     pub sharing: Sharing,
@@ -53,7 +53,7 @@ impl Mode {
         sharing: Sharing::OwnPoint,
         feedback: Feedback::MarginAware,
     };
-    /// Every combination of MODEL.md §7.
+    /// Every combination of docs/model.md §7.
     pub const ALL: [Self; 4] = [
         Self::PAPER,
         Self {

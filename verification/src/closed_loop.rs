@@ -1,4 +1,4 @@
-//! The closed loop linearized at its equilibrium (MODEL.md §4), eigenvalues by faer.
+//! The closed loop linearized at its equilibrium (docs/model.md §4), eigenvalues by faer.
 //!
 //! The team holds a pose; at the equilibrium the body sits on it at rest, every agent's
 //! estimates are exact (`â_i = a_i*` for a split with `Σ a_i* = a` — `a/n`, or any other, as
@@ -12,7 +12,7 @@
 //! What the proof predicts, and the evidence reports:
 //! - the tracking block (`δp, δθ, δv, δω` with the estimates frozen) is, in the coordinates
 //!   `e = (δp, δθ)`, `s = ξ − ξ_r`, block-triangular with `ė = −βe + s`, `M ṡ = −D s`,
-//!   `D = Σ D_i` (`D_i = K_i` about `P_s`, `G_i K_i G_iᵀ` for own-point feedback, MODEL.md §7): its
+//!   `D = Σ D_i` (`D_i = K_i` about `P_s`, `G_i K_i G_iᵀ` for own-point feedback, docs/model.md §7): its
 //!   eigenvalues are `−β` (six times) and those of `−M⁻¹D` (`−n M⁻¹K` for the paper's law), all
 //!   strictly negative;
 //! - the full loop has no eigenvalue with positive real part; the parameter directions that the

@@ -1,4 +1,4 @@
-//! Two consistency checks of the dynamics' terms (MODEL.md §2), both at round-off level:
+//! Two consistency checks of the dynamics' terms (docs/model.md §2), both at round-off level:
 //!
 //! - the regressor: `Y(R, ξ, ξ_r, ξ̇_r) a` against the direct `M ξ̇_r + C ξ_r + g`;
 //! - Newton–Euler: `M ξ̇ + C ξ + g` against the direct Newton–Euler equations about the moving

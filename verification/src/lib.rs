@@ -1,4 +1,4 @@
-//! Numerical checks of the properties the stability proof relies on (MODEL.md §2).
+//! Numerical checks of the properties the stability proof relies on (docs/model.md §2).
 //!
 //! | check | property | file |
 //! |---|---|---|

@@ -1,4 +1,4 @@
-//! `M(R)` is symmetric positive definite (MODEL.md §2).
+//! `M(R)` is symmetric positive definite (docs/model.md §2).
 //!
 //! faer does the linear algebra: the self-adjoint eigendecomposition gives the smallest and largest
 //! eigenvalue and an LLᵀ (Cholesky) factorization must succeed. Both read only one triangle, so

@@ -1,7 +1,7 @@
 //! What the checks examine: anything that claims to give `M(R)`, `C(R, ξ)` and `g(R)` for a body.
 //!
 //! The project's own [`RigidBody`] is one; [`PaperPrinted`] is the paper's printed `M` and `C`
-//! (MODEL.md, Errata), kept here only so that each check can be shown to fail on a wrong model.
+//! (docs/model.md, Errata), kept here only so that each check can be shown to fail on a wrong model.
 
 use cotransport_model::dynamics::{angular, blocks, linear};
 use cotransport_model::so3::hat;
@@ -26,7 +26,7 @@ pub trait DynamicsModel {
 
 impl DynamicsModel for RigidBody {
     fn name(&self) -> &str {
-        "MODEL.md §2"
+        "docs/model.md §2"
     }
     fn parameters(&self) -> ParamVector {
         self.parameter_vector()

@@ -1,4 +1,4 @@
-//! `Ṁ − 2C` is skew-symmetric (MODEL.md §2): the property that removes `sᵀ(½Ṁ − C)s` from `V̇`.
+//! `Ṁ − 2C` is skew-symmetric (docs/model.md §2): the property that removes `sᵀ(½Ṁ − C)s` from `V̇`.
 //!
 //! `Ṁ` is obtained by linearizing `M` along the motion, independently of any formula for it: the
 //! derivative of `M(exp(t ω×) R)` at `t = 0`, by a fourth-order central difference in the rotation

@@ -1,7 +1,7 @@
 //! The whole suite `cotransport verify` runs, as one call returning its evidence: the four
 //! checks on the paper's payload and on random consistent bodies, the same checks on the paper's
 //! printed `M` and `C` (each must report the violation), and the paper's team linearized at a
-//! hold under each law of MODEL.md §7. The CLI prints it; the Python package returns it as a
+//! hold under each law of docs/model.md §7. The CLI prints it; the Python package returns it as a
 //! dict.
 
 use cotransport_alloc::presets;
@@ -57,7 +57,7 @@ pub struct Suite {
     /// The paper's printed matrices: every check must report a violation.
     pub paper_printed: Report,
     /// The paper's team (four `hexarotor` bodies at the grasp points, default gains) linearized
-    /// while holding a pose with exact estimates, under each law of MODEL.md §7.
+    /// while holding a pose with exact estimates, under each law of docs/model.md §7.
     pub closed_loop: Vec<LawEvidence>,
 }
 
@@ -170,7 +170,7 @@ pub fn run(options: &SuiteOptions) -> Result<Suite, SuiteError> {
     let g = options.gravity.0;
 
     let paper_report = verify_model(
-        &format!("paper payload (MODEL.md §6), g = {g} m/s²"),
+        &format!("paper payload (docs/model.md §6), g = {g} m/s²"),
         &body,
         &motions,
     );
@@ -192,7 +192,7 @@ pub fn run(options: &SuiteOptions) -> Result<Suite, SuiteError> {
 
     let printed = PaperPrinted::new(body);
     let printed_report = verify_model(
-        "paper's printed M and C (MODEL.md Errata), paper payload: every check must FAIL",
+        "paper's printed M and C (docs/model.md Errata), paper payload: every check must FAIL",
         &printed,
         &motions,
     );

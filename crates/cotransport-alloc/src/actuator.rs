@@ -1,4 +1,4 @@
-//! Actuators and their effectiveness columns (MODEL.md §5), in the vehicle frame `U`, about the
+//! Actuators and their effectiveness columns (docs/model.md §5), in the vehicle frame `U`, about the
 //! vehicle's centre of mass.
 
 use nalgebra::{Unit, Vector3, Vector6};
@@ -147,7 +147,7 @@ impl TryFrom<RawActuator> for Actuator {
 impl Actuator {
     /// The effectiveness column `[force; torque]` per unit command.
     ///
-    /// - rotor: `[k_f z ; k_f p × z + σ k_m z]` (MODEL.md §5; the paper prints the opposite sign
+    /// - rotor: `[k_f z ; k_f p × z + σ k_m z]` (docs/model.md §5; the paper prints the opposite sign
     ///   for `p × f`);
     /// - thruster: `[n ; p × n]`;
     /// - reaction wheel: `[0 ; a]`.

@@ -1,7 +1,7 @@
 //! Joint allocation over the stacked actuators of a whole team: one box-constrained least squares
 //! with six rows and as many columns as the team has actuators, for the team oracle (the least
 //! shortfall any split of a total wrench over the team could reach) and for a centralized
-//! allocator (MODEL.md §8).
+//! allocator (docs/model.md §8).
 //!
 //! In normalised commands `t = (u − u_min) / (u_max − u_min) ∈ [0, 1]`, with `A` the 6×N matrix
 //! from the stacked commands to the total wrench (about a common point, in a common frame) and

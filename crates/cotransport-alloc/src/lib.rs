@@ -1,4 +1,4 @@
-//! Control allocation for cooperative transport (MODEL.md §5): from an agent's desired wrench to
+//! Control allocation for cooperative transport (docs/model.md §5): from an agent's desired wrench to
 //! actuator commands under actuator limits, and accounting of what the actuators could not
 //! deliver.
 //!

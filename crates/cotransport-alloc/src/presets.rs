@@ -44,7 +44,7 @@ fn gripper() -> Vector3<f64> {
     Vector3::from(cotransport_model::paper::GRIPPER_ROD)
 }
 
-/// Parameters of a tilted hexarotor (rotor frame `Rz(jπ/3) Rx(±α)`, MODEL.md §5).
+/// Parameters of a tilted hexarotor (rotor frame `Rz(jπ/3) Rx(±α)`, docs/model.md §5).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct HexarotorGeometry {
     /// Arm length (centre of mass to rotor hub), m.
@@ -135,7 +135,7 @@ pub fn hexarotor() -> Vehicle {
     tilted_hexarotor("hexarotor", &HEXAROTOR)
 }
 
-/// The 6-nozzle space tug of gaolongsen/spacetug_mujoco (ALGORITHM.md, as quoted in MODEL.md
+/// The 6-nozzle space tug of gaolongsen/spacetug_mujoco (ALGORITHM.md, as quoted in docs/model.md
 /// §5: nozzle positions and directions, 30° cant, 0.26 N per nozzle, 1 kg, isotropic inertia
 /// 0.03 kg m², attitude by reaction wheels) with three reaction wheels along the body axes.
 ///
@@ -246,7 +246,7 @@ pub fn quadrotor() -> Vehicle {
     }
 }
 
-/// The paper's team (MODEL.md §6): the payload with four of `vehicle` attached at the grasp
+/// The paper's team (docs/model.md §6): the payload with four of `vehicle` attached at the grasp
 /// points, each vehicle's centre of mass `r_i = d_i − R_BU l_g`. Returns the composite and the
 /// `r_i` (payload frame, relative to `P_s`, m).
 pub fn paper_team(
@@ -277,7 +277,7 @@ pub fn paper_team(
 }
 
 /// The wrenches (vehicle frame, about each vehicle's centre of mass, N and N m) that `alive`
-/// agents must realise when four of `vehicle` carry the paper's payload (MODEL.md §6, grasp
+/// agents must realise when four of `vehicle` carry the paper's payload (docs/model.md §6, grasp
 /// points and gripper rod) and share the load equally, as agents with identical estimates do:
 /// to give the composite (mass `m`, centre of mass `c`) the specific force `a` (m/s², world =
 /// payload frame; `[0, 0, g]` to hover), agent `i` applies `f = m a / n` and

@@ -1,4 +1,4 @@
-//! The allocation QP (MODEL.md §5), one per agent:
+//! The allocation QP (docs/model.md §5), one per agent:
 //!
 //! ```text
 //! min_u  J(u) = ‖W_w (B u − w)‖² + ε ‖W_u (u − u_pref)‖²     s.t.  u_min ≤ u ≤ u_max

@@ -1,4 +1,4 @@
-//! Saturation accounting (MODEL.md §4–5): what the actuators could not deliver, tick by tick.
+//! Saturation accounting (docs/model.md §4–5): what the actuators could not deliver, tick by tick.
 //!
 //! The proof's `V̇ = −n sᵀKs` needs every agent's wrench realised exactly; with limits
 //! `V̇ = −n sᵀKs + sᵀ Σ Δw_i`. This log keeps, per actuator, the time spent on each bound and the

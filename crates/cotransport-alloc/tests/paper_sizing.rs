@@ -1,4 +1,4 @@
-//! Can the presets carry the paper's payload (MODEL.md §6) with one agent lost?
+//! Can the presets carry the paper's payload (docs/model.md §6) with one agent lost?
 //!
 //! With equal shares (identical estimates), agent `i` must apply `f = m a / n` and
 //! `τ_i = (c − r_i) × f` about its own centre of mass. For rotors in one plane at radius `L`

@@ -8,7 +8,7 @@ use crate::ControlError;
 /// A 10×10 matrix (the parameter adaptation gain).
 pub type Matrix10 = cotransport_model::ParamMatrix;
 
-/// Where the damping `K` acts (MODEL.md §7a).
+/// Where the damping `K` acts (docs/model.md §7a).
 ///
 /// - [`Feedback::MeasurementPoint`] (`"p_s"`, the paper's law): `−K s` about `P_s`; at the
 ///   agent's own point that is `−K s` plus the lever arm `−(R d̂_i) × (K s)_f`.
@@ -46,7 +46,7 @@ impl Feedback {
     }
 }
 
-/// One agent's gains (MODEL.md §3–4).
+/// One agent's gains (docs/model.md §3–4).
 ///
 /// ```
 /// use cotransport_control::Gains;

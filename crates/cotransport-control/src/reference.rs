@@ -29,7 +29,7 @@ impl Trajectory for Hold {
 
 /// The paper's path `p_d = [A_x sin(ω_x t), A_y cos(ω_y t), z₀]` at a constant attitude.
 ///
-/// MODEL.md §6 gives `A_x = A_y = 1 m`, `z₀ = 0`; the paper leaves `ω_x`, `ω_y` open.
+/// docs/model.md §6 gives `A_x = A_y = 1 m`, `z₀ = 0`; the paper leaves `ω_x`, `ω_y` open.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct Lissajous {

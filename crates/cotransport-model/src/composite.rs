@@ -1,4 +1,4 @@
-//! The controlled body: a payload with rigidly attached vehicles (MODEL.md §1).
+//! The controlled body: a payload with rigidly attached vehicles (docs/model.md §1).
 //!
 //! Each part is described in its own frame (mass, centre of mass and inertia about it) and placed
 //! in the payload frame B by the position of its frame origin relative to `P_s` and the rotation

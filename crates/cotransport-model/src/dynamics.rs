@@ -1,4 +1,4 @@
-//! World-frame rigid-body dynamics about the body point `P_s` (MODEL.md §2).
+//! World-frame rigid-body dynamics about the body point `P_s` (docs/model.md §2).
 //!
 //! Body-frame form (Fossen), with `ν = [Rᵀv; Rᵀω]`, `h = m c`:
 //!
@@ -14,7 +14,7 @@
 //! M ξ̇ + C ξ + g = w          (w: total wrench about P_s, world frame)
 //! ```
 //!
-//! The paper's printed `M` and `C` are wrong (MODEL.md, Errata); these are the checked forms.
+//! The paper's printed `M` and `C` are wrong (docs/model.md, Errata); these are the checked forms.
 
 use nalgebra::{Matrix3, Matrix6, Rotation3, Vector3, Vector6};
 use serde::{Deserialize, Serialize};
@@ -198,7 +198,7 @@ impl RigidBody {
         self.mass_matrix(r) * xi_dot + self.coriolis(r, xi) * xi + self.gravity_wrench(r)
     }
 
-    /// The direct Newton–Euler equations about the moving body point `P_s` (MODEL.md §2), written
+    /// The direct Newton–Euler equations about the moving body point `P_s` (docs/model.md §2), written
     /// without `M` or `C`:
     ///
     /// ```text
@@ -249,7 +249,7 @@ mod tests {
     use proptest::prelude::*;
 
     proptest! {
-        /// `M_b` is symmetric and `C_b(ν)` skew-symmetric for every ν (MODEL.md §2).
+        /// `M_b` is symmetric and `C_b(ν)` skew-symmetric for every ν (docs/model.md §2).
         #[test]
         fn body_mass_symmetric_and_body_coriolis_skew(b in inertial_params(), nu in twist(5.0, 5.0)) {
             let rb = RigidBody::new(&b, Gravity::EARTH);

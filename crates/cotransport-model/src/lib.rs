@@ -1,4 +1,4 @@
-//! The payload model of cooperative transport (MODEL.md §1–3).
+//! The payload model of cooperative transport (docs/model.md §1–3).
 //!
 //! - [`so3`]: hat, vee, `Pa`, exponential and logarithm;
 //! - [`inertia`]: inertial parameters and their 10-vector `a`, validated for physical consistency,

@@ -1,4 +1,4 @@
-//! The paper's scenario data (MODEL.md §6, the paper's Table 1).
+//! The paper's scenario data (docs/model.md §6, the paper's Table 1).
 
 use nalgebra::Vector3;
 

@@ -1,5 +1,5 @@
 //! The regressor `Y(R, ξ, ξ_r, ξ̇_r)` (6×10) with `Y a = M(R) ξ̇_r + C(R, ξ) ξ_r + g(R)`
-//! (MODEL.md §2).
+//! (docs/model.md §2).
 //!
 //! Derivation. With `h_W = R h`, `J_W = R J Rᵀ`, `ξ = [v; ω]`, `ξ_r = [v_r; ω_r]`,
 //! `ξ̇_r = [a_r; α_r]`, expanding the world-frame `M` and `C` gives
@@ -32,7 +32,7 @@ pub fn inertia_regressor(x: &Vector3<f64>) -> SMatrix<f64, 3, 6> {
 /// `Y(R, ξ, ξ_r, ξ̇_r)`: `Y a = M(R) ξ̇_r + C(R, ξ) ξ_r + g(R)` for every parameter vector `a`.
 ///
 /// `ξ` is the measured world twist at `P_s`, `ξ_r` the reference twist and `ξ̇_r` its derivative
-/// (MODEL.md §3); with `ξ_r = ξ` and `ξ̇_r = ξ̇` it is the regressor of the dynamics itself.
+/// (docs/model.md §3); with `ξ_r = ξ` and `ξ̇_r = ξ̇` it is the regressor of the dynamics itself.
 pub fn regressor(
     r: &Rotation3<f64>,
     xi: &Vector6<f64>,

@@ -1,6 +1,6 @@
 //! SO(3) helpers: the hat and vee maps, the skew part `Pa`, and the exponential and logarithm.
 //!
-//! Conventions (MODEL.md, notation): `hat(x) y = x × y`; `vee` is the inverse of `hat` on skew
+//! Conventions (docs/model.md, notation): `hat(x) y = x × y`; `vee` is the inverse of `hat` on skew
 //! matrices; `Pa(X) = (X − Xᵀ)/2`. A rotation `R` maps body coordinates to world coordinates, and
 //! a world angular velocity `ω` moves it as `Ṙ = hat(ω) R`, so `R(t) = exp(t ω) R(0)` for a
 //! constant `ω`.
@@ -146,7 +146,7 @@ mod tests {
         }
 
         /// `(u×) A + Aᵀ (u×) = ((tr A · I − A) u)×` for every 3×3 `A`: the identity behind the
-        /// attitude-error rate of MODEL.md §3.
+        /// attitude-error rate of docs/model.md §3.
         #[test]
         fn hat_anticommutator_identity(r in rotation(), y in vector3(2.0), u in vector3(5.0)) {
             let a = r.matrix() * 1.5 + y * r.matrix().column(0).transpose();
@@ -198,7 +198,7 @@ mod tests {
             prop_assert!(close(exp(&phi).matrix(), r.matrix(), 1e-13));
         }
 
-        /// `d/dt exp(t ω) R |₀ = ω× R`, the kinematics `Ṙ = (ω×) R` of MODEL.md §1.
+        /// `d/dt exp(t ω) R |₀ = ω× R`, the kinematics `Ṙ = (ω×) R` of docs/model.md §1.
         #[test]
         fn exp_moves_a_rotation_with_world_angular_velocity(r in rotation(), w in vector3(5.0)) {
             let h = 1e-5;

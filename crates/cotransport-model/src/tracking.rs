@@ -1,4 +1,4 @@
-//! Reference motion, attitude error and the composite error `s` (MODEL.md §3).
+//! Reference motion, attitude error and the composite error `s` (docs/model.md §3).
 //!
 //! ```text
 //! R_e = R_dᵀ R,   e_R = vee(Pa(R_e))                       attitude error, desired frame
@@ -202,7 +202,7 @@ mod tests {
     }
 
     proptest! {
-        /// `ξ̇_r` equals the time derivative of `ξ_r` along the motion (MODEL.md §3).
+        /// `ξ̇_r` equals the time derivative of `ξ_r` along the motion (docs/model.md §3).
         #[test]
         fn reference_twist_rate_is_the_derivative_of_the_reference_twist(
             body in motion(), desired in motion(), beta in 0.1..5.0f64, t in 0.0..1.0f64,
@@ -244,7 +244,7 @@ mod tests {
             prop_assert!((e.attitude_error - axis.into_inner() * theta.sin()).norm() <= 1e-14);
         }
 
-        /// `s = 0` implies exponential convergence (MODEL.md §3): on the manifold `s = 0` the
+        /// `s = 0` implies exponential convergence (docs/model.md §3): on the manifold `s = 0` the
         /// position error decays as `e^{−βt}` and the attitude error angle obeys
         /// `θ̇ = −β sin θ`, i.e. `tan(θ/2) = tan(θ₀/2) e^{−βt}`. Build the state from that closed
         /// form along an arbitrary desired motion and check that its composite error is zero.

@@ -347,7 +347,7 @@ impl PyTeamStep {
     }
 
     /// `(n, 10)`: each robot's mass-parameter estimate `a` after this tick's update, about its
-    /// grasp-point estimate, payload frame (kg, kg m, kg m²: MODEL.md §2's order).
+    /// grasp-point estimate, payload frame (kg, kg m, kg m²: docs/model.md §2's order).
     #[getter]
     fn estimates_a<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArray2<f64>>> {
         self.stacked(py, |s| {

@@ -1,5 +1,5 @@
 //! The controller as a component, for a caller's own loop (another simulator, hardware): each
-//! robot's onboard controller — its adaptive law with its estimates (MODEL.md §4) and its own
+//! robot's onboard controller — its adaptive law with its estimates (docs/model.md §4) and its own
 //! allocator (§5) — stepped on the measured payload state, with no communication between robots.
 //!
 //! A [`Robot`] takes the measured pose and twist of the payload (`P_s`, world frame) and the

@@ -28,7 +28,7 @@ pub const PARAMETERS: [&str; 10] = [
 pub struct Column {
     /// The header's name.
     pub name: String,
-    /// What it is, in words and the symbols of MODEL.md.
+    /// What it is, in words and the symbols of docs/model.md.
     pub quantity: String,
     /// SI unit; `1` for a dimensionless number or a 0/1 flag.
     pub unit: String,
