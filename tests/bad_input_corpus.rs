@@ -122,10 +122,22 @@ const EDITS: &[(&str, &str, &str, &[&str])] = &[
         &["reference.height"],
     ),
     (
+        "absurd-payload-mass",
+        "\nmass = 5.0\n",
+        "\nmass = 1e308\n",
+        &["payload.mass", "is 1e308", "at most 1e6 kg"],
+    ),
+    (
+        "absurd-first-point",
+        "initial_d = [-0.8, 1.2, 0.1]",
+        "initial_d = [1e300, 1e300, 1e300]",
+        &["agents[0].initial_d[0]", "is 1e300", "at most 10000 m"],
+    ),
+    (
         "huge-attitude",
         "attitude = [0.05, -0.05, 0.07]",
         "attitude = [1e308, 1e308, 0.0]",
-        &["initial.attitude", "rotation vector"],
+        &["initial.attitude", "beyond any mission"],
     ),
     (
         "nan-payload",

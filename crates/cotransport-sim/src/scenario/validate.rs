@@ -8,22 +8,84 @@ use nalgebra::Vector3;
 use super::{EventKind, MAX_AGENTS, MAX_SUBSTEPS, MAX_TICKS, ReferenceSpec, Scenario};
 use crate::error::SimError;
 
-pub(super) fn finite(field: &str, values: &[f64]) -> Result<(), SimError> {
-    match values.iter().position(|v| !v.is_finite()) {
-        None => Ok(()),
-        Some(i) if values.len() == 1 => Err(SimError::invalid(field, format!("is {}", values[i]))),
-        Some(i) => Err(SimError::invalid(
-            format!("{field}[{i}]"),
-            format!("is {}", values[i]),
-        )),
+/// The largest magnitude a scenario number in `unit` may have: beyond what any mission holds,
+/// and far enough inside `f64`'s range that products of a few of them (a mass times a length
+/// squared, a gain times a rate) stay finite. Units without an entry take
+/// [`MAX_MAGNITUDE`].
+pub const MAGNITUDE_BOUNDS: [(&str, f64); 6] = [
+    ("m", 1e4),
+    ("kg", 1e6),
+    ("kg m²", 1e9),
+    ("m/s", 1e5),
+    ("rad/s", 1e5),
+    ("s", 1e7),
+];
+
+/// The largest magnitude of a scenario number whose unit has no entry in
+/// [`MAGNITUDE_BOUNDS`] (gains, weights, rates).
+pub const MAX_MAGNITUDE: f64 = 1e12;
+
+/// `v` for a message: in full where that is short, in scientific notation where the full
+/// decimal expansion would be long (`1e308`, not its 309 digits).
+pub(crate) fn short(v: f64) -> String {
+    if v != 0.0 && v.is_finite() && !(1e-4..1e6).contains(&v.abs()) {
+        format!("{v:e}")
+    } else {
+        format!("{v}")
     }
+}
+
+/// The bound and unit of the field at `field` ([`MAGNITUDE_BOUNDS`], by
+/// [`super::units::field_unit`]).
+fn bound(field: &str) -> (f64, &'static str) {
+    let unit = super::units::field_unit(field).unwrap_or("");
+    let b = MAGNITUDE_BOUNDS
+        .iter()
+        .find(|(u, _)| *u == unit)
+        .map_or(MAX_MAGNITUDE, |(_, b)| *b);
+    (b, unit)
+}
+
+/// Every value finite and within its field's magnitude bound ([`MAGNITUDE_BOUNDS`]); the error
+/// names the entry (`field[i]`) and the bound.
+pub(super) fn finite(field: &str, values: &[f64]) -> Result<(), SimError> {
+    for (i, &v) in values.iter().enumerate() {
+        let name = if values.len() == 1 {
+            field.to_owned()
+        } else {
+            format!("{field}[{i}]")
+        };
+        if !v.is_finite() {
+            return Err(SimError::invalid(name, format!("is {v}")));
+        }
+        let (b, unit) = bound(&name);
+        if v.abs() > b {
+            let unit = if unit.is_empty() || unit == "1" {
+                String::new()
+            } else {
+                format!(" {unit}")
+            };
+            return Err(SimError::invalid(
+                name,
+                format!(
+                    "is {}, beyond any mission (at most {}{unit} in magnitude)",
+                    short(v),
+                    short(b)
+                ),
+            ));
+        }
+    }
+    Ok(())
 }
 
 pub(super) fn positive(field: &str, v: f64) -> Result<(), SimError> {
     if v.is_finite() && v > 0.0 {
-        Ok(())
+        finite(field, &[v])
     } else {
-        Err(SimError::invalid(field, format!("must be > 0, got {v}")))
+        Err(SimError::invalid(
+            field,
+            format!("must be > 0, got {}", short(v)),
+        ))
     }
 }
 
@@ -54,6 +116,7 @@ impl Scenario {
     /// Checks what serde cannot (see the module's docs); the first problem found is the error.
     pub fn validate(&self) -> Result<(), SimError> {
         self.check_timing()?;
+        self.check_payload()?;
         let actuators = self.check_team()?;
         self.check_controller()?;
         self.check_initial_and_noise()?;
@@ -97,6 +160,21 @@ impl Scenario {
                 "duration",
                 format!("gives {ticks:.0} control ticks (at most {MAX_TICKS})"),
             ));
+        }
+        Ok(())
+    }
+
+    /// The payload's numbers within their bounds (its reading checked it is a body).
+    fn check_payload(&self) -> Result<(), SimError> {
+        let p = &self.payload;
+        finite("payload.mass", &[p.mass()])?;
+        finite("payload.com", p.com().as_slice())?;
+        let j = p.inertia_com();
+        for r in 0..3 {
+            finite(
+                &format!("payload.inertia_com[{r}]"),
+                j.row(r).transpose().as_slice(),
+            )?;
         }
         Ok(())
     }
