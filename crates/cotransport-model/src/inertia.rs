@@ -1,4 +1,4 @@
-//! Inertial parameters of a rigid body and their 10-vector `a` (MODEL.md §1).
+//! Inertial parameters of a rigid body and their 10-vector `a` (docs/model.md §1).
 //!
 //! About a reference point `P` (for the payload: the shared measurement point `P_s`), in a body
 //! frame B, the parameters are
@@ -191,6 +191,41 @@ impl InertialParams {
         Self::new(mass, com, inertia_com)
     }
 
+    /// The body of `a` (as [`Self::from_vector`]) with its inertia about the centre of mass
+    /// moved onto the triangle inequality where it breaks it: the principal moments
+    /// `λ₁ ≤ λ₂ < λ₃` with `λ₃ > λ₁ + λ₂` become `λ₁ + t, λ₂ + t, λ₃ − t`,
+    /// `t = (λ₃ − λ₁ − λ₂) / 3`, the Euclidean projection of the moments onto
+    /// `λ₃ ≤ λ₁ + λ₂` (the principal axes kept), which is the Frobenius-nearest inertia with
+    /// those axes that obeys it. Mass and centre of mass are kept. For a vector formed from
+    /// physical bodies that round-off or rounding pushed just outside the set (a flat frame sits
+    /// on `I_z = I_x + I_y`). Refuses what no such move makes physical (a mass ≤ 0, a moment
+    /// ≤ 0 after it) as [`Self::from_vector`] does.
+    pub fn nearest_consistent(a: &ParamVector) -> Result<Self, InertiaError> {
+        for (i, &v) in a.iter().enumerate() {
+            finite(&format!("a[{i}]"), v)?;
+        }
+        let mass = a[0];
+        if mass <= 0.0 {
+            return Err(InertiaError::NonPositiveMass { mass });
+        }
+        let com = Vector3::new(a[1], a[2], a[3]) / mass;
+        let j = unpack_inertia(a) - steiner(mass, &com);
+        let eigen = ((j + j.transpose()) * 0.5).symmetric_eigen();
+        let mut order = [0, 1, 2];
+        order.sort_by(|&x, &y| eigen.eigenvalues[x].total_cmp(&eigen.eigenvalues[y]));
+        let mut moments = eigen.eigenvalues;
+        let [l1, l2, l3] = order.map(|k| moments[k]);
+        let t = (l3 - l1 - l2) / 3.0;
+        if t > 0.0 {
+            moments[order[0]] += t;
+            moments[order[1]] += t;
+            moments[order[2]] -= t;
+        }
+        let q = eigen.eigenvectors;
+        let inertia_com = q * Matrix3::from_diagonal(&moments) * q.transpose();
+        Self::new(mass, com, (inertia_com + inertia_com.transpose()) * 0.5)
+    }
+
     /// The 10-vector `a` about the reference point.
     pub fn to_vector(&self) -> ParamVector {
         pack(
@@ -254,7 +289,7 @@ pub fn unpack_inertia(a: &ParamVector) -> Matrix3<f64> {
 }
 
 /// `T(d) θ`: the 10-vector of a body about the reference point, given its 10-vector `θ` about a
-/// point at `d` from the reference point (same frame), MODEL.md §7:
+/// point at `d` from the reference point (same frame), docs/model.md §7:
 ///
 /// ```text
 /// m → m,   h → h_d + m d,   J → J_d + m(|d|² I − d dᵀ) + 2(d·h_d) I − d h_dᵀ − h_d dᵀ
@@ -432,6 +467,39 @@ mod tests {
         let (m, a, b) = (2.0, 0.6, 0.3);
         let (ix, iy) = (m * b * b / 12.0, m * a * a / 12.0);
         assert!(InertialParams::new(m, Vector3::zeros(), diag(ix, iy, ix + iy)).is_ok());
+    }
+
+    /// The nearest consistent body of a vector just outside the set lies on the triangle
+    /// equality with its mass, centre of mass and principal axes kept; a physical vector is
+    /// left as it is; no move fixes a negative mass.
+    #[test]
+    fn the_nearest_consistent_body_projects_the_principal_moments() {
+        let axes = crate::so3::exp(&Vector3::new(0.3, -0.2, 0.5));
+        let (m, c) = (3.0, Vector3::new(0.2, -0.1, 0.4));
+        let broken = axes.matrix() * diag(1.0, 2.0, 3.01) * axes.matrix().transpose();
+        let a = pack(m, &(c * m), &(broken + steiner(m, &c)));
+        assert!(InertialParams::from_vector(&a).is_err());
+        let body = InertialParams::nearest_consistent(&a).unwrap();
+        let [l1, l2, l3] = body.principal_moments();
+        assert!((l3 - (l1 + l2)).abs() <= 1e-12 * l3, "{l1} {l2} {l3}");
+        // The projection moves each moment by t = 0.01 / 3 along (1, 1, −1).
+        for (got, want) in
+            [l1, l2, l3]
+                .iter()
+                .zip([1.0 + 0.01 / 3.0, 2.0 + 0.01 / 3.0, 3.01 - 0.01 / 3.0])
+        {
+            assert!((got - want).abs() <= 1e-12, "{got} {want}");
+        }
+        assert!((body.mass() - m).abs() <= 1e-15 && (body.com() - c).norm() <= 1e-15);
+        // Principal axes kept: the projected inertia commutes with the broken one.
+        let (j, b) = (body.inertia_com(), broken);
+        assert!((j * b - b * j).norm() <= 1e-12 * b.norm_squared());
+        let physical = InertialParams::new(m, c, diag(1.0, 2.0, 2.5)).unwrap();
+        let again = InertialParams::nearest_consistent(&physical.to_vector()).unwrap();
+        assert!((again.to_vector() - physical.to_vector()).norm() <= 1e-12);
+        let mut negative = a;
+        negative[0] = -1.0;
+        assert!(InertialParams::nearest_consistent(&negative).is_err());
     }
 
     #[test]
