@@ -18,7 +18,7 @@
 
 use cotransport::alloc::saturation::REALISED_RTOL;
 use cotransport::control::Feedback;
-use cotransport::control::agent::point_to_reference;
+use cotransport::control::law::point_to_reference;
 use cotransport::model::dynamics::{angular, linear};
 use cotransport::model::strategies::vector3;
 use cotransport::sim::Scenario;

@@ -10,7 +10,7 @@ pub struct TuneArgs {
     pub scenario: String,
 }
 
-/// Prints the scenario with every key of `tuning::DERIVED_KEYS` derived from its
+/// Prints the scenario with every key of `scenario::DERIVED_KEYS` derived from its
 /// team (docs/tuning.md), each marked `# derived`, the figures the rule used above them and,
 /// where the file gave other numbers, those as comments. `Ok(true)` on success.
 pub fn run(args: &TuneArgs) -> Result<bool, String> {

@@ -1,4 +1,4 @@
-//! The centralized baseline (MODEL.md §8): one estimate of the whole composite and the team's
+//! The centralized baseline (docs/model.md §8): one estimate of the whole composite and the team's
 //! total wrench about `P_s`, to be allocated jointly over every living actuator. It **needs
 //! communication** (one computer knows every vehicle's point and commands every actuator), so it
 //! is never a default: it is the upper bound against which a decentralized split is measured.
@@ -20,7 +20,7 @@ use cotransport_model::{
 };
 use nalgebra::{Matrix6, Rotation3, Vector3};
 
-use crate::agent::{LawOutput, check_period, damping_matrix, damping_wrench};
+use crate::law::{LawOutput, check_period, damping_matrix, damping_wrench};
 use crate::noise::{MeasurementNoise, attitude_bias, regressor_twist_bias};
 use crate::{ControlError, Gains, Lyapunov};
 

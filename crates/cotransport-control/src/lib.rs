@@ -1,12 +1,13 @@
-//! The decentralized adaptive controller of cooperative transport (MODEL.md §3–4).
+//! The decentralized adaptive controller of cooperative transport (docs/model.md §3–4).
 //!
 //! - [`mod@reference`]: trajectories with analytic derivatives ([`Hold`], the paper's [`Lissajous`],
 //!   and [`SwingingLissajous`], which also rotates the payload);
 //! - [`gains`]: one agent's gains, with units and typical ranges, and where its damping acts
 //!   ([`Feedback`]);
 //! - [`sharing`]: how the team's parameters are split among the agents ([`Sharing`]);
-//! - [`agent`]: the stateless law ([`control_law`]), the adaptation rates
-//!   ([`adaptation_rates`]) and the [`Agent`] that holds and integrates its estimates;
+//! - [`law`]: the stateless law ([`control_law`]), its damping forms and the adaptation rates
+//!   ([`adaptation_rates`]);
+//! - [`agent`]: the [`Agent`] that holds its estimates and integrates them, with their bounds;
 //! - [`noise`]: the bias measurement noise puts into the adaptation rates, and its removal
 //!   ([`MeasurementNoise`]);
 //! - [`centralized`]: the centralized baseline that needs communication ([`Centralized`]);
@@ -15,17 +16,19 @@
 pub mod agent;
 pub mod centralized;
 pub mod gains;
+pub mod law;
 pub mod lyapunov;
 pub mod noise;
 pub mod reference;
 pub mod sharing;
 
-pub use agent::{
-    Agent, AgentOptions, EstimateBounds, EstimateRates, Estimates, LawOutput, adaptation_rates,
-    control_law, damping_matrix, damping_wrench, point_to_reference,
-};
+pub use agent::{Agent, AgentOptions, EstimateBounds};
 pub use centralized::Centralized;
 pub use gains::{Feedback, Gains, Matrix10};
+pub use law::{
+    EstimateRates, Estimates, LawOutput, adaptation_rates, control_law, damping_matrix,
+    damping_wrench, point_to_reference,
+};
 pub use lyapunov::{
     Lyapunov, LyapunovRate, TeamMember, TeamMetric, lyapunov, lyapunov_rate, wrench_on_body,
 };

@@ -1,4 +1,4 @@
-//! The Lyapunov function of the proof and its derivative along the true dynamics (MODEL.md §4, §7).
+//! The Lyapunov function of the proof and its derivative along the true dynamics (docs/model.md §4, §7).
 //!
 //! ```text
 //! V = ½ sᵀ M s + ½ ãᵀ Γ⁻¹ ã + ½ Σ d̃_iᵀ Γ_{d,i}⁻¹ d̃_i,   ã = Σ â_i − a,  Γ = Σ Γ_{a,i},  d̃_i = d_i − d̂_i
@@ -8,7 +8,7 @@
 //! jumps. It needs the true parameters and grasp points: it is for reports and tests, never for
 //! the controller.
 //!
-//! The parameter term is MODEL.md §4's `½ Σ (â_i − a_i*)ᵀ Γ_{a,i}⁻¹ (â_i − a_i*)` at the split
+//! The parameter term is docs/model.md §4's `½ Σ (â_i − a_i*)ᵀ Γ_{a,i}⁻¹ (â_i − a_i*)` at the split
 //! `a_i*` of the truth that makes it least. Every constant split with `Σ a_i* = a` gives a valid
 //! `V` with the same `V̇` (the term's rate is `−(Σ â_i − a)ᵀ Yᵀ s` whatever the split), so the
 //! proof never needed one. Minimising over the splits (`a_i* = â_i + Γ_{a,i} λ`,
@@ -29,7 +29,8 @@ use cotransport_model::dynamics::{angular, linear, stack, twist_omega};
 use cotransport_model::{BodyState, ParamVector, Reference, RigidBody};
 use nalgebra::{Cholesky, Const, Vector3, Vector6};
 
-use crate::agent::{Agent, EstimateRates, LawOutput};
+use crate::agent::Agent;
+use crate::law::{EstimateRates, LawOutput};
 use crate::{ControlError, Matrix10};
 
 /// One agent as the truth sees it.

@@ -29,7 +29,7 @@
 //!
 //! The bias's size at rest on the reference (`ξ = ξ_d = 0`, `R = R_d`; unit test
 //! `bias_at_rest_has_its_closed_form`):
-//! - the mass of the parameters about a point `d` (payload frame, from `P_s`; MODEL.md §7b's
+//! - the mass of the parameters about a point `d` (payload frame, from `P_s`; docs/model.md §7b's
 //!   `T(d)`) meets the `−β ṽ` of `ξ̇_r` against the `ṽ` of `s` at that point:
 //!   `(T(d)ᵀ b_a)_m = −β (3 σ_v² + 2 |d|² σ_ω²)`. Uncompensated, an own-point share's mass `m̂_i`
 //!   grows by `Γ_m β (3 σ_v² + 2 |d|² σ_ω²)` kg/s wherever nothing restores it (zero gravity, a
@@ -47,7 +47,7 @@ use cotransport_model::{BodyState, ParamVector, Reference};
 use nalgebra::{Matrix3, Rotation3, Vector3, Vector6};
 use serde::{Deserialize, Serialize};
 
-use crate::agent::{Estimates, LawOutput, damping_wrench};
+use crate::law::{Estimates, LawOutput, damping_wrench};
 use crate::{ControlError, Gains};
 
 /// The measurement noise the adaptation compensates: standard deviation per axis and per
@@ -256,8 +256,9 @@ fn reference_rate_slope(rotation: &Rotation3<f64>, desired: &Rotation3<f64>) -> 
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::agent::{Agent, AgentOptions, EstimateRates, Estimates};
+    use crate::agent::{Agent, AgentOptions};
     use crate::gains::{Feedback, Gains};
+    use crate::law::{EstimateRates, Estimates};
     use cotransport_model::inertia::point_shift;
     use cotransport_model::strategies::{body_state, param_vector, reference, rotation, vector3};
     use cotransport_model::{Gravity, Reference};

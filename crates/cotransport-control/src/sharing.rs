@@ -1,4 +1,4 @@
-//! How the team's parameters are split among the agents (MODEL.md §6–7).
+//! How the team's parameters are split among the agents (docs/model.md §6–7).
 //!
 //! The proof needs only that the agents' shares add up to the truth and that each agent's
 //! adaptation gain is constant and positive definite: the split itself is set by each agent's
@@ -30,7 +30,7 @@ pub enum Sharing {
     OwnPoint,
     /// **Needs communication**: one estimate of the whole composite (the sum of the agents'
     /// own-point starts, with the sum of their gains) and the team's total wrench allocated
-    /// jointly over every living actuator ([`crate::Centralized`], MODEL.md §8). The upper bound
+    /// jointly over every living actuator ([`crate::Centralized`], docs/model.md §8). The upper bound
     /// a decentralized split is measured against; never a default.
     Centralized,
 }

@@ -1,4 +1,4 @@
-//! Missions end to end (MODEL.md §6): the truth plant, scenarios with events, the closed loop of
+//! Missions end to end (docs/model.md §6): the truth plant, scenarios with events, the closed loop of
 //! controllers and allocators at their own rate, and the outputs a user reads.
 //!
 //! - [`component`]: each robot's onboard controller (law, estimates, allocator) as a component
@@ -16,6 +16,7 @@
 
 pub mod component;
 mod error;
+mod load;
 pub mod mission;
 pub mod mjcf;
 pub mod oracle;

@@ -25,9 +25,7 @@ use cotransport_control::{
 };
 use cotransport_model::dynamics::{stack, twist_rotation};
 use cotransport_model::so3::exp;
-use cotransport_model::{
-    BodyState, Composite, InertialParams, ParamVector, Part, Placement, Reference, TrackingError,
-};
+use cotransport_model::{BodyState, InertialParams, ParamVector, Reference, TrackingError};
 use nalgebra::{DVector, Matrix6xX, Vector3, Vector6};
 use rand_chacha::ChaCha8Rng;
 use rand_chacha::rand_core::SeedableRng;
@@ -36,7 +34,7 @@ use rand_distr::{Distribution, StandardNormal};
 use crate::component::{Robot, diag};
 use crate::error::SimError;
 use crate::oracle::{TeamAllocation, TeamCheck, TeamOracle, TeamVehicle, relative_shortfall};
-use crate::plant::{Mount, Plant, RigidPlant};
+use crate::plant::{Mount, Plant, RigidPlant, composite, reweighed};
 use crate::scenario::{EventKind, Scenario};
 
 /// One agent's part of a tick.
@@ -239,35 +237,8 @@ pub struct Outcome {
     /// The true state at `t = duration`, after the last tick.
     pub final_state: BodyState,
     /// Each agent's gains as formed for its sharing (under own-point sharing
-    /// `Γ_{a,i} = T(d̂_i(0)) Γ_θ T(d̂_i(0))ᵀ`, MODEL.md §7).
+    /// `Γ_{a,i} = T(d̂_i(0)) Γ_θ T(d̂_i(0))ᵀ`, docs/model.md §7).
     pub gains: Vec<Gains>,
-}
-
-/// The payload after a payload-mass event: `mass` (kg), the centre of mass where it was and the
-/// inertia scaled with the mass.
-pub(crate) fn reweighed(payload: &InertialParams, mass: f64) -> Result<InertialParams, SimError> {
-    let ratio = mass / payload.mass();
-    InertialParams::new(mass, payload.com(), payload.inertia_com() * ratio)
-        .map_err(|e| SimError::invalid("events.mass", e.to_string()))
-}
-
-pub(crate) fn composite(
-    payload: &InertialParams,
-    vehicles: &[(InertialParams, Mount)],
-) -> Result<InertialParams, SimError> {
-    let mut c = Composite::new(*payload);
-    for (i, (body, mount)) in vehicles.iter().enumerate() {
-        c.attach(Part {
-            name: format!("agent {i}"),
-            params: *body,
-            placement: Placement {
-                position: mount.centre,
-                rotation: mount.rotation,
-            },
-        });
-    }
-    c.params()
-        .map_err(|e| SimError::invalid("composite", e.to_string()))
 }
 
 /// A tick's time for messages: `k T_c` rounded to the nanosecond, so that tick 2274 of a 10 ms

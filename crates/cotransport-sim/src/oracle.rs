@@ -1,4 +1,4 @@
-//! The team oracle (MODEL.md §8): could *any* split of the team's total demand over every living
+//! The team oracle (docs/model.md §8): could *any* split of the team's total demand over every living
 //! actuator have realised it? It tells a shortfall forced by physics from one caused by the
 //! decentralized split.
 //!
@@ -33,8 +33,7 @@ use nalgebra::{DMatrix, DVector, Matrix6xX, Vector3, Vector6};
 use serde::Serialize;
 
 use crate::error::SimError;
-use crate::mission::{composite, reweighed};
-use crate::plant::Mount;
+use crate::plant::{Mount, composite, reweighed};
 use crate::scenario::Scenario;
 
 /// `ε` of the oracle's joint problem, on commands normalised to `[0, 1]`. It biases the least

@@ -2,7 +2,7 @@
 //! wrenches the vehicles' actuators produce.
 //!
 //! [`Plant`] is the interface a physics backend implements; [`RigidPlant`] is ours. It integrates
-//! the body-frame equations of MODEL.md §2 (Fossen's form, `ν = [v_b; ω_b] = Tᵀξ`):
+//! the body-frame equations of docs/model.md §2 (Fossen's form, `ν = [v_b; ω_b] = Tᵀξ`):
 //!
 //! ```text
 //! M_b ν̇ + C_b(ν) ν + g_b(R) = w_b,      g_b = −[m Rᵀg_W ; (m c) × Rᵀg_W]
@@ -26,7 +26,7 @@
 
 use cotransport_model::dynamics::{angular, linear, stack};
 use cotransport_model::so3::{exp, hat};
-use cotransport_model::{BodyState, InertialParams, RigidBody};
+use cotransport_model::{BodyState, Composite, InertialParams, Part, Placement, RigidBody};
 use nalgebra::{Matrix3, Matrix6, Rotation3, Vector3, Vector6};
 
 use crate::error::SimError;
@@ -48,6 +48,35 @@ impl Mount {
         let tau = self.rotation * angular(vehicle_wrench) + self.centre.cross(&f);
         stack(&f, &tau)
     }
+}
+
+/// The payload after a payload-mass event: `mass` (kg), the centre of mass where it was and the
+/// inertia scaled with the mass.
+pub(crate) fn reweighed(payload: &InertialParams, mass: f64) -> Result<InertialParams, SimError> {
+    let ratio = mass / payload.mass();
+    InertialParams::new(mass, payload.com(), payload.inertia_com() * ratio)
+        .map_err(|e| SimError::invalid("events.mass", e.to_string()))
+}
+
+/// The composite the plant flies: `payload` with each vehicle's body attached at its mount
+/// (about `P_s`, payload frame).
+pub(crate) fn composite(
+    payload: &InertialParams,
+    vehicles: &[(InertialParams, Mount)],
+) -> Result<InertialParams, SimError> {
+    let mut c = Composite::new(*payload);
+    for (i, (body, mount)) in vehicles.iter().enumerate() {
+        c.attach(Part {
+            name: format!("agent {i}"),
+            params: *body,
+            placement: Placement {
+                position: mount.centre,
+                rotation: mount.rotation,
+            },
+        });
+    }
+    c.params()
+        .map_err(|e| SimError::invalid("composite", e.to_string()))
 }
 
 /// A physics backend for the composite.
@@ -173,7 +202,7 @@ impl RigidPlant {
         let b = &self.body;
         let (vb, wb) = (linear(nu), angular(nu));
         let h = b.first_moment;
-        // C_b(ν) ν written out (MODEL.md §2; the m v_b × v_b term vanishes).
+        // C_b(ν) ν written out (docs/model.md §2; the m v_b × v_b term vanishes).
         let c_top = -(vb.cross(&wb) * b.mass) - wb.cross(&h.cross(&wb));
         let c_bottom = h.cross(&wb.cross(&vb)) + wb.cross(&(b.inertia * wb));
         let rhs = body_wrench - stack(&c_top, &c_bottom) + stack(&(gb * b.mass), &h.cross(gb));

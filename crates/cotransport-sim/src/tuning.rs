@@ -2,7 +2,7 @@
 //! estimate `θ(0)` from the vehicles' authority, the team size, a payload mass bound, the
 //! reference and the loop's delays (docs/tuning.md), and the bounds the estimates are
 //! projected onto ([`mass_max`], [`grasp_error_max`]). A scenario whose `[controller]` omits
-//! any of [`DERIVED_KEYS`] flies on these.
+//! any of [`crate::scenario::DERIVED_KEYS`] flies on these.
 //!
 //! The rule, step by step (SI units throughout; `n` agents):
 //!
@@ -66,7 +66,7 @@
 use cotransport_alloc::analysis::{Zonotope, torque_authority};
 use cotransport_control::Feedback;
 use cotransport_control::Sharing;
-use cotransport_control::agent::point_to_reference;
+use cotransport_control::law::point_to_reference;
 use cotransport_model::inertia::shift_point;
 use cotransport_model::{InertialParams, ParamVector, RigidBody};
 use nalgebra::{Matrix6, Rotation3, Vector3, Vector6};
@@ -143,17 +143,6 @@ pub struct Derivation {
     /// `θ(0)` (`â(0)` under equal sharing): kg, kg m, kg m².
     pub initial_a: [f64; 10],
 }
-
-/// The controller keys the rule fills, in file order.
-pub const DERIVED_KEYS: [&str; 7] = [
-    "beta",
-    "k",
-    "gamma_a",
-    "gamma_d",
-    "initial_a",
-    "mass_max",
-    "grasp_error_max",
-];
 
 /// What the team's vehicles can do, per agent.
 struct Authority {
@@ -254,10 +243,6 @@ pub fn mass_max(scenario: &Scenario) -> Result<f64, SimError> {
     };
     Ok(round(own + bound))
 }
-
-/// The keys of [`DERIVED_KEYS`] that bound the estimates rather than set a gain: derived
-/// without the rule's loop rate, so even for a team that has no spare authority.
-pub const BOUND_KEYS: [&str; 2] = ["mass_max", "grasp_error_max"];
 
 /// How far an agent's point may lie from its first estimate, m
 /// ([`crate::scenario::ControllerSpec::grasp_error_max`]): the team's mean grasp distance from
@@ -528,9 +513,15 @@ fn first_estimate(
             round(x)
         }
     });
-    // Round-off aside it is a body; keep it one.
-    InertialParams::from_vector(&mean)
-        .map_err(|e| SimError::invalid("controller.initial_a", e.to_string()))?;
+    // The mean of bodies is a body, but rounding (or round-off, for a flat frame on
+    // I_z = I_x + I_y) can push it just outside the consistent set: move it back, naming the
+    // vehicles it came from if nothing can.
+    let mean = match InertialParams::from_vector(&mean) {
+        Ok(_) => mean,
+        Err(_) => InertialParams::nearest_consistent(&mean)
+            .map_err(|e| SimError::invalid("agents[].vehicle.body", e.to_string()))?
+            .to_vector(),
+    };
     let mut out = [0.0; 10];
     out.copy_from_slice(mean.as_slice());
     Ok(out)
@@ -596,7 +587,7 @@ impl Derivation {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::scenario::{BUILTIN, DEFAULT, builtin_text};
+    use crate::scenario::{BUILTIN, DEFAULT, DERIVED_KEYS, builtin_text};
 
     /// The default mission's text with the five gain keys left out.
     fn without_gains(name: &str) -> String {
@@ -776,6 +767,37 @@ mod tests {
         assert_eq!(a[0], 8.0);
         for k in 0..3 {
             assert!((a[1 + k] + 8.0 * rod[k]).abs() < 1e-9, "{a:?}");
+        }
+    }
+
+    /// A vehicle whose inertia sits on the triangle equality (a flat hub and arms) is a valid
+    /// body: its derived first estimate, shifted to the grasp and rounded, is moved back into
+    /// the consistent set rather than refused through a field the file never wrote.
+    #[test]
+    fn a_flat_frame_gets_a_physical_first_estimate() {
+        let base = Scenario::from_toml(&without_gains(DEFAULT)).unwrap();
+        // Planar frames, I_z = I_x + I_y, from a small hub to a 24 kg m² frame: moments whose
+        // four-figure rounding about the grasp point lands on either side of the boundary.
+        for k in 0..40 {
+            let ix = 0.05 * 1.17f64.powi(k);
+            let iy = ix * 1.234_567_8;
+            let mut s = base.clone();
+            let mut flat = s.team().unwrap()[0].0.clone();
+            flat.body = InertialParams::with_principal_inertia(
+                8.0,
+                Vector3::zeros(),
+                Vector3::new(ix, iy, ix + iy),
+            )
+            .unwrap();
+            s.vehicles.insert("flat".into(), flat);
+            for a in &mut s.agents {
+                a.vehicle = "flat".into();
+            }
+            let a = first_estimate(&s, &s.team().unwrap()).unwrap();
+            let body = InertialParams::from_vector(&ParamVector::from_column_slice(&a)).unwrap();
+            let [l1, l2, l3] = body.principal_moments();
+            assert!(l3 <= (l1 + l2) * (1.0 + 1e-9), "{ix}: {l1} {l2} {l3}");
+            assert!((body.mass() - 8.0).abs() < 1e-9);
         }
     }
 

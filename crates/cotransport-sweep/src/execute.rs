@@ -9,10 +9,11 @@ use rayon::prelude::*;
 
 use crate::error::SweepError;
 use crate::journal::{self, Header, Journal};
-use crate::output::{self, Counts};
+use crate::output;
 use crate::row::{Row, run_one};
 use crate::shard::Shard;
 use crate::spec::Sweep;
+use crate::stats::Counts;
 
 /// How to execute a sweep.
 #[derive(Debug, Clone, Default)]

@@ -130,6 +130,7 @@ pub mod execute;
 pub mod figures;
 pub mod journal;
 pub mod output;
+pub mod param;
 pub mod random;
 pub mod row;
 pub mod shard;
@@ -139,7 +140,8 @@ pub mod table;
 
 pub use error::SweepError;
 pub use execute::{Options, Report, execute, merge};
+pub use param::Param;
 pub use row::{Metrics, Row, Status, run_one};
 pub use shard::Shard;
-pub use spec::{Param, Sweep, SweepFile};
+pub use spec::{Sweep, SweepFile};
 pub use table::Table;

@@ -11,7 +11,7 @@ use crate::figures;
 use crate::row::{Row, Status};
 use crate::shard::Shard;
 use crate::spec::{Sweep, SweepFile};
-use crate::stats::{self, Breakdown, Group};
+use crate::stats::{self, Breakdown, Counts, Group};
 use crate::table::Table;
 
 /// The deterministic files of a sweep folder, with what each holds (figures aside: one
@@ -40,51 +40,6 @@ pub const FILES: [(&str, &str); 7] = [
 
 /// The one non-deterministic table: wall time per run.
 pub const TIMING: &str = "timing.csv";
-
-/// Counts of a folder's rows.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize)]
-pub struct Counts {
-    /// Rows.
-    pub runs: u64,
-    /// Held.
-    pub held: u64,
-    /// Lost.
-    pub lost: u64,
-    /// Diverged.
-    pub diverged: u64,
-    /// Refused.
-    pub refused: u64,
-    /// Uncarriable (the team oracle's hover or reference test: not flown).
-    pub uncarriable: u64,
-}
-
-impl Counts {
-    /// The counts of `rows`.
-    pub fn of<'a>(rows: impl IntoIterator<Item = &'a Row>) -> Self {
-        let mut counts = Self::default();
-        for r in rows {
-            counts.runs += 1;
-            *match r.status {
-                Status::Held => &mut counts.held,
-                Status::Lost => &mut counts.lost,
-                Status::Diverged => &mut counts.diverged,
-                Status::Refused => &mut counts.refused,
-                Status::Uncarriable => &mut counts.uncarriable,
-            } += 1;
-        }
-        counts
-    }
-
-    /// Runs the rate counts: all but the refused and the uncarriable.
-    pub fn tried(&self) -> u64 {
-        self.runs - self.refused - self.uncarriable
-    }
-
-    /// Runs that did not hold for a reason of their own (diverged or refused).
-    pub fn errors(&self) -> u64 {
-        self.diverged + self.refused
-    }
-}
 
 /// `sweep.json`.
 #[derive(Serialize)]

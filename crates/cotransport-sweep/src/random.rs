@@ -26,7 +26,7 @@ use rand_distr::{Distribution, Uniform};
 use serde::{Deserialize, Serialize};
 
 use crate::error::SweepError;
-use crate::spec::{Grouping, Param, ParamColumn, ParamType};
+use crate::param::{Grouping, Param, ParamColumn, ParamType};
 
 /// A kind of team.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
@@ -715,7 +715,7 @@ pub fn draw(
         .map_err(|e| SweepError::invalid("random", format!("the drawn payload: {e}")))?;
     // Gains from the drawn team, for the heaviest payload its capacity allows.
     s.controller.payload_mass_bound = None;
-    s.controller.derived = tuning::DERIVED_KEYS.to_vec();
+    s.controller.derived = cotransport_sim::scenario::DERIVED_KEYS.to_vec();
     s.description = format!(
         "random mission: {} × {n} ({}), {} payload {mass:.3} kg ({:.0} % of capacity), {} \
          reference, lag {:.0} ms, control {:.0} ms, noise level {level}, {}",

@@ -7,7 +7,8 @@ use cotransport_sim::oracle::{self, REFERENCE_STEP};
 use cotransport_sim::{SimError, Summary};
 use serde::{Deserialize, Serialize};
 
-use crate::spec::{Held, Param, Sweep};
+use crate::param::Param;
+use crate::spec::{Held, Sweep};
 
 /// What became of a run.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]

@@ -6,9 +6,54 @@
 
 use serde::Serialize;
 
-use crate::output::Counts;
-use crate::row::{Metrics, Row};
-use crate::spec::{Grouping, Param, Sweep};
+use crate::param::{Grouping, Param};
+use crate::row::{Metrics, Row, Status};
+use crate::spec::Sweep;
+
+/// Counts of rows by status: a folder's, a group's.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize)]
+pub struct Counts {
+    /// Rows.
+    pub runs: u64,
+    /// Held.
+    pub held: u64,
+    /// Lost.
+    pub lost: u64,
+    /// Diverged.
+    pub diverged: u64,
+    /// Refused.
+    pub refused: u64,
+    /// Uncarriable (the team oracle's hover or reference test: not flown).
+    pub uncarriable: u64,
+}
+
+impl Counts {
+    /// The counts of `rows`.
+    pub fn of<'a>(rows: impl IntoIterator<Item = &'a Row>) -> Self {
+        let mut counts = Self::default();
+        for r in rows {
+            counts.runs += 1;
+            *match r.status {
+                Status::Held => &mut counts.held,
+                Status::Lost => &mut counts.lost,
+                Status::Diverged => &mut counts.diverged,
+                Status::Refused => &mut counts.refused,
+                Status::Uncarriable => &mut counts.uncarriable,
+            } += 1;
+        }
+        counts
+    }
+
+    /// Runs the rate counts: all but the refused and the uncarriable.
+    pub fn tried(&self) -> u64 {
+        self.runs - self.refused - self.uncarriable
+    }
+
+    /// Runs that did not hold for a reason of their own (diverged or refused).
+    pub fn errors(&self) -> u64 {
+        self.diverged + self.refused
+    }
+}
 
 /// The normal quantile of a two-sided 95 % interval, `Φ⁻¹(0.975)`.
 pub const Z95: f64 = 1.959_963_984_540_054;

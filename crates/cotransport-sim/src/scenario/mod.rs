@@ -125,6 +125,22 @@ fn gravity<'de, D: Deserializer<'de>>(d: D) -> Result<Gravity, D::Error> {
     }
 }
 
+/// The controller keys a file may leave out, to be derived from its team (docs/tuning.md), in
+/// file order.
+pub const DERIVED_KEYS: [&str; 7] = [
+    "beta",
+    "k",
+    "gamma_a",
+    "gamma_d",
+    "initial_a",
+    "mass_max",
+    "grasp_error_max",
+];
+
+/// The keys of [`DERIVED_KEYS`] that bound the estimates rather than set a gain: derived
+/// without the rule's loop rate, so even for a team that has no spare authority.
+pub const BOUND_KEYS: [&str; 2] = ["mass_max", "grasp_error_max"];
+
 /// One agent: which vehicle, where it grasps, what it first believes.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -139,11 +155,11 @@ pub struct AgentSpec {
 }
 
 /// Gains (diagonals) and the initial parameter estimate, shared by the team, and the two
-/// choices of MODEL.md §7: how the parameters are shared and where the damping acts.
+/// choices of docs/model.md §7: how the parameters are shared and where the damping acts.
 ///
-/// Any of [`crate::tuning::DERIVED_KEYS`] left out of the file is derived from the team by
-/// [`crate::tuning::derive`], [`crate::tuning::mass_max`] and
-/// [`crate::tuning::grasp_error_max`] (docs/tuning.md); [`ControllerSpec::derived`] lists
+/// Any of [`DERIVED_KEYS`] left out of the file is derived from the team by
+/// the tuning rule (`tuning::derive`, `tuning::mass_max` and
+/// `tuning::grasp_error_max`, docs/tuning.md); [`ControllerSpec::derived`] lists
 /// which, and the scenario written back holds the numbers with a comment saying so.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(from = "RawController")]
@@ -152,7 +168,7 @@ pub struct ControllerSpec {
     /// and `initial_a` are read about its own `initial_d` and moved to `P_s` once), `"equal"`
     /// (the paper's), or `"centralized"` — a baseline that **needs communication**:
     /// one estimate (the sum of the own-point starts, with the sum of their gains) and the
-    /// team's total wrench allocated jointly over every living actuator (MODEL.md §8).
+    /// team's total wrench allocated jointly over every living actuator (docs/model.md §8).
     pub sharing: Sharing,
     /// Where `K` acts: `"margin-aware"` (the default: own-point, with each agent's torque
     /// damping weighed each tick by what its own actuators can realise, down to `kappa_min` of
@@ -177,7 +193,7 @@ pub struct ControllerSpec {
     pub initial_a: [f64; 10],
     /// The largest mass share an agent's estimate may hold, kg: after each step its estimate
     /// is projected onto `0 ≤ m̂_i ≤ mass_max` in the Lyapunov function's metric, which keeps
-    /// the proof while `mass_max` bounds the composite's mass (MODEL.md §8; derived: the team's
+    /// the proof while `mass_max` bounds the composite's mass (docs/model.md §8; derived: the team's
     /// vehicles plus the payload mass bound). It stops the mass estimate winding up while the
     /// actuators cannot deliver. Not used under centralized sharing.
     pub mass_max: f64,
@@ -195,11 +211,11 @@ pub struct ControllerSpec {
     #[serde(skip_serializing_if = "Option::is_none")]
     pub noise: Option<cotransport_control::MeasurementNoise>,
     /// The heaviest payload the derived gains are designed for, kg; only read when gains are
-    /// derived (default: the team's capacity, [`crate::tuning::capacity`]).
+    /// derived (default: the team's capacity, `tuning::capacity`).
     #[serde(skip_serializing_if = "Option::is_none")]
     pub payload_mass_bound: Option<f64>,
-    /// Which of [`crate::tuning::DERIVED_KEYS`] the file left out, so were
-    /// derived from the team (in [`crate::tuning::DERIVED_KEYS`] order). Not a key of the file.
+    /// Which of [`DERIVED_KEYS`] the file left out, so were
+    /// derived from the team (in [`DERIVED_KEYS`] order). Not a key of the file.
     #[serde(skip)]
     pub derived: Vec<&'static str>,
 }
@@ -260,7 +276,7 @@ impl From<RawController> for ControllerSpec {
             raw.mass_max.is_some(),
             raw.grasp_error_max.is_some(),
         ];
-        let derived = crate::tuning::DERIVED_KEYS
+        let derived = DERIVED_KEYS
             .iter()
             .zip(given)
             .filter(|(_, g)| !g)
@@ -550,74 +566,6 @@ fn unit(field: &str, v: &[f64; 3]) -> Result<Unit<Vector3<f64>>, SimError> {
 }
 
 impl Scenario {
-    /// Parses and validates TOML text. Errors name the field by its path in the file
-    /// (`agents[2].grasp`, `vehicles.big.actuators[4].k_f`) and its line.
-    pub fn from_toml(text: &str) -> Result<Self, SimError> {
-        let line = |span: Option<std::ops::Range<usize>>| {
-            span.map(|s| text[..s.start.min(text.len())].lines().count().max(1))
-        };
-        let de = toml::Deserializer::parse(text).map_err(|e| {
-            let at = line(e.span()).map_or("scenario".to_owned(), |l| format!("line {l}"));
-            SimError::invalid(at, e.message())
-        })?;
-        let scenario: Self = serde_path_to_error::deserialize(de).map_err(|e| {
-            let path = e.path().to_string();
-            let e = e.into_inner();
-            let path = match path.as_str() {
-                "." => path,
-                _ => cotransport_alloc::request::with_unknown_key(path, e.message()),
-            };
-            let at = match (path.as_str(), line(e.span())) {
-                (".", Some(l)) => format!("line {l}"),
-                (".", None) => "scenario".to_owned(),
-                (p, Some(l)) => format!("{p} (line {l})"),
-                (p, None) => p.to_owned(),
-            };
-            SimError::invalid(at, e.message())
-        })?;
-        scenario.finish()
-    }
-
-    /// Validates a scenario just read, derives the controller keys it left out
-    /// ([`ControllerSpec::derived`]) and validates those.
-    pub(crate) fn finish(mut self) -> Result<Self, SimError> {
-        self.validate()?;
-        if !self.controller.derived.is_empty() {
-            self.derive_gains()?;
-            self.check_controller()?;
-        }
-        Ok(self)
-    }
-
-    /// Puts the rule's numbers ([`crate::tuning::derive`]) in the keys
-    /// [`ControllerSpec::derived`] lists.
-    fn derive_gains(&mut self) -> Result<(), SimError> {
-        let derived = &self.controller.derived;
-        if derived.contains(&"mass_max") {
-            self.controller.mass_max = crate::tuning::mass_max(self)?;
-        }
-        if self.controller.derived.contains(&"grasp_error_max") {
-            self.controller.grasp_error_max = crate::tuning::grasp_error_max(self);
-        }
-        let bounds = crate::tuning::BOUND_KEYS;
-        if self.controller.derived.iter().all(|k| bounds.contains(k)) {
-            return Ok(());
-        }
-        let d = crate::tuning::derive(self)?;
-        let c = &mut self.controller;
-        for key in &c.derived {
-            match *key {
-                "beta" => c.beta = d.beta,
-                "k" => c.k = d.k,
-                "gamma_a" => c.gamma_a = d.gamma_a,
-                "gamma_d" => c.gamma_d = d.gamma_d,
-                "initial_a" => c.initial_a = d.initial_a,
-                _ => {}
-            }
-        }
-        Ok(())
-    }
-
     /// The measurement noise the adaptation compensates: `controller.noise` if given, else the
     /// `[noise]` section's attitude, velocity and angular velocity deviations.
     pub fn compensated_noise(&self) -> cotransport_control::MeasurementNoise {
@@ -628,74 +576,6 @@ impl Scenario {
                 velocity: self.noise.velocity,
                 angular_velocity: self.noise.angular_velocity,
             })
-    }
-
-    /// This scenario with every derived key ([`crate::tuning::DERIVED_KEYS`]) derived from its
-    /// team, whatever the file gave: what `cotransport tune` prints.
-    pub fn with_derived_gains(&self) -> Result<Self, SimError> {
-        let mut s = self.clone();
-        s.controller.derived = crate::tuning::DERIVED_KEYS.to_vec();
-        s.derive_gains()?;
-        s.check_controller()?;
-        Ok(s)
-    }
-
-    /// A built-in scenario by name, or else a TOML file at that path.
-    pub fn load(spec: &str) -> Result<Self, SimError> {
-        if BUILTIN.iter().any(|(n, _)| *n == spec) {
-            return Self::builtin(spec);
-        }
-        let path = std::path::Path::new(spec);
-        if !path.exists() {
-            let names: Vec<&str> = BUILTIN.iter().map(|(n, _)| *n).collect();
-            return Err(SimError::invalid(
-                "scenario",
-                format!(
-                    "{spec:?} is neither a built-in ({}) nor a file",
-                    names.join(", ")
-                ),
-            ));
-        }
-        Self::from_file(path)
-    }
-
-    /// A scenario TOML file; errors read `PATH: <field> (line n): <why>`.
-    pub fn from_file(path: &std::path::Path) -> Result<Self, SimError> {
-        let spec = path.display().to_string();
-        let text = std::fs::read_to_string(path)
-            .map_err(|e| SimError::invalid(&spec, format!("cannot be read: {e}")))?;
-        Self::from_toml(&text).map_err(|e| SimError::invalid(&spec, e.to_string()))
-    }
-
-    /// A built-in scenario by name.
-    pub fn builtin(name: &str) -> Result<Self, SimError> {
-        let text = builtin_text(name)?;
-        Self::from_toml(text)
-            .map_err(|e| SimError::invalid(format!("built-in {name}"), e.to_string()))
-    }
-
-    /// The scenario as TOML (comments are not kept; the built-ins' commented text is
-    /// [`builtin_text`]).
-    ///
-    /// Derived controller keys are written with their numbers, each marked `# derived`, under a
-    /// comment with the figures the rule used.
-    pub fn to_toml(&self) -> Result<String, SimError> {
-        let text =
-            toml::to_string(self).map_err(|e| SimError::invalid("scenario", e.to_string()))?;
-        if self.controller.derived.is_empty() {
-            return Ok(text);
-        }
-        let by_rule = self
-            .controller
-            .derived
-            .iter()
-            .any(|k| !crate::tuning::BOUND_KEYS.contains(k));
-        let comment = if by_rule {
-            crate::tuning::derive(self)?.comment()
-        } else {
-            "# The estimates' bounds derived from the team (docs/tuning.md):\n".to_owned()
-        };
-        Ok(mark_derived(&text, &comment, &self.controller.derived))
     }
 
     /// The vehicle agent `i` flies: a `[vehicles]` entry, else a preset.

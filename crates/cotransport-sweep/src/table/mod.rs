@@ -10,8 +10,9 @@ pub mod parquet;
 use serde::Serialize;
 
 use crate::error::SweepError;
+use crate::param::{Param, ParamType};
 use crate::row::{Metrics, Row};
-use crate::spec::{Param, ParamType, Sweep};
+use crate::spec::Sweep;
 
 /// A column's values; `None` is a missing value (a run that did not finish).
 #[derive(Debug, Clone, PartialEq)]
