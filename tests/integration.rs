@@ -22,6 +22,7 @@ mod lyapunov_decrease;
 mod lyapunov_from_files;
 mod mass_matrix_positive_definite;
 mod mission_outcomes;
+mod module_imports_flow_one_way;
 mod newton_euler_consistency;
 mod noise_compensation;
 mod outputs_doc;

@@ -20,7 +20,7 @@ pub fn run(args: &ExportMjcfArgs) -> Result<bool, String> {
     let scenario = Scenario::load(&args.scenario).map_err(|e| e.to_string())?;
     let xml = mjcf::scene(&scenario).map_err(|e| e.to_string())?;
     match &args.out {
-        Some(path) => cotransport::alloc::saturation::write_atomic(path, xml.as_bytes())
+        Some(path) => cotransport::alloc::files::write_atomic(path, xml.as_bytes())
             .map_err(|e| format!("--out: {e}"))?,
         None => super::emit(xml.trim_end())?,
     }

@@ -8,7 +8,7 @@ use comfy_table::Table;
 use cotransport::alloc::analysis::{
     self, AnalysisOptions, AxisLimit, Conditioning, Signed, VehicleAnalysis,
 };
-use cotransport::alloc::saturation::write_atomic;
+use cotransport::alloc::files::write_atomic;
 
 /// Options of `cotransport vehicle`.
 #[derive(clap::Args)]

@@ -13,6 +13,7 @@
 //! - [`request`]: vehicles and allocation requests from names, files and JSON, refused in one
 //!   line naming the field (what the CLI and the Python package read);
 //! - [`saturation`]: per-actuator and per-axis saturation accounting, written as JSON and CSV;
+//! - [`files`]: atomic file writes, for every file the project writes;
 //! - [`analysis`]: what allocation researchers compute about a vehicle: rank and conditioning,
 //!   hover margin, the attainable wrench and torque sets (facets, sections, SVG), per-axis limits
 //!   and the torque authority against thrust.
@@ -39,6 +40,7 @@ pub mod actuator;
 pub mod allocator;
 pub mod analysis;
 pub mod clarabel_qp;
+pub mod files;
 pub mod joint;
 pub mod presets;
 pub mod problem;

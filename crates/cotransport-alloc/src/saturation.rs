@@ -6,12 +6,12 @@
 //! lower bound: outside `[0, 1]` means the actuator was asked for more than it has), and per
 //! wrench axis the unrealised wrench (RMS and worst, with the time of the worst).
 
-use std::io::Write;
 use std::path::Path;
 
 use nalgebra::DVector;
 use serde::Serialize;
 
+use crate::files::write_atomic;
 use crate::{AllocError, Allocation, AllocationProblem, BoundState};
 
 /// A residual at most this fraction of the demanded wrench's norm (or, below 1 N or N m of
@@ -251,22 +251,6 @@ impl SaturationReport {
         write_atomic(&dir.join("saturation.json"), self.to_json().as_bytes())?;
         write_atomic(&dir.join("saturation.csv"), self.to_csv()?.as_bytes())
     }
-}
-
-/// Writes `bytes` to `path` through a temporary file in the same folder and a rename.
-pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<(), AllocError> {
-    let fail = |e: std::io::Error| AllocError::Invalid {
-        field: path.display().to_string(),
-        reason: format!("cannot be written: {e}"),
-    };
-    let mut name = path.file_name().unwrap_or_default().to_os_string();
-    name.push(".tmp");
-    let tmp = path.with_file_name(name);
-    let mut f = std::fs::File::create(&tmp).map_err(fail)?;
-    f.write_all(bytes)
-        .and_then(|_| f.sync_all())
-        .map_err(fail)?;
-    std::fs::rename(&tmp, path).map_err(fail)
 }
 
 #[cfg(test)]

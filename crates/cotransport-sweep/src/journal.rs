@@ -120,7 +120,7 @@ impl Journal {
             let line = serde_json::to_string(header)
                 .map_err(|e| SweepError::invalid(FILE, e.to_string()))?
                 + "\n";
-            cotransport_alloc::saturation::write_atomic(&path, line.as_bytes())
+            cotransport_alloc::files::write_atomic(&path, line.as_bytes())
                 .map_err(|e| SweepError::invalid(FILE, e.to_string()))?;
             Vec::new()
         };
@@ -152,7 +152,7 @@ pub fn write(dir: &Path, header: &Header, rows: &[Row]) -> Result<PathBuf, Sweep
         text.push('\n');
     }
     let path = dir.join(FILE);
-    cotransport_alloc::saturation::write_atomic(&path, text.as_bytes())
+    cotransport_alloc::files::write_atomic(&path, text.as_bytes())
         .map_err(|e| SweepError::invalid(FILE, e.to_string()))?;
     Ok(path)
 }

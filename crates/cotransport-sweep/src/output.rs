@@ -127,7 +127,7 @@ pub fn criterion(sweep: &Sweep) -> String {
 
 fn write(dir: &Path, name: &str, bytes: &[u8]) -> Result<PathBuf, SweepError> {
     let path = dir.join(name);
-    cotransport_alloc::saturation::write_atomic(&path, bytes)
+    cotransport_alloc::files::write_atomic(&path, bytes)
         .map_err(|e| SweepError::invalid(name, e.to_string()))?;
     Ok(path)
 }

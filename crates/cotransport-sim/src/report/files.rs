@@ -3,7 +3,7 @@
 
 use std::path::{Path, PathBuf};
 
-use cotransport_alloc::saturation::write_atomic;
+use cotransport_alloc::files::write_atomic;
 use serde::Serialize;
 
 use super::summary::{Summary, Timing};
