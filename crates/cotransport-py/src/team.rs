@@ -215,14 +215,27 @@ impl PyTeam {
             rotation,
             twist,
         };
-        let steps = py.detach(|| {
+        let (steps, speeds) = py.detach(|| {
             let mut team = self.lock();
             guarded(|| {
                 let reference = team.reference(t);
-                team.step(&state, &reference).map_err(|e| refused("", e))
+                let steps = team.step(&state, &reference).map_err(|e| refused("", e))?;
+                let speeds = steps
+                    .iter()
+                    .zip(team.robots())
+                    .map(|(s, r)| {
+                        s.as_ref().map(|s| {
+                            r.speeds(&s.allocation.commands)
+                                .iter()
+                                .map(|v| v.unwrap_or(f64::NAN))
+                                .collect()
+                        })
+                    })
+                    .collect();
+                Ok((steps, speeds))
             })
         })?;
-        Ok(PyTeamStep { steps })
+        Ok(PyTeamStep { steps, speeds })
     }
 
     fn __repr__(&self) -> String {
@@ -235,6 +248,8 @@ impl PyTeam {
 #[pyclass(module = "cotransport", name = "TeamStep", frozen)]
 pub struct PyTeamStep {
     steps: Vec<Option<RobotStep>>,
+    /// Per robot, each rotor's speed `√u` (rad/s, NaN for thrusters and wheels).
+    speeds: Vec<Option<Vec<f64>>>,
 }
 
 impl PyTeamStep {
@@ -313,9 +328,10 @@ impl PyTeamStep {
     /// a lost robot.
     #[getter]
     fn speeds<'py>(&self, py: Python<'py>) -> Vec<Option<Bound<'py, PyArray1<f64>>>> {
-        self.listed(py, |s| {
-            s.speeds.iter().map(|v| v.unwrap_or(f64::NAN)).collect()
-        })
+        self.speeds
+            .iter()
+            .map(|s| s.as_ref().map(|s| PyArray1::from_vec(py, s.clone())))
+            .collect()
     }
 
     /// Per robot, its allocation status (one of `STATUS_NAMES`), `None` for a lost robot.

@@ -4,8 +4,9 @@
 //!
 //! A [`Robot`] takes the measured pose and twist of the payload (`P_s`, world frame) and the
 //! reference, and returns the wrench it wants about its own centre of mass, that wrench in its
-//! vehicle frame, the actuator commands its allocator found for it (with the rotor speeds, the
-//! allocation status and what was left unrealised), and its estimates after the tick's update.
+//! vehicle frame, the actuator commands its allocator found for it (with the allocation status
+//! and what was left unrealised; [`Robot::speeds`] gives the rotor speeds when asked), and its
+//! estimates after the tick's update.
 //! A [`Team`] holds a scenario's robots and steps the living ones. The plant, losing a robot,
 //! actuator faults and the reference's clock are the caller's; [`crate::Mission`] steps the same
 //! robots on its own plant.
@@ -20,6 +21,8 @@
 //! let steps = team.step(&state, &team.reference(0.0))?;
 //! let first = steps[0].as_ref().expect("alive");
 //! assert_eq!(first.allocation.commands.len(), 6); // a hexarotor's six rotors
+//! let speeds = team.robots()[0].speeds(&first.allocation.commands); // √u, rad/s
+//! assert!(speeds.iter().zip(first.allocation.commands.iter()).all(|(w, u)| *w == Some(u.sqrt())));
 //! team.lose(0);
 //! assert!(team.step(&state, &team.reference(0.01))?[0].is_none());
 //! # Ok::<(), cotransport_sim::SimError>(())
@@ -33,7 +36,7 @@ use cotransport_control::{
 };
 use cotransport_model::dynamics::twist_rotation;
 use cotransport_model::{BodyState, ParamVector, Reference};
-use nalgebra::{SMatrix, Vector3, Vector6};
+use nalgebra::{DVector, SMatrix, Vector3, Vector6};
 
 use crate::error::SimError;
 use crate::plant::Mount;
@@ -59,10 +62,9 @@ pub struct RobotStep {
     /// The same wrench in its vehicle frame (what its allocator was given), N and N m.
     pub vehicle_wrench: Vector6<f64>,
     /// Its allocator's answer: commands (rotor: ω², rad²/s²; thruster: N; wheel: N m), the
-    /// realised and unrealised wrench (vehicle frame), bounds, status and iterations.
+    /// realised and unrealised wrench (vehicle frame), bounds, status and iterations. The rotor
+    /// speeds are [`Robot::speeds`] of the commands.
     pub allocation: Allocation,
-    /// Each rotor's speed `√u`, rad/s (`None` for thrusters and wheels).
-    pub speeds: Vec<Option<f64>>,
     /// The fraction `κ` of `K`'s torque block its damping used (1 but under margin-aware
     /// feedback).
     pub kappa: f64,
@@ -183,6 +185,16 @@ impl Robot {
         self.period
     }
 
+    /// Each rotor's speed `√u` for its command `u` in `commands` (this robot's allocator's
+    /// order), rad/s; `None` for thrusters and wheels. Computed when asked, not every tick.
+    pub fn speeds(&self, commands: &DVector<f64>) -> Vec<Option<f64>> {
+        self.rotor
+            .iter()
+            .zip(commands.iter())
+            .map(|(&rotor, &u)| rotor.then(|| u.max(0.0).sqrt()))
+            .collect()
+    }
+
     /// One control tick on the measured payload state (`P_s`, world frame) and the reference:
     /// the law at the current estimates (under margin-aware feedback, the largest `κ` its own
     /// allocator realises), the wrench turned into the vehicle frame with the measured
@@ -219,17 +231,10 @@ impl Robot {
                 .allocate(&vehicle_wrench)
                 .map_err(|e| SimError::invalid("allocation", e.to_string()))?,
         };
-        let speeds = self
-            .rotor
-            .iter()
-            .zip(allocation.commands.iter())
-            .map(|(&rotor, &u)| rotor.then(|| u.max(0.0).sqrt()))
-            .collect();
         Ok(RobotStep {
             desired: out.applied,
             vehicle_wrench,
             allocation,
-            speeds,
             kappa: out.kappa,
             estimates: *self.agent.estimates(),
         })
