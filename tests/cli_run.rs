@@ -123,6 +123,24 @@ fn scenario_show_prints_toml_that_runs_as_the_built_in() {
     }
 }
 
+/// `scenario keys` prints the library's keys reference, and it flies as the example it
+/// documents.
+#[test]
+fn scenario_keys_prints_every_key_with_its_default() {
+    let out = cotransport(&["scenario", "keys"]);
+    assert!(out.status.success());
+    let text = String::from_utf8_lossy(&out.stdout);
+    assert_eq!(
+        text.trim_end(),
+        Scenario::keys_reference().unwrap().trim_end()
+    );
+    let mut shown = Scenario::from_toml(&text).unwrap();
+    let example = Scenario::from_toml(cotransport::sim::scenario::KEYS_EXAMPLE).unwrap();
+    // The same scenario, its derived gains written out as numbers.
+    shown.controller.derived = example.controller.derived.clone();
+    assert_eq!(shown, example);
+}
+
 #[test]
 fn bad_scenarios_fail_with_one_line_naming_the_field() {
     let tmp = tempfile::tempdir().unwrap();

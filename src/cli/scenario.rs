@@ -1,4 +1,5 @@
-//! `cotransport scenario`: list the built-in scenarios or print one as TOML to start from.
+//! `cotransport scenario`: list the built-in scenarios, print one as TOML to start from, or
+//! print every key with its default.
 
 use cotransport::sim::scenario::{self, BUILTIN};
 
@@ -12,6 +13,9 @@ pub enum ScenarioCommand {
         /// The scenario's name.
         name: String,
     },
+    /// Print every key of a scenario file with what a file that leaves it out gets (required,
+    /// its default, or derived from the team) and its unit.
+    Keys,
 }
 
 /// Runs the subcommand. `Ok(true)` on success.
@@ -25,6 +29,10 @@ pub fn run(command: &ScenarioCommand) -> Result<bool, String> {
         }
         ScenarioCommand::Show { name } => {
             let text = scenario::builtin_text(name).map_err(|e| e.to_string())?;
+            super::emit(text.trim_end())?;
+        }
+        ScenarioCommand::Keys => {
+            let text = scenario::Scenario::keys_reference().map_err(|e| e.to_string())?;
             super::emit(text.trim_end())?;
         }
     }

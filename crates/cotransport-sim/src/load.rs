@@ -4,7 +4,9 @@
 //! and the rule.
 
 use crate::error::SimError;
-use crate::scenario::{BOUND_KEYS, BUILTIN, DERIVED_KEYS, Scenario, builtin_text, mark_derived};
+use crate::scenario::{
+    BOUND_KEYS, BUILTIN, DERIVED_KEYS, KEYS_EXAMPLE, Scenario, builtin_text, mark_derived,
+};
 use crate::tuning;
 
 impl Scenario {
@@ -142,5 +144,133 @@ impl Scenario {
             "# The estimates' bounds derived from the team (docs/tuning.md):\n".to_owned()
         };
         Ok(mark_derived(&text, &comment, &self.controller.derived))
+    }
+
+    /// Every key of the scenario format with what a file that leaves it out gets: the text of
+    /// [`crate::scenario::KEYS_EXAMPLE`] (the keys no file may leave out) read, with every default filled in and
+    /// the controller's gains derived, written back with each line marked `required`, `default`
+    /// or `derived` (from the team, for this example's) and its unit. What `cotransport scenario
+    /// keys` prints; it is itself a scenario file that flies.
+    pub fn keys_reference() -> Result<String, SimError> {
+        let required: Vec<String> = keyed_lines(KEYS_EXAMPLE)
+            .into_iter()
+            .map(|(path, _)| path)
+            .collect();
+        let text = Self::from_toml(KEYS_EXAMPLE)?.to_toml()?;
+        let mut out = String::from(
+            "# Every key of a scenario file and what a file that leaves it out gets (SI units):\n\
+             # `required`: no default; `default`: the value shown; `derived`: derived from the\n\
+             # team (docs/tuning.md), here for this example's three hexarotors. Also optional,\n\
+             # with no value unless given: controller.noise (the noise the adaptation removes;\n\
+             # default the [noise] section's) and controller.payload_mass_bound (kg; default\n\
+             # the team's capacity), events (agent loss, actuator stuck or lost, payload mass).\n",
+        );
+        for (path, line) in keyed_lines(&text) {
+            if path.is_empty() {
+                out.push_str(&line);
+                out.push('\n');
+                continue;
+            }
+            let (body, derived) = match line.strip_suffix("  # derived") {
+                Some(b) => (b.to_owned(), true),
+                None => (line.clone(), false),
+            };
+            let status = if required.contains(&path) {
+                "required"
+            } else if derived {
+                "derived"
+            } else {
+                "default"
+            };
+            let unit = crate::scenario::units::field_unit(&path)
+                .filter(|u| !u.is_empty())
+                .map_or(String::new(), |u| format!(", {u}"));
+            out.push_str(&format!("{body}  # {status}{unit}\n"));
+        }
+        Ok(out)
+    }
+}
+
+/// Each line of a scenario's TOML with the field path of its key (`controller.k`,
+/// `agents.grasp`), or an empty path for section headers, comments and blank lines.
+fn keyed_lines(text: &str) -> Vec<(String, String)> {
+    let mut section = String::new();
+    text.lines()
+        .map(|line| {
+            let t = line.trim();
+            if let Some(name) = t.strip_prefix("[[").and_then(|r| r.strip_suffix("]]")) {
+                section = name.to_owned();
+                return (String::new(), line.to_owned());
+            }
+            if let Some(name) = t.strip_prefix('[').and_then(|r| r.strip_suffix(']')) {
+                section = name.to_owned();
+                return (String::new(), line.to_owned());
+            }
+            if t.is_empty() || t.starts_with('#') || !t.contains('=') {
+                return (String::new(), line.to_owned());
+            }
+            let key = t.split('=').next().unwrap_or("").trim();
+            let path = if section.is_empty() {
+                key.to_owned()
+            } else {
+                format!("{section}.{key}")
+            };
+            (path, line.to_owned())
+        })
+        .collect()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The reference is a scenario that flies; every line is marked; and each default it shows
+    /// is the one applied: the file with its `default` lines removed reads as the same
+    /// scenario.
+    #[test]
+    fn the_keys_reference_shows_the_defaults_applied() {
+        let text = Scenario::keys_reference().unwrap();
+        let full = Scenario::from_toml(&text).unwrap();
+        for (path, line) in keyed_lines(&text) {
+            if !path.is_empty() {
+                assert!(
+                    ["# required", "# default", "# derived"]
+                        .iter()
+                        .any(|m| line.contains(m)),
+                    "{line}"
+                );
+            }
+        }
+        for key in [
+            "controller.sharing",
+            "controller.feedback",
+            "allocation.method",
+            "noise.seed",
+        ] {
+            assert!(
+                keyed_lines(&text)
+                    .iter()
+                    .any(|(p, l)| p == key && l.contains("# default")),
+                "{key}"
+            );
+        }
+        assert!(
+            text.contains("sharing = \"own-point\"  # default"),
+            "{text}"
+        );
+        assert!(
+            text.contains("feedback = \"margin-aware\"  # default"),
+            "{text}"
+        );
+        let without_defaults: String = text
+            .lines()
+            .filter(|l| !l.contains("# default"))
+            .map(|l| format!("{l}\n"))
+            .collect();
+        let again = Scenario::from_toml(&without_defaults).unwrap();
+        let mut full = full;
+        // The derived keys are numbers in one, left to the rule in the other.
+        full.controller.derived = again.controller.derived.clone();
+        assert_eq!(again.to_toml().unwrap(), full.to_toml().unwrap());
     }
 }

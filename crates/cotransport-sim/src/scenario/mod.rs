@@ -141,6 +141,43 @@ pub const DERIVED_KEYS: [&str; 7] = [
 /// without the rule's loop rate, so even for a team that has no spare authority.
 pub const BOUND_KEYS: [&str; 2] = ["mass_max", "grasp_error_max"];
 
+/// The smallest scenario file: only the keys no file may leave out.
+pub const KEYS_EXAMPLE: &str = r#"name = "example"
+duration = 10.0
+physics_step = 0.001
+control_period = 0.01
+gravity = "earth"
+
+[payload]
+mass = 5.0
+com = [0.1, 0.0, -0.05]
+inertia_com = [[0.5, 0.0, 0.0], [0.0, 0.8, 0.0], [0.0, 0.0, 1.2]]
+
+[[agents]]
+vehicle = "hexarotor"
+grasp = [1.0, 0.0, 0.1]
+initial_d = [1.0, 0.0, 0.1]
+
+[[agents]]
+vehicle = "hexarotor"
+grasp = [-0.5, 0.9, 0.1]
+initial_d = [-0.5, 0.9, 0.1]
+
+[[agents]]
+vehicle = "hexarotor"
+grasp = [-0.5, -0.9, 0.1]
+initial_d = [-0.5, -0.9, 0.1]
+
+[reference]
+kind = "hold"
+position = [0.0, 0.0, 0.0]
+attitude = [0.0, 0.0, 0.0]
+
+[initial]
+position = [0.0, 0.0, 0.0]
+attitude = [0.0, 0.0, 0.0]
+"#;
+
 /// One agent: which vehicle, where it grasps, what it first believes.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
