@@ -179,15 +179,7 @@ impl InertialParams {
 
     /// Reads a 10-vector back as a body, refusing it (with the reason) when it is not physical.
     pub fn from_vector(a: &ParamVector) -> Result<Self, InertiaError> {
-        for (i, &v) in a.iter().enumerate() {
-            finite(&format!("a[{i}]"), v)?;
-        }
-        let mass = a[0];
-        if mass <= 0.0 {
-            return Err(InertiaError::NonPositiveMass { mass });
-        }
-        let com = Vector3::new(a[1], a[2], a[3]) / mass;
-        let inertia_com = unpack_inertia(a) - steiner(mass, &com);
+        let (mass, com, inertia_com) = unpack(a)?;
         Self::new(mass, com, inertia_com)
     }
 
@@ -201,15 +193,7 @@ impl InertialParams {
     /// on `I_z = I_x + I_y`). Refuses what no such move makes physical (a mass ≤ 0, a moment
     /// ≤ 0 after it) as [`Self::from_vector`] does.
     pub fn nearest_consistent(a: &ParamVector) -> Result<Self, InertiaError> {
-        for (i, &v) in a.iter().enumerate() {
-            finite(&format!("a[{i}]"), v)?;
-        }
-        let mass = a[0];
-        if mass <= 0.0 {
-            return Err(InertiaError::NonPositiveMass { mass });
-        }
-        let com = Vector3::new(a[1], a[2], a[3]) / mass;
-        let j = unpack_inertia(a) - steiner(mass, &com);
+        let (mass, com, j) = unpack(a)?;
         let eigen = ((j + j.transpose()) * 0.5).symmetric_eigen();
         let mut order = [0, 1, 2];
         order.sort_by(|&x, &y| eigen.eigenvalues[x].total_cmp(&eigen.eigenvalues[y]));
@@ -259,6 +243,20 @@ impl InertialParams {
     pub fn principal_moments(&self) -> [f64; 3] {
         principal_moments(&self.inertia_com)
     }
+}
+
+/// A 10-vector's mass (kg), centre of mass (m) and inertia about it (kg m², not yet checked),
+/// refusing a non-finite entry or a mass ≤ 0.
+fn unpack(a: &ParamVector) -> Result<(f64, Vector3<f64>, Matrix3<f64>), InertiaError> {
+    for (i, &v) in a.iter().enumerate() {
+        finite(&format!("a[{i}]"), v)?;
+    }
+    let mass = a[0];
+    if mass <= 0.0 {
+        return Err(InertiaError::NonPositiveMass { mass });
+    }
+    let com = Vector3::new(a[1], a[2], a[3]) / mass;
+    Ok((mass, com, unpack_inertia(a) - steiner(mass, &com)))
 }
 
 /// The parallel-axis term `m (cᵀc I − c cᵀ)`: the inertia of a point mass `m` at `c`, kg m².
