@@ -21,6 +21,8 @@ pub fn must_fail_runner(cases: u32) -> proptest::test_runner::TestRunner {
     proptest::test_runner::TestRunner::new(Config {
         cases,
         failure_persistence: None,
+        // A fixed seed: the cases that must fail are the same on every run.
+        rng_seed: proptest::test_runner::RngSeed::Fixed(20),
         ..Config::default()
     })
 }

@@ -498,6 +498,8 @@ fn must_fail(
     let mut runner = TestRunner::new(Config {
         cases,
         failure_persistence: None,
+        // A fixed seed: the cases that must fail are the same on every run.
+        rng_seed: proptest::test_runner::RngSeed::Fixed(20),
         ..Config::default()
     });
     match runner.run(&case(actuators), |c| check(&c, Some(broken))) {
@@ -534,6 +536,8 @@ fn an_infinite_multiplier_tolerance_still_reaches_the_optimum() {
     let mut runner = TestRunner::new(Config {
         cases: 300,
         failure_persistence: None,
+        // A fixed seed: the cases that must fail are the same on every run.
+        rng_seed: proptest::test_runner::RngSeed::Fixed(20),
         ..Config::default()
     });
     runner

@@ -490,6 +490,8 @@ fn checks_fail_on_broken_facet_lists() {
     let mut runner = TestRunner::new(Config {
         cases: 64,
         failure_persistence: None,
+        // A fixed seed: the cases that must fail are the same on every run.
+        rng_seed: proptest::test_runner::RngSeed::Fixed(20),
         ..Config::default()
     });
     let swapped = runner.run(&effectiveness(6..=9), |e| {
@@ -536,6 +538,8 @@ fn checks_fail_on_broken_facet_lists() {
     let mut runner = TestRunner::new(Config {
         cases: 64,
         failure_persistence: None,
+        // A fixed seed: the cases that must fail are the same on every run.
+        rng_seed: proptest::test_runner::RngSeed::Fixed(20),
         ..Config::default()
     });
     let missing = runner.run(&direction(6), |d| {
