@@ -35,4 +35,5 @@ mod skew_symmetry;
 mod sweep_determinism;
 mod sweep_refusals;
 mod team_oracle;
+mod user_allocator;
 mod user_docs_stand_alone;

@@ -42,6 +42,13 @@ use crate::error::SimError;
 use crate::plant::Mount;
 use crate::scenario::Scenario;
 
+/// Builds agent `i`'s allocator from its vehicle's allocation problem (effectiveness, bounds and
+/// the scenario's weights): a caller's method in place of the scenario's `[allocation] method`.
+/// The allocator must be for the problem's actuators; its [`Allocator::name`] names the method
+/// in reports.
+pub type AllocatorFactory<'a> =
+    &'a (dyn Fn(usize, AllocationProblem) -> Result<Box<dyn Allocator + Send>, SimError> + Sync);
+
 /// One robot's onboard controller: its adaptive law and estimates, its allocator, and how it is
 /// mounted on the payload.
 pub struct Robot {
@@ -114,13 +121,15 @@ impl Robot {
     }
 
     /// Robot `i` of `scenario`, as its missions build it: the agent's gains and first estimates
-    /// from `[controller]` (shared per `controller.sharing`), the allocation method and weights
-    /// from `[allocation]`. Also returns the saturation log its allocation problem starts.
+    /// from `[controller]` (shared per `controller.sharing`), the allocation weights from
+    /// `[allocation]` and the allocator from its `method`, or from `allocators` if given. Also
+    /// returns the saturation log its allocation problem starts.
     pub(crate) fn of_scenario(
         scenario: &Scenario,
         i: usize,
         vehicle: &Vehicle,
         mount: Mount,
+        allocators: Option<AllocatorFactory<'_>>,
     ) -> Result<(Self, SaturationLog), SimError> {
         let c = &scenario.controller;
         let spec = &scenario.agents[i];
@@ -131,11 +140,15 @@ impl Robot {
         let problem = AllocationProblem::new(effectiveness, &scenario.allocation.weights)
             .map_err(|e| SimError::invalid("allocation.weights", e.to_string()))?;
         let log = SaturationLog::new(&problem);
-        let allocator = scenario
-            .allocation
-            .method
-            .build(problem)
-            .map_err(|e| SimError::invalid("allocation.method", e.to_string()))?;
+        let allocator = match allocators {
+            Some(make) => make(i, problem)
+                .map_err(|e| SimError::invalid(format!("agents[{i}].allocator"), e.reason()))?,
+            None => scenario
+                .allocation
+                .method
+                .build(problem)
+                .map_err(|e| SimError::invalid("allocation.method", e.to_string()))?,
+        };
         let d0 = Vector3::from(spec.initial_d);
         let (gamma_a, a0) = c.sharing.agent_start(
             &diag(&c.gamma_a),
@@ -251,10 +264,26 @@ pub struct Team {
 impl Team {
     /// The robots of `scenario`, as its missions build them, and its reference.
     pub fn from_scenario(scenario: &Scenario) -> Result<Self, SimError> {
+        Self::build(scenario, None)
+    }
+
+    /// The robots of `scenario` with each allocator built by `allocators` (agent index, its
+    /// allocation problem) instead of by `[allocation] method`.
+    pub fn with_allocators(
+        scenario: &Scenario,
+        allocators: AllocatorFactory<'_>,
+    ) -> Result<Self, SimError> {
+        Self::build(scenario, Some(allocators))
+    }
+
+    fn build(
+        scenario: &Scenario,
+        allocators: Option<AllocatorFactory<'_>>,
+    ) -> Result<Self, SimError> {
         scenario.validate()?;
         let mut robots = Vec::with_capacity(scenario.agents.len());
         for (i, (vehicle, mount)) in scenario.team()?.into_iter().enumerate() {
-            robots.push(Robot::of_scenario(scenario, i, &vehicle, mount)?.0);
+            robots.push(Robot::of_scenario(scenario, i, &vehicle, mount, allocators)?.0);
         }
         Ok(Self {
             alive: vec![true; robots.len()],

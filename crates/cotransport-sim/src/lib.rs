@@ -30,5 +30,5 @@ pub use error::SimError;
 pub use mission::{AgentTick, Mission, Outcome, Tick};
 pub use plant::{Mount, Plant, RigidPlant};
 pub use report::{Summary, Timing};
-pub use run::{Run, run, run_on};
+pub use run::{Run, run, run_on, run_with};
 pub use scenario::{AgentSpec, Event, EventKind, Scenario};

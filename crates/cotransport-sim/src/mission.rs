@@ -31,7 +31,7 @@ use rand_chacha::ChaCha8Rng;
 use rand_chacha::rand_core::SeedableRng;
 use rand_distr::{Distribution, StandardNormal};
 
-use crate::component::{Robot, diag};
+use crate::component::{AllocatorFactory, Robot, diag};
 use crate::error::SimError;
 use crate::oracle::{TeamAllocation, TeamCheck, TeamOracle, TeamVehicle, relative_shortfall};
 use crate::plant::{Mount, Plant, RigidPlant, composite, reweighed};
@@ -239,6 +239,8 @@ pub struct Outcome {
     /// Each agent's gains as formed for its sharing (under own-point sharing
     /// `Γ_{a,i} = T(d̂_i(0)) Γ_θ T(d̂_i(0))ᵀ`, docs/model.md §7).
     pub gains: Vec<Gains>,
+    /// Each agent's allocation method ([`cotransport_alloc::Allocator::name`]).
+    pub allocators: Vec<&'static str>,
 }
 
 /// A tick's time for messages: `k T_c` rounded to the nanosecond, so that tick 2274 of a 10 ms
@@ -250,23 +252,39 @@ fn seconds(t: f64) -> f64 {
 impl Mission {
     /// A mission on our rigid plant.
     pub fn new(scenario: &Scenario) -> Result<Self, SimError> {
-        Self::build(scenario, None)
+        Self::build(scenario, None, None)
     }
 
     /// A mission on another plant, built by `make_plant` from the composite's parameters, the
     /// vehicles' mounts and the initial state.
     pub fn with_plant(scenario: &Scenario, make_plant: PlantFactory<'_>) -> Result<Self, SimError> {
-        Self::build(scenario, Some(make_plant))
+        Self::build(scenario, Some(make_plant), None)
     }
 
-    fn build(scenario: &Scenario, make_plant: Option<PlantFactory<'_>>) -> Result<Self, SimError> {
+    /// A mission whose robots allocate with the caller's method: `allocators` builds each
+    /// agent's allocator from its allocation problem (`None`: the scenario's `[allocation]
+    /// method`), on the plant `make_plant` builds (`None`: our rigid plant). Under centralized
+    /// sharing the team's joint allocation commands the actuators, not these.
+    pub fn with_options(
+        scenario: &Scenario,
+        make_plant: Option<PlantFactory<'_>>,
+        allocators: Option<AllocatorFactory<'_>>,
+    ) -> Result<Self, SimError> {
+        Self::build(scenario, make_plant, allocators)
+    }
+
+    fn build(
+        scenario: &Scenario,
+        make_plant: Option<PlantFactory<'_>>,
+        allocators: Option<AllocatorFactory<'_>>,
+    ) -> Result<Self, SimError> {
         scenario.validate()?;
         let c = &scenario.controller;
         let mut agents = Vec::with_capacity(scenario.agents.len());
         let mut vehicles = Vec::with_capacity(scenario.agents.len());
         let mut command_units = Vec::with_capacity(scenario.agents.len());
         for (i, (vehicle, mount)) in scenario.team()?.into_iter().enumerate() {
-            let (robot, log) = Robot::of_scenario(scenario, i, &vehicle, mount)?;
+            let (robot, log) = Robot::of_scenario(scenario, i, &vehicle, mount, allocators)?;
             let matrix = robot.allocator().problem().effectiveness.matrix.clone();
             let k = matrix.ncols();
             command_units.push(vehicle.actuators.iter().map(|a| a.command_unit()).collect());
@@ -813,6 +831,11 @@ impl Mission {
                 .agents
                 .iter()
                 .map(|a| *a.robot.agent().gains())
+                .collect(),
+            allocators: self
+                .agents
+                .iter()
+                .map(|a| a.robot.allocator().name())
                 .collect(),
             command_units: self.command_units,
             ticks,

@@ -42,11 +42,21 @@ pub fn run_on(
     out: Option<&std::path::Path>,
     progress: &mut dyn FnMut(usize, usize),
 ) -> Result<Run, SimError> {
+    run_with(scenario, make_plant, None, out, progress)
+}
+
+/// [`run_on`] with each agent's allocator built by `allocators` (agent index, its allocation
+/// problem) instead of by the scenario's `[allocation] method` (`None`: the scenario's). The
+/// summary and the printout name the allocators' methods.
+pub fn run_with(
+    scenario: &Scenario,
+    make_plant: Option<mission::PlantFactory<'_>>,
+    allocators: Option<crate::component::AllocatorFactory<'_>>,
+    out: Option<&std::path::Path>,
+    progress: &mut dyn FnMut(usize, usize),
+) -> Result<Run, SimError> {
     let start = std::time::Instant::now();
-    let mut mission = match make_plant {
-        Some(f) => Mission::with_plant(scenario, f)?,
-        None => Mission::new(scenario)?,
-    };
+    let mut mission = Mission::with_options(scenario, make_plant, allocators)?;
     let plant = mission.plant().name().to_owned();
     let total = mission.total_ticks();
     let units = mission.command_units().to_vec();

@@ -487,6 +487,15 @@ fn excitation(outcome: &Outcome) -> Excitation {
     }
 }
 
+/// The team's allocation method: the one name when every agent has it, else each agent's in
+/// order, joined by `/`.
+fn allocator_names(names: &[&str]) -> String {
+    match names.first() {
+        Some(first) if names.iter().all(|n| n == first) => (*first).to_owned(),
+        _ => names.join("/"),
+    }
+}
+
 /// The summary of `outcome`.
 pub fn summarise(scenario: &Scenario, plant: &str, outcome: &Outcome) -> Summary {
     let (estimates, team_estimate) = estimates(outcome);
@@ -494,7 +503,7 @@ pub fn summarise(scenario: &Scenario, plant: &str, outcome: &Outcome) -> Summary
     Summary {
         scenario: scenario.name.clone(),
         plant: plant.to_owned(),
-        allocator: scenario.allocation.method.name().to_owned(),
+        allocator: allocator_names(&outcome.allocators),
         sharing: scenario.controller.sharing.name().to_owned(),
         needs_communication: scenario.controller.sharing.needs_communication(),
         feedback: scenario.controller.feedback.name().to_owned(),
