@@ -65,8 +65,9 @@
 
 use cotransport_alloc::analysis::{Zonotope, torque_authority};
 use cotransport_control::Feedback;
+use cotransport_control::Gains;
 use cotransport_control::Sharing;
-use cotransport_control::law::point_to_reference;
+use cotransport_control::law::damping_matrix;
 use cotransport_model::inertia::shift_point;
 use cotransport_model::{InertialParams, ParamVector, RigidBody};
 use nalgebra::{Matrix6, Rotation3, Vector3, Vector6};
@@ -303,7 +304,12 @@ pub fn sampled_rate(
     per_rate: [f64; 6],
 ) -> Result<f64, SimError> {
     let mut vehicles = ParamVector::zeros();
-    let k = Matrix6::from_diagonal(&Vector6::from_column_slice(&per_rate)) * scale;
+    // The law's own damping forms (κ = 1: the full torque block), at the rule's K.
+    let gains = Gains {
+        k: Matrix6::from_diagonal(&Vector6::from_column_slice(&per_rate)) * scale,
+        feedback: scenario.controller.feedback,
+        ..Gains::default()
+    };
     let mut damping = Matrix6::zeros();
     for (i, (vehicle, mount)) in team.iter().enumerate() {
         vehicles += cotransport_model::Placement {
@@ -313,13 +319,7 @@ pub fn sampled_rate(
         .express(&vehicle.body)
         .map_err(|e| SimError::invalid(format!("agents[{i}].vehicle"), e.to_string()))?
         .to_vector();
-        damping += match scenario.controller.feedback {
-            Feedback::MeasurementPoint => k,
-            Feedback::OwnPoint | Feedback::MarginAware => {
-                let g = point_to_reference(&mount.centre);
-                g * k * g.transpose()
-            }
-        };
+        damping += damping_matrix(&gains, &Rotation3::identity(), &mount.centre, 1.0);
     }
     let body = InertialParams::from_vector(&vehicles)
         .map_err(|e| SimError::invalid("agents", format!("the vehicles together: {e}")))?;
