@@ -24,6 +24,7 @@ mod mass_matrix_positive_definite;
 mod mission_outcomes;
 mod module_imports_flow_one_way;
 mod newton_euler_consistency;
+mod no_communication;
 mod noise_compensation;
 mod outputs_doc;
 mod physical_consistency;

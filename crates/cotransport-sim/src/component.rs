@@ -262,7 +262,9 @@ pub struct Team {
 }
 
 impl Team {
-    /// The robots of `scenario`, as its missions build them, and its reference.
+    /// The robots of `scenario`, as its missions build them, and its reference. Refuses
+    /// `controller.sharing = "centralized"`: that baseline needs communication (one estimate of
+    /// the whole composite, one joint allocation) and flies only as a [`crate::Mission`].
     pub fn from_scenario(scenario: &Scenario) -> Result<Self, SimError> {
         Self::build(scenario, None)
     }
@@ -281,6 +283,17 @@ impl Team {
         allocators: Option<AllocatorFactory<'_>>,
     ) -> Result<Self, SimError> {
         scenario.validate()?;
+        let sharing = scenario.controller.sharing;
+        if sharing.needs_communication() {
+            return Err(SimError::invalid(
+                "controller.sharing",
+                format!(
+                    "\"{}\" needs communication (one estimate, one joint allocation): a team \
+                     steps each robot on its own; fly it as a Mission",
+                    sharing.name()
+                ),
+            ));
+        }
         let mut robots = Vec::with_capacity(scenario.agents.len());
         for (i, (vehicle, mount)) in scenario.team()?.into_iter().enumerate() {
             robots.push(Robot::of_scenario(scenario, i, &vehicle, mount, allocators)?.0);
@@ -300,6 +313,12 @@ impl Team {
     /// The robots, alive or not.
     pub fn robots(&self) -> &[Robot] {
         &self.robots
+    }
+
+    /// The robots, to step one on its own measurement ([`Robot::step`]): each robot holds only
+    /// its own law, estimates and allocator, so what one is given never reaches another.
+    pub fn robots_mut(&mut self) -> &mut [Robot] {
+        &mut self.robots
     }
 
     /// Whether each robot is alive.
