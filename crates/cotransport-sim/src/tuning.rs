@@ -35,15 +35,18 @@
 //! 4. **Mass adaptation**: the mass estimate and `s` form a second-order mode
 //!    `λ² + (n K_f / M) λ + n Γ_m Y² / M = 0` at composite mass `M`,
 //!    `Y = √(g² + a_r²) + MARGIN_ACCELERATION` the regressor's scale (gravity, the reference's
-//!    peak acceleration `a_r` and a margin for corrections). `Γ_m = a² M_d / (4 n Y²)` (kg²/J)
-//!    with `n K_f = a M_d` makes it `(λ + a / 2)²` at the design mass `M_d = √(M_min M_max)`,
-//!    the geometric mean of the composite without payload and with the heaviest one the bound
-//!    allows: critically damped there, natural frequency `(a / 2) √(M_d / M)` and damping ratio
-//!    `√(M_d / M)` at `M` (overdamped below `M_d`, underdamped above), when noise does not cap
-//!    `K_f`. Damping sized for the lightest composite instead (`n K_f = a M_min`, damping
-//!    ratio `M_min / M_d` at the design mass) held 80.4 % of the random missions against
-//!    85.8 % with these; without the noise cap on `K` 86.2 %, but only 42.5 % of the runs
-//!    free of saturation against 61.5 %.
+//!    peak acceleration `a_r` and a margin for corrections).
+//!    `Γ_m = a² M_d / (4 ζ² n Y²)` (kg²/J) with `n K_f = a M_d` gives it the damping ratio
+//!    `ζ` = [`MASS_DAMPING_RATIO`] (`1/√2`) and the natural frequency `a / (2 ζ)` at the design
+//!    mass `M_d = √(M_min M_max)`, the geometric mean of the composite without payload and with
+//!    the heaviest one the bound allows; at `M`, natural frequency `(a / 2ζ) √(M_d / M)` and
+//!    damping ratio `ζ √(M_d / M)`, when noise does not cap `K_f`. The mass shares are how a
+//!    team moves a lost agent's share to the survivors (differential thrust); critically damped
+//!    at `M_d` (`ζ = 1`, `Γ_m` half this) the random missions held 85.8 % against 89.1 %, and
+//!    were feasible in 61.5 % against 57.5 % (docs/tuning.md). On that critically damped mode,
+//!    damping sized for the lightest composite instead (`n K_f = a M_min`, damping ratio
+//!    `M_min / M_d` at the design mass) held 80.4 % against 85.8 %; without the noise cap on
+//!    `K` 86.2 %, but only 42.5 % of the runs free of saturation against 61.5 %.
 //! 5. **Moments and grasp points** are learned through torque, which each agent makes locally
 //!    only up to its torque authority `τ_a` (the least roll / pitch / yaw authority at its share
 //!    of the design thrust); `ℓ_τ = τ_a / F_a` (m, `F_a` the force authority along the hover
@@ -54,7 +57,8 @@
 //!    share of the design force (`m_a = M_d / n`), on the team's rotational inertia `M_d ℓ²`:
 //!    the mode `n Γ_d f_i² / (M_d ℓ²) = (c a)²` with `c` = [`GRASP_RATE`], five times slower
 //!    than the loop (faster grasp learning piles the torque a loss leaves onto the most loaded
-//!    agent: the estimate's torque grows as `|f̂_i|²`), so `Γ_d = 4 c² Γ_m ℓ² / m_a²` (m²/J).
+//!    agent: the estimate's torque grows as `|f̂_i|²`), so `Γ_d = (c a ℓ)² M_d / (n f_i²)`
+//!    (m²/J).
 //! 7. **First estimate**: each agent knows its own vehicle and nothing of the payload: `θ(0)` is
 //!    its own vehicle about its first grasp estimate (own-point and centralized sharing), or the
 //!    team's vehicles about `P_s` shared equally (equal sharing); mean over the team when the
@@ -91,6 +95,10 @@ pub const ERROR_SCALE: f64 = 0.1;
 pub const NOISE_SIGMAS: f64 = 3.0;
 /// The grasp estimates' mode, as a fraction of the loop rate `a` (dimensionless).
 pub const GRASP_RATE: f64 = 0.2;
+/// Damping ratio of the mass mode at the design mass (dimensionless): `1/√2`, the second-order
+/// mode's fastest settling without a marked overshoot (4 %). The mass shares are the channel
+/// by which a team moves a lost agent's share to the survivors as differential thrust.
+pub const MASS_DAMPING_RATIO: f64 = std::f64::consts::FRAC_1_SQRT_2;
 /// Samples of the reference over the mission when finding its peak acceleration.
 const REFERENCE_SAMPLES: usize = 2000;
 
@@ -435,11 +443,13 @@ pub fn derive(scenario: &Scenario) -> Result<Derivation, SimError> {
     let k_f = (rate * scale).min(noise_force_rate) * m_v;
     let k_tau = (rate * scale).min(noise_torque_rate) * inertia;
     let beta = (rate / 8.0).min(BETA_CAP);
-    let gamma_m = rate * rate * design_mass / (4.0 * nf * y * y);
+    let zeta = MASS_DAMPING_RATIO;
+    let gamma_m = rate * rate * design_mass / (4.0 * zeta * zeta * nf * y * y);
     let gamma_h = gamma_m * torque_lever * torque_lever;
     let gamma_j = gamma_h * radius * radius;
+    // The grasp mode n Γ_d f_i² / (M_d ℓ²) = (c a)², f_i = M_d Y / n.
     let share = design_mass / nf;
-    let gamma_d = GRASP_RATE * GRASP_RATE * gamma_m * radius * radius / (share * share) * 4.0;
+    let gamma_d = (GRASP_RATE * rate * radius).powi(2) * design_mass / (nf * (share * y).powi(2));
 
     let initial = first_estimate(scenario, &team)?;
     let beta = round(beta);
@@ -660,9 +670,13 @@ mod tests {
             );
             assert!(d.k[3] <= k_tau * (1.0 + 1e-3), "{name}");
             // The mass mode λ² + (n K_f / M_d) λ + n Γ_m Y² / M_d at the design mass:
-            // natural frequency a / 2; without noise (λ + a / 2)², damping ratio 1.
+            // natural frequency a / (2 ζ); without noise damping ratio ζ = MASS_DAMPING_RATIO.
             let omega2 = n * d.gamma_a[0] * y2 / d.design_mass;
-            assert!(rel(4.0 * omega2, d.rate * d.rate) < 1e-3, "{name}");
+            let zeta0 = MASS_DAMPING_RATIO;
+            assert!(
+                rel(4.0 * zeta0 * zeta0 * omega2, d.rate * d.rate) < 1e-3,
+                "{name}"
+            );
             let zeta = n * d.k[0] / d.design_mass / (2.0 * omega2.sqrt());
             // The factor against the composite without payload, from the team's own bodies.
             let m_min: f64 = s.team().unwrap().iter().map(|(v, _)| v.body.mass()).sum();
@@ -675,7 +689,7 @@ mod tests {
                 assert!(!d.comment().contains("capped"), "{name}");
                 assert!(rel(n * d.k[0], d.rate * d.design_mass) < 1e-3, "{name}");
                 assert!(rel(d.k[3], k_tau) < 1e-3, "{name}: {} vs {k_tau}", d.k[3]);
-                assert!(rel(zeta, 1.0) < 2e-3, "{name}: ζ = {zeta}");
+                assert!(rel(zeta, zeta0) < 2e-3, "{name}: ζ = {zeta}");
             }
             // The grasp mode at GRASP_RATE of the loop rate.
             let f = d.design_mass / n * d.excitation;
