@@ -28,8 +28,87 @@ use crate::law::{
 use crate::noise::{MeasurementNoise, factor_bias};
 use crate::{ControlError, Gains, Matrix10};
 
-/// Halvings of `[κ_min, 1]` in [`Agent::step_with`]: `κ` to within `2⁻⁶` of the interval.
+/// Halvings of `[κ_min, 1]` that make the grid of [`Agent::step_with`]: `κ` to within `2⁻⁶` of
+/// the interval.
 pub const MARGIN_BISECTIONS: usize = 6;
+
+/// Points of the margin grid below `κ = 1`: `κ_0 = κ_min, …, κ_{63}`; `κ_{64} = 1`.
+const MARGIN_GRID: usize = 1 << MARGIN_BISECTIONS;
+
+/// `κ_j` of the margin grid (`j ≤ 64`): the lower end the bisection of `[κ_min, 1]` reaches
+/// when the binary digits of `j` (most significant first) say which half it keeps, the same
+/// number to the bit whichever way the search got there; `κ_{64} = 1`.
+pub fn margin_grid(kappa_min: f64, j: usize) -> f64 {
+    if j >= MARGIN_GRID {
+        return 1.0;
+    }
+    let (mut lo, mut hi) = (kappa_min, 1.0);
+    for level in (0..MARGIN_BISECTIONS).rev() {
+        let mid = 0.5 * (lo + hi);
+        if (j >> level) & 1 == 1 {
+            lo = mid;
+        } else {
+            hi = mid;
+        }
+    }
+    lo
+}
+
+/// The largest `j < 64` that `accepts`, given that the accepted points are those below a
+/// threshold (a prefix of `0..64`), searched from `start`, the last answer. From `start ≥ 64`
+/// (no answer below 1 to start from) it is the bisection of `[κ_min, 1]`: `0` first, then six
+/// halvings. Otherwise `start` first, then steps of 1, 2, 4, … up from an accepted point or
+/// down from a refused one until the threshold is bracketed, then bisection of the bracket: 2
+/// calls when the threshold has not moved by a grid point, about `2 log₂(m + 1) + 1` when it
+/// moved by `m`. `None` if not even `0` is accepted. Every call past the first accepted one is
+/// above it, so the last accepted call is the answer.
+pub fn largest_accepted<E>(
+    start: usize,
+    accepts: &mut dyn FnMut(usize) -> Result<bool, E>,
+) -> Result<Option<usize>, E> {
+    // `lo` accepted (if any), `hi` refused (64: κ = 1, refused by the caller's first call).
+    let (mut lo, mut hi) = (None, MARGIN_GRID);
+    if start >= MARGIN_GRID {
+        if accepts(0)? {
+            lo = Some(0);
+        }
+    } else if accepts(start)? {
+        lo = Some(start);
+        let mut step = 1;
+        while start + step < hi {
+            if accepts(start + step)? {
+                lo = Some(start + step);
+                step *= 2;
+            } else {
+                hi = start + step;
+            }
+        }
+    } else {
+        hi = start;
+        let mut step = 1;
+        while lo.is_none() && hi > 0 {
+            let j = hi.saturating_sub(step);
+            if accepts(j)? {
+                lo = Some(j);
+            } else {
+                hi = j;
+                step *= 2;
+            }
+        }
+    }
+    let Some(mut lo) = lo else {
+        return Ok(None);
+    };
+    while hi - lo > 1 {
+        let mid = (lo + hi) / 2;
+        if accepts(mid)? {
+            lo = mid;
+        } else {
+            hi = mid;
+        }
+    }
+    Ok(Some(lo))
+}
 
 /// The set `Θ_i` an agent's estimates are projected onto after each step (docs/model.md §8): its mass
 /// share `â_i[0]` in `[0, mass_max]`, and its point `d̂_i` within `grasp_radius` of
@@ -220,13 +299,23 @@ impl Agent {
             "reference.angular_acceleration",
             reference.angular_acceleration.as_slice(),
         )?;
+        self.law_at(state, reference, self.kappa)
+    }
+
+    /// The law at `kappa` on inputs [`Self::law`] checked; refuses a non-finite wrench.
+    fn law_at(
+        &self,
+        state: &BodyState,
+        reference: &Reference,
+        kappa: f64,
+    ) -> Result<LawOutput, ControlError> {
         let out = control_law(
             &self.gains,
             self.gravity,
             state,
             reference,
             &self.estimates,
-            self.kappa,
+            kappa,
         );
         // Finite inputs can still overflow (a measurement of 1e308 m/s, say): never pass on a
         // non-finite wrench.
@@ -290,12 +379,16 @@ impl Agent {
         Ok(out)
     }
 
-    /// One control tick under [`Feedback::MarginAware`]: the largest `κ ∈ [κ_min, 1]` whose
-    /// wrench `realisable` accepts (the agent's own allocator: no communication), found by
-    /// bisection (`κ = 1` first: one call when the full damping is realisable;
-    /// [`MARGIN_BISECTIONS`] halvings of the interval otherwise), then the law at that `κ` and
-    /// a forward-Euler step of the estimates. If not even `κ_min` is realisable, `κ_min`. Under
-    /// the other feedbacks it is [`Self::step`] and `realisable` is not called.
+    /// One control tick under [`Feedback::MarginAware`]: the largest `κ` of the margin grid
+    /// ([`margin_grid`]: `κ_min`, 63 points the bisection of `[κ_min, 1]` reaches, and 1) whose
+    /// wrench `realisable` accepts (the agent's own allocator: no communication), then the law
+    /// at that `κ` and a forward-Euler step of the estimates. `κ = 1` first (one call when the
+    /// full damping is realisable); otherwise the search starts from the last tick's `κ`
+    /// ([`largest_accepted`]: two calls when the margin has not moved by a grid point). With a
+    /// block-diagonal `K` the wrench is affine in `κ` and the attainable set convex, so the
+    /// realisable `κ` form an interval and this is the bisection's answer; the search assumes so.
+    /// If not even `κ_min` is realisable, `κ_min`. Under the other feedbacks it is
+    /// [`Self::step`] and `realisable` is not called.
     pub fn step_with(
         &mut self,
         state: &BodyState,
@@ -307,25 +400,26 @@ impl Agent {
             return self.step(state, reference, dt);
         }
         check_period(dt)?;
+        let kappa_min = self.gains.kappa_min;
+        // The last tick's grid point (κ may also have been set by the caller).
+        let last = ((self.kappa - kappa_min) / (1.0 - kappa_min) * MARGIN_GRID as f64).round();
         self.kappa = 1.0;
         let mut out = self.law(state, reference)?;
         if !realisable(&out) {
-            let (mut lo, mut hi) = (self.gains.kappa_min, 1.0);
-            self.kappa = lo;
-            out = self.law(state, reference)?;
-            if realisable(&out) {
-                for _ in 0..MARGIN_BISECTIONS {
-                    self.kappa = 0.5 * (lo + hi);
-                    let candidate = self.law(state, reference)?;
-                    if realisable(&candidate) {
-                        lo = self.kappa;
-                        out = candidate;
-                    } else {
-                        hi = self.kappa;
-                    }
+            let mut best = None;
+            let found = largest_accepted(last as usize, &mut |j| {
+                let candidate = self.law_at(state, reference, margin_grid(kappa_min, j))?;
+                let ok = realisable(&candidate);
+                if ok {
+                    best = Some(candidate);
                 }
-            }
-            self.kappa = lo;
+                Ok::<_, ControlError>(ok)
+            })?;
+            out = match (found, best) {
+                (Some(_), Some(accepted)) => accepted,
+                _ => self.law_at(state, reference, kappa_min)?,
+            };
+            self.kappa = out.kappa;
         }
         let rates = self.rates(state, reference, &out);
         self.integrate(&rates, dt);
@@ -356,8 +450,6 @@ fn check_finite(field: &'static str, values: &[f64]) -> Result<(), ControlError>
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::law::{damping_wrench, point_to_reference};
-    use cotransport_model::dynamics::{angular, linear};
     use cotransport_model::strategies::{param_vector, unit_vector, vector3};
     use nalgebra::Rotation3;
     use nalgebra::Vector6;
@@ -386,65 +478,16 @@ mod tests {
         }
     }
 
-    /// The law's cheap own-point damping (cross products) equals `G K Gᵀ s` built from `G`, and
-    /// its local part at the agent's point is `−K Gᵀ s`: no lever arm.
+    /// `step_with` settles on the largest realisable `κ` of the margin grid: from `κ = 1`
+    /// (the bisection's eight calls), then from the last tick's `κ` (two calls).
     #[test]
-    fn own_point_damping_is_g_k_g_transpose() {
+    fn margin_aware_step_settles_on_the_largest_realisable_kappa() {
         let gains = Gains {
-            feedback: Feedback::OwnPoint,
+            feedback: Feedback::MarginAware,
             k: Matrix6::from_fn(|i, j| if i == j { 10.0 + i as f64 } else { 0.3 }),
             ..Gains::default()
         };
-        let rotation = Rotation3::from_scaled_axis(Vector3::new(0.3, -0.5, 0.2));
         let d = Vector3::new(-0.8, 1.2, 0.1);
-        let s = Vector6::new(0.1, -0.2, 0.3, 0.05, 0.4, -0.1);
-        let fast = damping_wrench(&gains, &rotation, &d, &s, 1.0);
-        let g = point_to_reference(&(rotation * d));
-        let slow = g * gains.k * g.transpose() * s;
-        assert!((fast - slow).norm() <= 1e-13 * slow.norm(), "{fast} {slow}");
-        assert!(
-            (damping_matrix(&gains, &rotation, &d, 1.0) * s - slow).norm() <= 1e-13 * slow.norm()
-        );
-        let local = g.try_inverse().unwrap() * fast;
-        assert!((local - gains.k * g.transpose() * s).norm() <= 1e-13 * slow.norm());
-        // `G` moves a wrench at r to P_s: τ_P = τ + r × f.
-        let r = rotation * d;
-        let w = Vector6::new(1.0, 2.0, 3.0, 0.0, 0.0, 0.0);
-        let moved = g * w;
-        assert!((angular(&moved) - r.cross(&linear(&w))).norm() <= 1e-14);
-        let paper = Gains::default();
-        assert_eq!(damping_wrench(&paper, &rotation, &d, &s, 0.3), paper.k * s);
-    }
-
-    /// Margin-aware damping is `G S K S Gᵀ s` with `S = diag(I, √κ I)`; at `κ = 1` it is the
-    /// own-point damping, and `step_with` settles on the largest realisable `κ`.
-    #[test]
-    fn margin_aware_damping_scales_the_torque_block() {
-        let k = Matrix6::from_fn(|i, j| if i == j { 10.0 + i as f64 } else { 0.3 });
-        let gains = Gains {
-            feedback: Feedback::MarginAware,
-            k,
-            ..Gains::default()
-        };
-        let own = Gains {
-            feedback: Feedback::OwnPoint,
-            ..gains
-        };
-        let rotation = Rotation3::from_scaled_axis(Vector3::new(0.3, -0.5, 0.2));
-        let d = Vector3::new(-0.8, 1.2, 0.1);
-        let s = Vector6::new(0.1, -0.2, 0.3, 0.05, 0.4, -0.1);
-        let kappa: f64 = 0.2;
-        let root = kappa.sqrt();
-        let sv = Matrix6::from_diagonal(&Vector6::new(1.0, 1.0, 1.0, root, root, root));
-        let g = point_to_reference(&(rotation * d));
-        let slow = g * sv * k * sv * g.transpose() * s;
-        let fast = damping_wrench(&gains, &rotation, &d, &s, kappa);
-        assert!((fast - slow).norm() <= 1e-13 * slow.norm(), "{fast} {slow}");
-        assert_eq!(
-            damping_wrench(&gains, &rotation, &d, &s, 1.0),
-            damping_wrench(&own, &rotation, &d, &s, 1.0)
-        );
-
         let mut agent = Agent::new(
             gains,
             Gravity::EARTH,
@@ -469,8 +512,117 @@ mod tests {
             .unwrap();
         assert!(out.kappa <= 0.3 && out.kappa > 0.3 - (1.0 - gains.kappa_min) / 64.0);
         assert_eq!(calls, 2 + MARGIN_BISECTIONS);
+        let mut warm = 0;
+        let again = agent
+            .step_with(&state(), &r, 0.01, &mut |o| {
+                warm += 1;
+                o.kappa <= 0.3
+            })
+            .unwrap();
+        assert_eq!((again.kappa, warm), (out.kappa, 3));
         let out = agent.step_with(&state(), &r, 0.01, &mut |_| true).unwrap();
         assert_eq!(out.kappa, 1.0);
+    }
+
+    /// The bisection of `[κ_min, 1]` as it was written before the warm start: `κ = 1`, then
+    /// `κ_min`, then [`MARGIN_BISECTIONS`] halvings (the reference the search must match).
+    fn bisection(kappa_min: f64, accepts: impl Fn(f64) -> bool) -> f64 {
+        if accepts(1.0) {
+            return 1.0;
+        }
+        let (mut lo, mut hi) = (kappa_min, 1.0);
+        if accepts(lo) {
+            for _ in 0..MARGIN_BISECTIONS {
+                let mid = 0.5 * (lo + hi);
+                if accepts(mid) {
+                    lo = mid;
+                } else {
+                    hi = mid;
+                }
+            }
+        }
+        lo
+    }
+
+    /// Every answer of `search` from every start against every threshold (exhaustive: 65 × 65
+    /// cases) is the largest accepted point, and it takes at most `2 ⌊log₂ m⌋ + 3` calls when
+    /// the answer is `m ≥ 1` grid points from a warm start (2 when `m = 0`), at most 7 cold.
+    fn check_search(
+        search: impl Fn(usize, &mut dyn FnMut(usize) -> Result<bool, ()>) -> Option<usize>,
+    ) -> Result<(), String> {
+        for threshold in 0..=MARGIN_GRID {
+            let answer = threshold.checked_sub(1);
+            for start in 0..=MARGIN_GRID {
+                let mut calls = 0u32;
+                let found = search(start, &mut |j| {
+                    calls += 1;
+                    Ok(j < threshold)
+                });
+                if found != answer {
+                    return Err(format!("start {start}, threshold {threshold}: {found:?}"));
+                }
+                let bound = if start >= MARGIN_GRID {
+                    1 + MARGIN_BISECTIONS as u32
+                } else {
+                    match answer.unwrap_or(0).abs_diff(start) {
+                        0 => 2,
+                        m => 2 * m.ilog2() + 3,
+                    }
+                };
+                if calls > bound {
+                    return Err(format!(
+                        "start {start}, threshold {threshold}: {calls} calls > {bound}"
+                    ));
+                }
+            }
+        }
+        Ok(())
+    }
+
+    #[test]
+    fn the_warm_search_finds_the_largest_accepted_point() {
+        check_search(|start, accepts| largest_accepted(start, accepts).unwrap()).unwrap();
+    }
+
+    /// The check fails a search that stops at its bracket's lower end without bisecting it.
+    #[test]
+    fn the_search_check_fails_a_search_without_its_last_bisection() {
+        let broken = |start: usize, accepts: &mut dyn FnMut(usize) -> Result<bool, ()>| {
+            let start = start.min(MARGIN_GRID - 1);
+            let mut step = 1;
+            if !accepts(start).unwrap() {
+                return None;
+            }
+            let mut lo = start;
+            while lo + step < MARGIN_GRID && accepts(lo + step).unwrap() {
+                lo += step;
+                step *= 2;
+            }
+            Some(lo)
+        };
+        assert!(check_search(broken).is_err());
+    }
+
+    proptest! {
+        #![proptest_config(cotransport_model::strategies::cases(2000))]
+
+        /// The grid points are the bisection's numbers to the bit: from any start, the search's
+        /// `κ` is the bisection's for a realisable set `κ ≤ θ`.
+        #[test]
+        fn the_search_gives_the_bisections_kappa_to_the_bit(
+            kappa_min in 1e-3f64..0.9,
+            fraction in 0.0f64..1.0,
+            start in 0usize..=MARGIN_GRID,
+        ) {
+            let theta = kappa_min + fraction * (1.0 - kappa_min);
+            let reference = bisection(kappa_min, |k| k <= theta);
+            let found = largest_accepted(start, &mut |j| {
+                Ok::<_, ()>(margin_grid(kappa_min, j) <= theta)
+            })
+            .unwrap();
+            let kappa = found.map_or(kappa_min, |j| margin_grid(kappa_min, j));
+            prop_assert_eq!(kappa.to_bits(), reference.to_bits(), "{} {}", kappa, reference);
+        }
     }
 
     #[test]

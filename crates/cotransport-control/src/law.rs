@@ -166,3 +166,68 @@ pub(crate) fn check_period(dt: f64) -> Result<(), ControlError> {
         })
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The law's cheap own-point damping (cross products) equals `G K Gᵀ s` built from `G`, and
+    /// its local part at the agent's point is `−K Gᵀ s`: no lever arm.
+    #[test]
+    fn own_point_damping_is_g_k_g_transpose() {
+        let gains = Gains {
+            feedback: Feedback::OwnPoint,
+            k: Matrix6::from_fn(|i, j| if i == j { 10.0 + i as f64 } else { 0.3 }),
+            ..Gains::default()
+        };
+        let rotation = Rotation3::from_scaled_axis(Vector3::new(0.3, -0.5, 0.2));
+        let d = Vector3::new(-0.8, 1.2, 0.1);
+        let s = Vector6::new(0.1, -0.2, 0.3, 0.05, 0.4, -0.1);
+        let fast = damping_wrench(&gains, &rotation, &d, &s, 1.0);
+        let g = point_to_reference(&(rotation * d));
+        let slow = g * gains.k * g.transpose() * s;
+        assert!((fast - slow).norm() <= 1e-13 * slow.norm(), "{fast} {slow}");
+        assert!(
+            (damping_matrix(&gains, &rotation, &d, 1.0) * s - slow).norm() <= 1e-13 * slow.norm()
+        );
+        let local = g.try_inverse().unwrap() * fast;
+        assert!((local - gains.k * g.transpose() * s).norm() <= 1e-13 * slow.norm());
+        // `G` moves a wrench at r to P_s: τ_P = τ + r × f.
+        let r = rotation * d;
+        let w = Vector6::new(1.0, 2.0, 3.0, 0.0, 0.0, 0.0);
+        let moved = g * w;
+        assert!((angular(&moved) - r.cross(&linear(&w))).norm() <= 1e-14);
+        let paper = Gains::default();
+        assert_eq!(damping_wrench(&paper, &rotation, &d, &s, 0.3), paper.k * s);
+    }
+
+    /// Margin-aware damping is `G S K S Gᵀ s` with `S = diag(I, √κ I)`; at `κ = 1` it is the
+    /// own-point damping.
+    #[test]
+    fn margin_aware_damping_scales_the_torque_block() {
+        let k = Matrix6::from_fn(|i, j| if i == j { 10.0 + i as f64 } else { 0.3 });
+        let gains = Gains {
+            feedback: Feedback::MarginAware,
+            k,
+            ..Gains::default()
+        };
+        let own = Gains {
+            feedback: Feedback::OwnPoint,
+            ..gains
+        };
+        let rotation = Rotation3::from_scaled_axis(Vector3::new(0.3, -0.5, 0.2));
+        let d = Vector3::new(-0.8, 1.2, 0.1);
+        let s = Vector6::new(0.1, -0.2, 0.3, 0.05, 0.4, -0.1);
+        let kappa: f64 = 0.2;
+        let root = kappa.sqrt();
+        let sv = Matrix6::from_diagonal(&Vector6::new(1.0, 1.0, 1.0, root, root, root));
+        let g = point_to_reference(&(rotation * d));
+        let slow = g * sv * k * sv * g.transpose() * s;
+        let fast = damping_wrench(&gains, &rotation, &d, &s, kappa);
+        assert!((fast - slow).norm() <= 1e-13 * slow.norm(), "{fast} {slow}");
+        assert_eq!(
+            damping_wrench(&gains, &rotation, &d, &s, 1.0),
+            damping_wrench(&own, &rotation, &d, &s, 1.0)
+        );
+    }
+}
