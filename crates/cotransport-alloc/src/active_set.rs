@@ -372,7 +372,7 @@ impl ActiveSet {
         true
     }
 
-    fn solve_into(&mut self, w: &Vector6<f64>, x: &mut [f64; M]) -> (Status, u32) {
+    fn solve_stack(&mut self, w: &Vector6<f64>, x: &mut [f64; M]) -> (Status, u32) {
         let k = self.k;
         self.unconstrained_into(w, x);
         self.closed_form = (0..k).all(|i| x[i] >= self.lower[i] && x[i] <= self.upper[i]);
@@ -595,7 +595,7 @@ impl ActiveSet {
         let k = self.k;
         let mut x = [0.0; M];
         if guess.len() != k || start.len() != k {
-            let (status, it) = self.solve_into(w, &mut x);
+            let (status, it) = self.solve_stack(w, &mut x);
             return (DVector::from_column_slice(&x[..k]), status, it);
         }
         let mut g = [BoundState::Free; M];
@@ -746,7 +746,17 @@ impl Allocator for ActiveSet {
     }
     fn solve(&mut self, desired: &Vector6<f64>) -> (DVector<f64>, Status, u32) {
         let mut x = [0.0; M];
-        let (status, it) = self.solve_into(desired, &mut x);
+        let (status, it) = self.solve_stack(desired, &mut x);
         (DVector::from_column_slice(&x[..self.k]), status, it)
+    }
+    fn solve_into(&mut self, desired: &Vector6<f64>, commands: &mut DVector<f64>) -> (Status, u32) {
+        let mut x = [0.0; M];
+        let (status, it) = self.solve_stack(desired, &mut x);
+        if commands.len() == self.k {
+            commands.copy_from_slice(&x[..self.k]);
+        } else {
+            *commands = DVector::from_column_slice(&x[..self.k]);
+        }
+        (status, it)
     }
 }

@@ -55,6 +55,22 @@ pub struct Allocation {
     pub objective: f64,
 }
 
+impl Allocation {
+    /// An allocation of `k` actuators at zero commands, every one free, nothing realised: the
+    /// buffer [`Allocator::allocate_into`] fills.
+    pub fn empty(k: usize) -> Self {
+        Self {
+            commands: DVector::zeros(k),
+            realised: Vector6::zeros(),
+            residual: Vector6::zeros(),
+            bounds: vec![BoundState::Free; k],
+            status: Status::Solved,
+            iterations: 0,
+            objective: 0.0,
+        }
+    }
+}
+
 /// Serializes a vector as a plain list.
 fn as_list<S: serde::Serializer>(v: &DVector<f64>, s: S) -> Result<S::Ok, S::Error> {
     s.collect_seq(v.iter())
@@ -134,28 +150,45 @@ pub trait Allocator {
     /// Solves for a finite desired wrench: commands within bounds, status, iterations.
     fn solve(&mut self, desired: &Vector6<f64>) -> (DVector<f64>, Status, u32);
 
+    /// Solves as [`Self::solve`] into `commands` (its length set to the number of actuators).
+    /// A solver that keeps its work on the stack writes in place, so a caller reusing
+    /// `commands` tick after tick allocates nothing; the default calls [`Self::solve`].
+    fn solve_into(&mut self, desired: &Vector6<f64>, commands: &mut DVector<f64>) -> (Status, u32) {
+        let (solved, status, iterations) = self.solve(desired);
+        *commands = solved;
+        (status, iterations)
+    }
+
     /// Validates the desired wrench, solves, and reports what was realised.
     fn allocate(&mut self, desired: &Vector6<f64>) -> Result<Allocation, AllocError> {
+        let mut out = Allocation::empty(self.problem().len());
+        self.allocate_into(desired, &mut out)?;
+        Ok(out)
+    }
+
+    /// [`Self::allocate`] into `out`, reusing its commands and bounds: no heap allocation when
+    /// they already have one entry per actuator and the solver writes in place
+    /// ([`Self::solve_into`]). On an error `out` is left as it was.
+    fn allocate_into(
+        &mut self,
+        desired: &Vector6<f64>,
+        out: &mut Allocation,
+    ) -> Result<(), AllocError> {
         if let Some(i) = (0..6).find(|&i| !desired[i].is_finite()) {
             return Err(AllocError::Invalid {
                 field: format!("desired wrench[{i}]"),
                 reason: format!("is not finite ({})", desired[i]),
             });
         }
-        let (commands, status, iterations) = self.solve(desired);
+        let (status, iterations) = self.solve_into(desired, &mut out.commands);
         let p = self.problem();
-        let bounds = p.bound_states(&commands);
-        let realised = p.effectiveness.wrench(&commands);
-        let objective = p.objective(&commands, desired);
-        Ok(Allocation {
-            residual: desired - realised,
-            realised,
-            commands,
-            bounds,
-            status,
-            iterations,
-            objective,
-        })
+        p.bound_states_into(&out.commands, &mut out.bounds);
+        out.realised = p.effectiveness.wrench(&out.commands);
+        out.residual = desired - out.realised;
+        out.objective = p.objective(&out.commands, desired);
+        out.status = status;
+        out.iterations = iterations;
+        Ok(())
     }
 
     /// Allocates a batch of desired wrenches (N and N m, vehicle frame), one [`Self::allocate`]

@@ -60,6 +60,12 @@ pub struct JointAllocator {
     /// The working set and the normalised commands of the last solve (the warm start).
     state: Vec<BoundState>,
     t: DVector<f64>,
+    /// Work space of the closed form and of the commands (one entry per column), reused from
+    /// solve to solve.
+    work: DVector<f64>,
+    commands: DVector<f64>,
+    /// `A u` before it is copied to a `Vector6`.
+    product: DVector<f64>,
     /// The QR of `[M_F; √ε I]` of the last subspace solve's free set `F`: the working set
     /// changes rarely from tick to tick, so the next solve usually reuses it.
     cached: Option<(Vec<usize>, Factor)>,
@@ -184,6 +190,9 @@ impl JointAllocator {
             m_norm,
             state: vec![BoundState::Free; n],
             t: DVector::zeros(n),
+            work: DVector::zeros(n),
+            commands: DVector::zeros(n),
+            product: DVector::zeros(6),
             cached: None,
             max_iterations: 10 * n as u32 + 50,
             optimality_tolerance: OPTIMALITY_TOLERANCE,
@@ -287,6 +296,15 @@ impl JointAllocator {
             .unwrap_or_else(|| DVector::zeros(self.len()))
     }
 
+    /// [`Self::closed_form`] into `work`, without allocating.
+    fn closed_form_into_work(&mut self, b: &Vector6<f64>) {
+        self.closed_g.mul_to(b, &mut self.work);
+        self.work += &self.closed_h;
+        if !self.closed_r.solve_upper_triangular_mut(&mut self.work) {
+            self.work.fill(0.0);
+        }
+    }
+
     /// `[M_F; √ε I]` of the free columns `free`.
     fn stacked(&self, free: &[usize]) -> DMatrix<f64> {
         let nf = free.len();
@@ -328,14 +346,59 @@ impl JointAllocator {
 
     /// Allocates `w` (the matrix's frame and point; N and N m) jointly.
     pub fn solve(&mut self, w: &Vector6<f64>) -> JointSolution {
+        let (status, iterations) = self.solve_in_place(w);
+        let realised = self.realised();
+        JointSolution {
+            residual: w - realised,
+            realised,
+            commands: self.commands.clone(),
+            status,
+            iterations,
+        }
+    }
+
+    /// The unrealised wrench `w − A u` of the joint allocation of `w` (the matrix's frame and
+    /// point; N and N m): [`Self::solve`] without its commands, and without a heap allocation
+    /// when no bound is active (the closed form).
+    pub fn residual(&mut self, w: &Vector6<f64>) -> Vector6<f64> {
+        self.solve_in_place(w);
+        w - self.realised()
+    }
+
+    /// `A u` of the commands the last solve left, N and N m.
+    fn realised(&mut self) -> Vector6<f64> {
+        self.a.mul_to(&self.commands, &mut self.product);
+        Vector6::from_column_slice(self.product.as_slice())
+    }
+
+    /// Solves for `w`, leaving the normalised answer in `t`, its working set in `state` and
+    /// its commands in `commands`.
+    fn solve_in_place(&mut self, w: &Vector6<f64>) -> (Status, u32) {
+        let (status, iterations) = self.solve_normalised(w);
+        // Commands on a bound are the bound itself, not u_min + D·1 rounded.
+        for j in 0..self.len() {
+            self.commands[j] = match self.state[j] {
+                BoundState::Lower => self.lower[j],
+                BoundState::Upper => self.upper[j],
+                BoundState::Free => {
+                    (self.lower[j] + self.range[j] * self.t[j]).clamp(self.lower[j], self.upper[j])
+                }
+            };
+        }
+        (status, iterations)
+    }
+
+    /// The active-set solve in normalised commands `t ∈ [0, 1]`.
+    fn solve_normalised(&mut self, w: &Vector6<f64>) -> (Status, u32) {
         let n = self.len();
         let b = (w - self.offset).component_mul(&self.axis);
-        let t0 = self.closed_form(&b);
-        if t0.iter().all(|t| (0.0..=1.0).contains(t)) {
+        self.closed_form_into_work(&b);
+        if self.work.iter().all(|t| (0.0..=1.0).contains(t)) {
             self.state.fill(BoundState::Free);
-            self.t = t0;
-            return self.solution(w, Status::Solved, 0);
+            self.t.copy_from(&self.work);
+            return (Status::Solved, 0);
         }
+        let t0 = self.work.clone();
         // Warm start: the last working set and commands (feasible by construction), unless the
         // last solve was the closed form, which leaves no working set: then the bounds the
         // closed form violates, at its clipped commands.
@@ -418,29 +481,10 @@ impl JointAllocator {
                 }
             }
             match worst {
-                None => return self.solution(w, Status::Solved, iterations),
+                None => return (Status::Solved, iterations),
                 Some((j, _)) => self.state[j] = BoundState::Free,
             }
         }
-        self.solution(w, Status::IterationLimit, iterations)
-    }
-
-    fn solution(&self, w: &Vector6<f64>, status: Status, iterations: u32) -> JointSolution {
-        // Commands on a bound are the bound itself, not u_min + D·1 rounded.
-        let commands = DVector::from_fn(self.len(), |j, _| match self.state[j] {
-            BoundState::Lower => self.lower[j],
-            BoundState::Upper => self.upper[j],
-            BoundState::Free => {
-                (self.lower[j] + self.range[j] * self.t[j]).clamp(self.lower[j], self.upper[j])
-            }
-        });
-        let realised = Vector6::from_column_slice((&self.a * &commands).as_slice());
-        JointSolution {
-            residual: w - realised,
-            realised,
-            commands,
-            status,
-            iterations,
-        }
+        (Status::IterationLimit, iterations)
     }
 }

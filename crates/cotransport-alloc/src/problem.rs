@@ -252,19 +252,26 @@ impl AllocationProblem {
     /// Which commands sit on a bound (within [`crate::allocator::ON_BOUND_RTOL`] of the range),
     /// as [`crate::Allocator::allocate`] reports them.
     pub fn bound_states(&self, commands: &DVector<f64>) -> Vec<crate::BoundState> {
+        let mut states = Vec::with_capacity(commands.len());
+        self.bound_states_into(commands, &mut states);
+        states
+    }
+
+    /// [`Self::bound_states`] into `states` (cleared first; no allocation once it has the
+    /// capacity).
+    pub fn bound_states_into(&self, commands: &DVector<f64>, states: &mut Vec<crate::BoundState>) {
         let e = &self.effectiveness;
-        (0..commands.len())
-            .map(|i| {
-                let tol = crate::allocator::ON_BOUND_RTOL * (e.upper[i] - e.lower[i]);
-                if commands[i] <= e.lower[i] + tol {
-                    crate::BoundState::Lower
-                } else if commands[i] >= e.upper[i] - tol {
-                    crate::BoundState::Upper
-                } else {
-                    crate::BoundState::Free
-                }
-            })
-            .collect()
+        states.clear();
+        states.extend((0..commands.len()).map(|i| {
+            let tol = crate::allocator::ON_BOUND_RTOL * (e.upper[i] - e.lower[i]);
+            if commands[i] <= e.lower[i] + tol {
+                crate::BoundState::Lower
+            } else if commands[i] >= e.upper[i] - tol {
+                crate::BoundState::Upper
+            } else {
+                crate::BoundState::Free
+            }
+        }));
     }
 
     /// Number of actuators.
@@ -287,7 +294,18 @@ impl AllocationProblem {
     /// The unconstrained minimizer `−H⁻¹ c = A⁺ b`: what each actuator would be asked for
     /// without limits (the "demand" of the saturation report). From a QR of `A`, not from `H`.
     pub fn unconstrained(&self, w: &Vector6<f64>) -> DVector<f64> {
-        &self.pinv_wrench * w + &self.pinv_offset
+        let mut u = DVector::zeros(self.len());
+        self.unconstrained_into(w, &mut u);
+        u
+    }
+
+    /// [`Self::unconstrained`] into `u` (no allocation when it has one entry per actuator).
+    pub fn unconstrained_into(&self, w: &Vector6<f64>, u: &mut DVector<f64>) {
+        if u.len() != self.len() {
+            *u = DVector::zeros(self.len());
+        }
+        self.pinv_wrench.mul_to(w, u);
+        *u += &self.pinv_offset;
     }
 
     /// `J(u)`.

@@ -156,24 +156,44 @@ impl TeamMetric {
         reference: &Reference,
         team: &[TeamMember<'_>],
     ) -> Result<Lyapunov, ControlError> {
-        if team.len() != self.grasp.len()
-            || team
-                .iter()
-                .zip(&self.grasp)
-                .any(|(m, g)| m.alive != g.is_some())
-        {
+        self.lyapunov_of(body, state, reference, team.iter().copied())
+    }
+
+    /// [`Self::lyapunov`] with the team given as an iterator of its members (each agent in
+    /// order), so a caller that evaluates `V` every tick needs no buffer to hold them.
+    pub fn lyapunov_of<'a, I>(
+        &self,
+        body: &RigidBody,
+        state: &BodyState,
+        reference: &Reference,
+        team: I,
+    ) -> Result<Lyapunov, ControlError>
+    where
+        I: Iterator<Item = TeamMember<'a>> + Clone,
+    {
+        let mut members = 0;
+        for (m, g) in team.clone().zip(&self.grasp) {
+            members += 1;
+            if m.alive != g.is_some() {
+                return Err(ControlError::OtherTeam);
+            }
+        }
+        if members != self.grasp.len() || team.clone().count() != members {
             return Err(ControlError::OtherTeam);
         }
         let s = cotransport_model::TrackingError::new(state, reference, self.beta).s;
-        let error = parameter_error(body, team);
+        let mut error = -body.parameter_vector();
+        for m in team.clone().filter(|m| m.alive) {
+            error += m.agent.estimates().a;
+        }
         let mut v = Lyapunov {
             kinetic: 0.5 * s.dot(&(body.mass_matrix(&state.rotation) * s)),
             parameters: 0.5 * error.dot(&self.gain.solve(&error)),
             grasp: 0.0,
         };
-        for (m, g) in team.iter().zip(&self.grasp) {
+        for (m, g) in team.zip(&self.grasp) {
             if let Some(g) = g {
-                let d = grasp_error(m);
+                let d = grasp_error(&m);
                 v.grasp += 0.5 * d.dot(&g.solve(&d));
             }
         }

@@ -219,7 +219,11 @@ impl PyTeam {
             let mut team = self.lock();
             guarded(|| {
                 let reference = team.reference(t);
-                let steps = team.step(&state, &reference).map_err(|e| refused("", e))?;
+                // Python keeps its own copy of the team's records.
+                let steps = team
+                    .step(&state, &reference)
+                    .map_err(|e| refused("", e))?
+                    .to_vec();
                 let speeds = steps
                     .iter()
                     .zip(team.robots())

@@ -19,7 +19,7 @@
 //! let mut team = Team::from_scenario(&scenario)?;
 //! let state = scenario.initial_state();
 //! let steps = team.step(&state, &team.reference(0.0))?;
-//! let first = steps[0].as_ref().expect("alive");
+//! let first = steps[0].clone().expect("alive"); // the team's record, kept until its next tick
 //! assert_eq!(first.allocation.commands.len(), 6); // a hexarotor's six rotors
 //! let speeds = team.robots()[0].speeds(&first.allocation.commands); // √u, rad/s
 //! assert!(speeds.iter().zip(first.allocation.commands.iter()).all(|(w, u)| *w == Some(u.sqrt())));
@@ -59,6 +59,9 @@ pub struct Robot {
     rotor: Vec<bool>,
     /// Control period, s.
     period: f64,
+    /// The allocation buffer margin-aware feedback probes each `κ` into (its allocator's
+    /// actuators), kept from tick to tick so a tick allocates nothing.
+    probe: Allocation,
 }
 
 /// What one robot's tick gives back.
@@ -77,6 +80,22 @@ pub struct RobotStep {
     pub kappa: f64,
     /// Its estimates after this tick's update (the next tick's law uses them).
     pub estimates: Estimates,
+}
+
+impl RobotStep {
+    /// A record for `k` actuators, zeroed: the buffer [`Robot::step_into`] fills.
+    pub fn empty(k: usize) -> Self {
+        Self {
+            desired: Vector6::zeros(),
+            vehicle_wrench: Vector6::zeros(),
+            allocation: Allocation::empty(k),
+            kappa: 1.0,
+            estimates: Estimates {
+                a: ParamVector::zeros(),
+                d: Vector3::zeros(),
+            },
+        }
+    }
 }
 
 impl Robot {
@@ -117,6 +136,7 @@ impl Robot {
             mount,
             rotor,
             period,
+            probe: Allocation::empty(k),
         })
     }
 
@@ -212,45 +232,60 @@ impl Robot {
     /// the law at the current estimates (under margin-aware feedback, the largest `κ` its own
     /// allocator realises), the wrench turned into the vehicle frame with the measured
     /// attitude and allocated, and the estimates' update. Errors name the field and the reason
-    /// (a non-finite state, say).
+    /// (a non-finite state, say). [`Self::step_into`] without the record to reuse.
     pub fn step(
         &mut self,
         measured: &BodyState,
         reference: &Reference,
     ) -> Result<RobotStep, SimError> {
+        let mut out = RobotStep::empty(self.allocator.problem().len());
+        self.step_into(measured, reference, &mut out)?;
+        Ok(out)
+    }
+
+    /// [`Self::step`] into `out`, reusing its buffers: with the built-in active-set allocator
+    /// and `out` sized for this robot's actuators ([`RobotStep::empty`] or the last tick's
+    /// record), a tick allocates nothing on the heap. On an error `out` holds nothing of
+    /// meaning.
+    pub fn step_into(
+        &mut self,
+        measured: &BodyState,
+        reference: &Reference,
+        out: &mut RobotStep,
+    ) -> Result<(), SimError> {
         let to_world = twist_rotation(&(measured.rotation * self.mount.rotation));
         let allocator = &mut self.allocator;
-        // The last allocation margin-aware feedback accepted is the one of the κ it settles on.
-        let mut accepted: Option<Allocation> = None;
-        let mut realisable = |out: &LawOutput| {
-            let w = to_world.transpose() * out.applied;
-            match allocator.allocate(&w) {
-                Ok(x) if saturation::realised(&x.residual, &w) => {
-                    accepted = Some(x);
+        let probe = &mut self.probe;
+        let kept = &mut out.allocation;
+        // The last allocation margin-aware feedback accepted is the one of the κ it settles on;
+        // each accepted probe is swapped into `out`.
+        let mut accepted = false;
+        let mut realisable = |o: &LawOutput| {
+            let w = to_world.transpose() * o.applied;
+            match allocator.allocate_into(&w, probe) {
+                Ok(()) if saturation::realised(&probe.residual, &w) => {
+                    std::mem::swap(probe, kept);
+                    accepted = true;
                     true
                 }
                 _ => false,
             }
         };
-        let out = self
+        let law = self
             .agent
             .step_with(measured, reference, self.period, &mut realisable)
             .map_err(|e| SimError::invalid("controller", e.to_string()))?;
-        let vehicle_wrench = to_world.transpose() * out.applied;
-        let allocation = match accepted {
-            Some(x) => x,
-            None => self
-                .allocator
-                .allocate(&vehicle_wrench)
-                .map_err(|e| SimError::invalid("allocation", e.to_string()))?,
-        };
-        Ok(RobotStep {
-            desired: out.applied,
-            vehicle_wrench,
-            allocation,
-            kappa: out.kappa,
-            estimates: *self.agent.estimates(),
-        })
+        let vehicle_wrench = to_world.transpose() * law.applied;
+        if !accepted {
+            self.allocator
+                .allocate_into(&vehicle_wrench, &mut out.allocation)
+                .map_err(|e| SimError::invalid("allocation", e.to_string()))?;
+        }
+        out.desired = law.applied;
+        out.vehicle_wrench = vehicle_wrench;
+        out.kappa = law.kappa;
+        out.estimates = *self.agent.estimates();
+        Ok(())
     }
 }
 
@@ -259,6 +294,8 @@ pub struct Team {
     robots: Vec<Robot>,
     alive: Vec<bool>,
     trajectory: Box<dyn Trajectory + Send>,
+    /// The last tick's records, reused tick after tick.
+    steps: Vec<Option<RobotStep>>,
 }
 
 impl Team {
@@ -300,6 +337,10 @@ impl Team {
         }
         Ok(Self {
             alive: vec![true; robots.len()],
+            steps: robots
+                .iter()
+                .map(|r| Some(RobotStep::empty(r.allocator().problem().len())))
+                .collect(),
             robots,
             trajectory: scenario.trajectory()?,
         })
@@ -333,27 +374,33 @@ impl Team {
         }
     }
 
-    /// One tick of every living robot on the same measurement and reference; `None` for the
-    /// lost. Errors name the robot (`agents[2].controller: …`).
+    /// One tick of every living robot on the same measurement and reference ([`Robot::step_into`]
+    /// into the team's own records, kept until the next tick: no heap allocation with the
+    /// built-in active-set allocators); `None` for the lost. Errors name the robot
+    /// (`agents[2].controller: …`).
     pub fn step(
         &mut self,
         measured: &BodyState,
         reference: &Reference,
-    ) -> Result<Vec<Option<RobotStep>>, SimError> {
-        self.robots
+    ) -> Result<&[Option<RobotStep>], SimError> {
+        for (i, ((robot, &alive), slot)) in self
+            .robots
             .iter_mut()
             .zip(&self.alive)
+            .zip(self.steps.iter_mut())
             .enumerate()
-            .map(|(i, (r, &alive))| {
-                alive
-                    .then(|| {
-                        r.step(measured, reference).map_err(|e| {
-                            SimError::invalid(format!("agents[{i}].{}", e.field()), e.reason())
-                        })
-                    })
-                    .transpose()
-            })
-            .collect()
+        {
+            if !alive {
+                *slot = None;
+                continue;
+            }
+            let k = robot.allocator().problem().len();
+            let record = slot.get_or_insert_with(|| RobotStep::empty(k));
+            robot
+                .step_into(measured, reference, record)
+                .map_err(|e| SimError::invalid(format!("agents[{i}].{}", e.field()), e.reason()))?;
+        }
+        Ok(&self.steps)
     }
 }
 

@@ -26,12 +26,12 @@ use cotransport_control::{
 use cotransport_model::dynamics::{stack, twist_rotation};
 use cotransport_model::so3::exp;
 use cotransport_model::{BodyState, InertialParams, ParamVector, Reference, TrackingError};
-use nalgebra::{DVector, Matrix6xX, Vector3, Vector6};
+use nalgebra::{DVector, Matrix6xX, Rotation3, Vector3, Vector6};
 use rand_chacha::ChaCha8Rng;
 use rand_chacha::rand_core::SeedableRng;
 use rand_distr::{Distribution, StandardNormal};
 
-use crate::component::{AllocatorFactory, Robot, diag};
+use crate::component::{AllocatorFactory, Robot, RobotStep, diag};
 use crate::error::SimError;
 use crate::oracle::{TeamAllocation, TeamCheck, TeamOracle, TeamVehicle, relative_shortfall};
 use crate::plant::{Mount, Plant, RigidPlant, composite, reweighed};
@@ -76,11 +76,33 @@ impl AgentTick {
         }
     }
 
+    /// Makes this the record of a dead agent (as [`Self::dead`]), reusing its commands.
+    fn set_dead(&mut self, estimates: Estimates, k: usize) {
+        self.alive = false;
+        self.estimates = estimates;
+        self.desired = Vector6::zeros();
+        self.realised = Vector6::zeros();
+        set_commands(&mut self.commands, k, |_| 0.0);
+        self.shortfall = 0.0;
+        self.status = Status::Solved;
+        self.kappa = 1.0;
+    }
+
     /// Whether the desired wrench was realised, faults counted: the shortfall within
     /// [`cotransport_alloc::saturation::REALISED_RTOL`], the test
     /// [`cotransport_alloc::saturation::realised`] makes.
     pub fn exact(&self) -> bool {
         self.shortfall <= cotransport_alloc::saturation::REALISED_RTOL
+    }
+}
+
+/// Sets `commands` to `k` entries `value(j)`, in place when it has `k` already.
+fn set_commands(commands: &mut DVector<f64>, k: usize, value: impl Fn(usize) -> f64) {
+    if commands.len() != k {
+        *commands = DVector::zeros(k);
+    }
+    for (j, c) in commands.iter_mut().enumerate() {
+        *c = value(j);
     }
 }
 
@@ -111,6 +133,34 @@ pub struct Tick {
     pub total_body: Vector6<f64>,
 }
 
+impl Tick {
+    /// A record with no agents, at rest at the origin on a held reference: the buffer
+    /// [`Mission::step_into`] fills (it sizes the agents' records on its first tick).
+    pub fn empty() -> Self {
+        let state = BodyState {
+            position: Vector3::zeros(),
+            rotation: Rotation3::identity(),
+            twist: Vector6::zeros(),
+        };
+        let reference = Reference::hold(Vector3::zeros(), Rotation3::identity());
+        Self {
+            t: 0.0,
+            state,
+            reference,
+            tracking: TrackingError::new(&state, &reference, 1.0),
+            lyapunov: Lyapunov {
+                kinetic: 0.0,
+                parameters: 0.0,
+                grasp: 0.0,
+            },
+            truth: ParamVector::zeros(),
+            agents: Vec::new(),
+            team: None,
+            total_body: Vector6::zeros(),
+        }
+    }
+}
+
 /// What each actuator is doing.
 #[derive(Debug, Clone, Copy, PartialEq)]
 enum Health {
@@ -127,13 +177,21 @@ struct AgentRun {
     target: DVector<f64>,
     output: DVector<f64>,
     log: SaturationLog,
+    /// Its robot's record of the tick, reused tick after tick.
+    step: RobotStep,
+    /// The unconstrained minimizer of the tick's allocation (the saturation log's demand).
+    demand: DVector<f64>,
+    /// The wrench its actuators give, summed over the tick's physics steps (vehicle frame, N
+    /// and N m).
+    sum: Vector6<f64>,
 }
 
 impl AgentRun {
-    /// The actuators' targets from the allocated `commands`, faults overriding them (a stuck
-    /// actuator holds its output, a lost one gives nothing); on the first tick the outputs
-    /// start at their targets.
-    fn set_targets(&mut self, commands: &DVector<f64>, first: bool) {
+    /// The actuators' targets from the allocated `commands` (the robot's own allocation's, if
+    /// `None`), faults overriding them (a stuck actuator holds its output, a lost one gives
+    /// nothing); on the first tick the outputs start at their targets.
+    fn set_targets(&mut self, commands: Option<&DVector<f64>>, first: bool) {
+        let commands = commands.unwrap_or(&self.step.allocation.commands);
         for (j, h) in self.health.iter().enumerate() {
             self.target[j] = match *h {
                 Health::Healthy => commands[j],
@@ -210,6 +268,8 @@ pub struct Mission {
     /// Under centralized sharing (which needs communication): the one controller and the joint
     /// allocation over every living actuator.
     central: Option<Central>,
+    /// Each vehicle's wrench over the current physics step (vehicle frame), reused.
+    wrenches: Vec<Vector6<f64>>,
 }
 
 /// The centralized baseline's state ([`Sharing::Centralized`]).
@@ -297,6 +357,9 @@ impl Mission {
                 target: DVector::zeros(k),
                 output: DVector::zeros(k),
                 log,
+                step: RobotStep::empty(k),
+                demand: DVector::zeros(k),
+                sum: Vector6::zeros(),
             });
         }
         // The centralized controller's first metric and estimate: the robots' summed.
@@ -347,6 +410,7 @@ impl Mission {
             oracle: None,
             metric: None,
             central: None,
+            wrenches: vec![Vector6::zeros(); scenario.agents.len()],
         })
         .and_then(|mut m| {
             if c.sharing == Sharing::Centralized {
@@ -494,8 +558,19 @@ impl Mission {
         self.tick >= self.scenario.ticks()
     }
 
-    /// Runs one control tick and returns its record.
+    /// Runs one control tick and returns its record ([`Self::step_into`] into a new one).
     pub fn step(&mut self) -> Result<Tick, SimError> {
+        let mut tick = Tick::empty();
+        self.step_into(&mut tick)?;
+        Ok(tick)
+    }
+
+    /// Runs one control tick into `tick`, reusing its buffers: once `tick` holds a record of
+    /// this mission (the last tick's), a tick under decentralized sharing with the built-in
+    /// active-set allocators makes no heap allocation while every allocation problem and the
+    /// team oracle's stay inside their attainable sets (their active-set paths allocate, as
+    /// the centralized baseline does every tick). On an error `tick` holds nothing of meaning.
+    pub fn step_into(&mut self, tick: &mut Tick) -> Result<(), SimError> {
         let t = self.tick as f64 * self.scenario.control_period;
         self.apply_due_events()?;
         let truth = self.plant.state();
@@ -504,29 +579,27 @@ impl Mission {
         let body = self.plant.body();
         let v = self.lyapunov(&body, &truth, &reference)?;
         let tracking = TrackingError::new(&truth, &reference, self.scenario.controller.beta);
-        let (mut records, demand) = self.control(t, &measured, &reference)?;
+        let demand = self.control(t, &measured, &reference, &mut tick.agents)?;
         let team = self.oracle.as_mut().map(|o| o.check(&demand));
-        let sums = self.advance()?;
+        self.advance()?;
         let substeps = self.scenario.substeps() as f64;
         let mut total_body = Vector6::zeros();
-        for ((a, r), s) in self.agents.iter().zip(records.iter_mut()).zip(&sums) {
-            let mean = s / substeps;
+        for (a, r) in self.agents.iter().zip(tick.agents.iter_mut()) {
+            let mean = a.sum / substeps;
             total_body += a.robot.mount().lift(&mean);
             r.realised = twist_rotation(&(truth.rotation * a.robot.mount().rotation)) * mean;
         }
         self.check_finite(t)?;
         self.tick += 1;
-        Ok(Tick {
-            t,
-            state: truth,
-            reference,
-            tracking,
-            lyapunov: v,
-            truth: body.parameter_vector(),
-            agents: records,
-            team,
-            total_body,
-        })
+        tick.t = t;
+        tick.state = truth;
+        tick.reference = reference;
+        tick.tracking = tracking;
+        tick.lyapunov = v;
+        tick.truth = body.parameter_vector();
+        tick.team = team;
+        tick.total_body = total_body;
+        Ok(())
     }
 
     /// Step 1: the events due at this tick.
@@ -561,16 +634,12 @@ impl Mission {
                 .lyapunov(body, truth, reference)
                 .map_err(|e| SimError::invalid("lyapunov", e.to_string()));
         }
-        let team: Vec<TeamMember<'_>> = self
-            .agents
-            .iter()
-            .map(|a| TeamMember {
-                agent: a.robot.agent(),
-                point: a.robot.mount().centre,
-                alive: a.alive,
-            })
-            .collect();
-        if !team.iter().any(|m| m.alive) {
+        let team = self.agents.iter().map(|a| TeamMember {
+            agent: a.robot.agent(),
+            point: a.robot.mount().centre,
+            alive: a.alive,
+        });
+        if !self.agents.iter().any(|a| a.alive) {
             return Ok(Lyapunov {
                 kinetic: 0.0,
                 parameters: 0.0,
@@ -581,67 +650,78 @@ impl Mission {
             |e: cotransport_control::ControlError| SimError::invalid("lyapunov", e.to_string());
         let metric = match &mut self.metric {
             Some(m) => m,
-            slot => slot.insert(TeamMetric::new(&team).map_err(invalid)?),
+            slot => {
+                slot.insert(TeamMetric::new(&team.clone().collect::<Vec<_>>()).map_err(invalid)?)
+            }
         };
         metric
-            .lyapunov(body, truth, reference, &team)
+            .lyapunov_of(body, truth, reference, team)
             .map_err(invalid)
     }
 
     /// Step 4: each living agent's wrench from the measurement, rotated into its vehicle frame
-    /// with the measured attitude and allocated; faults override the commands' targets. Returns
-    /// the records and the team's total demand: each living agent's desired wrench (vehicle
-    /// frame) lifted to `P_s` in the payload frame, for the oracle.
+    /// with the measured attitude and allocated; faults override the commands' targets. Fills
+    /// `records` (one per agent) and returns the team's total demand: each living agent's
+    /// desired wrench (vehicle frame) lifted to `P_s` in the payload frame, for the oracle.
     fn control(
         &mut self,
         t: f64,
         measured: &BodyState,
         reference: &Reference,
-    ) -> Result<(Vec<AgentTick>, Vector6<f64>), SimError> {
+        records: &mut Vec<AgentTick>,
+    ) -> Result<Vector6<f64>, SimError> {
+        if records.len() != self.agents.len() {
+            *records = self
+                .agents
+                .iter()
+                .map(|a| AgentTick::dead(*a.robot.agent().estimates(), a.target.len()))
+                .collect();
+        }
         if self.central.is_some() {
-            return self.control_centralized(t, measured, reference);
+            return self.control_centralized(t, measured, reference, records);
         }
         let mut demand = Vector6::zeros();
         let period = self.scenario.control_period;
         let first = self.tick == 0;
-        let mut records = Vec::with_capacity(self.agents.len());
-        for (i, a) in self.agents.iter_mut().enumerate() {
+        for (i, (a, r)) in self.agents.iter_mut().zip(records.iter_mut()).enumerate() {
             let estimates = *a.robot.agent().estimates();
+            let k = a.target.len();
             if !a.alive {
-                records.push(AgentTick::dead(estimates, a.target.len()));
+                r.set_dead(estimates, k);
                 continue;
             }
-            let step = a.robot.step(measured, reference).map_err(|e| {
-                SimError::invalid(
-                    format!("agents[{i}] at t = {} s", seconds(t)),
-                    e.to_string(),
-                )
-            })?;
-            let w_u = step.vehicle_wrench;
+            a.robot
+                .step_into(measured, reference, &mut a.step)
+                .map_err(|e| {
+                    SimError::invalid(
+                        format!("agents[{i}] at t = {} s", seconds(t)),
+                        e.to_string(),
+                    )
+                })?;
+            let w_u = a.step.vehicle_wrench;
             demand += a.robot.mount().lift(&w_u);
-            a.set_targets(&step.allocation.commands, first);
+            a.set_targets(None, first);
             let delivered = a.wrench(&a.target);
             let residual = w_u - delivered;
-            let demand = a.robot.allocator().problem().unconstrained(&w_u);
+            a.robot
+                .allocator()
+                .problem()
+                .unconstrained_into(&w_u, &mut a.demand);
             // What the actuators' targets deliver (faults included), not what was allocated.
-            let allocation = Allocation {
-                realised: delivered,
-                residual,
-                ..step.allocation
-            };
-            a.log.record(t, period, &allocation, &demand);
-            records.push(AgentTick {
-                alive: true,
-                estimates,
-                desired: step.desired,
-                realised: Vector6::zeros(),
-                commands: allocation.commands,
-                shortfall: relative_shortfall(&residual, &w_u),
-                status: allocation.status,
-                kappa: step.kappa,
-            });
+            let allocation = &mut a.step.allocation;
+            allocation.realised = delivered;
+            allocation.residual = residual;
+            a.log.record(t, period, allocation, &a.demand);
+            r.alive = true;
+            r.estimates = estimates;
+            r.desired = a.step.desired;
+            r.realised = Vector6::zeros();
+            set_commands(&mut r.commands, k, |j| allocation.commands[j]);
+            r.shortfall = relative_shortfall(&residual, &w_u);
+            r.status.clone_from(&allocation.status);
+            r.kappa = a.step.kappa;
         }
-        Ok((records, demand))
+        Ok(demand)
     }
 
     /// Step 4 under centralized sharing: the one controller's total wrench about `P_s`, turned
@@ -653,11 +733,12 @@ impl Mission {
         t: f64,
         measured: &BodyState,
         reference: &Reference,
-    ) -> Result<(Vec<AgentTick>, Vector6<f64>), SimError> {
+        records: &mut Vec<AgentTick>,
+    ) -> Result<Vector6<f64>, SimError> {
         let period = self.scenario.control_period;
         let first = self.tick == 0;
         let Some(central) = self.central.as_mut() else {
-            return Ok((Vec::new(), Vector6::zeros()));
+            return Ok(Vector6::zeros());
         };
         let estimate = *central.controller.estimate();
         let out = central
@@ -682,7 +763,7 @@ impl Mission {
             }
         }
         let living = self.agents.iter().filter(|a| a.alive).count().max(1) as f64;
-        let mut records = Vec::with_capacity(self.agents.len());
+        records.clear();
         for (a, commands) in self.agents.iter_mut().zip(assigned) {
             let estimates = Estimates {
                 a: estimate / living,
@@ -692,7 +773,7 @@ impl Mission {
                 records.push(AgentTick::dead(estimates, a.target.len()));
                 continue;
             }
-            a.set_targets(&commands, first);
+            a.set_targets(Some(&commands), first);
             let w_u = a.wrench(&a.target);
             let to_world = twist_rotation(&(measured.rotation * a.robot.mount().rotation));
             let allocation = Allocation {
@@ -717,46 +798,46 @@ impl Mission {
                 kappa: 1.0,
             });
         }
-        Ok((records, demand))
+        Ok(demand)
     }
 
     /// Step 5: the plant over one control period at its own step, the actuator outputs
     /// following their targets; returns each vehicle's wrench summed over the physics steps
     /// (vehicle frame).
-    fn advance(&mut self) -> Result<Vec<Vector6<f64>>, SimError> {
+    fn advance(&mut self) -> Result<(), SimError> {
         let h = self.scenario.physics_step;
-        let mut wrenches = vec![Vector6::zeros(); self.agents.len()];
-        let mut sums = vec![Vector6::zeros(); self.agents.len()];
-        for (i, a) in self.agents.iter().enumerate() {
+        for (i, a) in self.agents.iter_mut().enumerate() {
             self.plant.command(i, a.target.as_slice())?;
+            a.sum = Vector6::zeros();
         }
-        // The targets' wrenches, constant over the tick.
-        let held: Vec<Vector6<f64>> = self.agents.iter().map(|a| a.wrench(&a.target)).collect();
         for step in 0..self.scenario.substeps() {
+            let wrenches = self.agents.iter_mut().zip(self.wrenches.iter_mut());
             match &self.lag {
                 // Without lag the outputs equal the targets all tick.
                 None if step == 0 => {
-                    for (a, (w, t)) in self.agents.iter_mut().zip(wrenches.iter_mut().zip(&held)) {
+                    for (a, w) in wrenches {
                         a.output.copy_from(&a.target);
-                        *w = *t;
+                        *w = a.wrench(&a.target);
                     }
                 }
                 None => {}
                 Some(lag) => {
-                    for (a, (w, t)) in self.agents.iter_mut().zip(wrenches.iter_mut().zip(&held)) {
-                        *w = t + (a.wrench(&a.output) - t) * lag.mean;
+                    for (a, w) in wrenches {
+                        // The targets' wrench, constant over the tick.
+                        let held = a.wrench(&a.target);
+                        *w = held + (a.wrench(&a.output) - held) * lag.mean;
                         a.output.zip_apply(&a.target, |u, target| {
                             *u = target + (*u - target) * lag.decay
                         });
                     }
                 }
             }
-            for (s, w) in sums.iter_mut().zip(&wrenches) {
-                *s += w;
+            for (a, w) in self.agents.iter_mut().zip(&self.wrenches) {
+                a.sum += w;
             }
-            self.plant.step(&wrenches, h)?;
+            self.plant.step(&self.wrenches, h)?;
         }
-        Ok(sums)
+        Ok(())
     }
 
     /// A non-finite state after the tick stops the run, saying what and when.

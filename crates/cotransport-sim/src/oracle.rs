@@ -181,7 +181,12 @@ impl TeamAllocation {
 
     /// Tests `demand` (payload frame, about `P_s`, N and N m): the least shortfall.
     pub fn check(&mut self, demand: &Vector6<f64>) -> TeamCheck {
-        self.allocate(demand).1
+        let fixed = self.fixed;
+        let residual = match self.joint.as_mut() {
+            Some(j) => j.residual(&(demand - fixed)),
+            None => demand - fixed,
+        };
+        Self::checked(residual, demand)
     }
 
     /// Allocates `demand` (payload frame, about `P_s`) jointly: the free actuators' commands in
@@ -190,13 +195,17 @@ impl TeamAllocation {
         let fixed = self.fixed;
         let solution = self.joint.as_mut().map(|j| j.solve(&(demand - fixed)));
         let residual = solution.as_ref().map_or(demand - fixed, |s| s.residual);
+        (solution, Self::checked(residual, demand))
+    }
+
+    /// The check of an answer that leaves `residual` of `demand` unrealised.
+    fn checked(residual: Vector6<f64>, demand: &Vector6<f64>) -> TeamCheck {
         let shortfall = relative_shortfall(&residual, demand);
-        let check = TeamCheck {
+        TeamCheck {
             shortfall,
             residual,
             short: shortfall > REALISED_RTOL,
-        };
-        (solution, check)
+        }
     }
 
     /// The largest factor `λ` in `[1, HOVER_MARGIN_MAX]` with `λ demand` realised (payload
