@@ -9,6 +9,7 @@ use std::sync::atomic::{AtomicUsize, Ordering};
 use cotransport::alloc::{AllocationProblem, Allocator, Method, Status, Weights, presets};
 use cotransport::sim::component::{AllocatorFactory, Team};
 use cotransport::sim::{Mission, Scenario, SimError, run_with};
+use cotransport::sweep::{self, Sweep};
 use nalgebra::{DVector, Vector6};
 
 /// The clipped pseudo-inverse, as a user writes it: the least-squares commands of the
@@ -127,4 +128,150 @@ fn a_factory_that_fails_or_builds_for_another_vehicle_is_refused_naming_the_agen
     };
     assert!(e.to_string().contains("allocator"), "{e}");
     assert!(e.to_string().contains("actuators"), "{e}");
+}
+
+/// A loss sweep over the default mission cut to 3 s (the loss at 1.5 s, each of four agents and
+/// none): every run flown by the caller's method.
+fn loss_sweep() -> Sweep {
+    Sweep::from_toml(
+        r#"
+name = "user-method"
+base = "paper-hexarotor"
+draws = 1
+
+[[vary]]
+path = "duration"
+kind = "grid"
+values = [3.0]
+
+[[vary]]
+path = "events[0].at"
+kind = "grid"
+values = [1.5]
+
+[[vary]]
+name = "lost_agent"
+kind = "cases"
+cases = [
+  { label = "none", set = { events = [] } },
+  { label = "0", set = { "events[0].agent" = 0 } },
+  { label = "1", set = { "events[0].agent" = 1 } },
+  { label = "2", set = { "events[0].agent" = 2 } },
+  { label = "3", set = { "events[0].agent" = 3 } },
+]
+"#,
+    )
+    .unwrap()
+}
+
+#[test]
+fn a_user_allocator_flies_a_loss_sweep_and_its_files_name_it() {
+    static CALLS: AtomicUsize = AtomicUsize::new(0);
+    let factory = |_: usize, problem: AllocationProblem| {
+        Ok(Box::new(Clipped {
+            problem,
+            calls: &CALLS,
+        }) as Box<dyn Allocator + Send>)
+    };
+    let method = sweep::Method {
+        name: "user-clipped-pinv",
+        factory: &factory,
+    };
+    let sweep = loss_sweep();
+    let dir = tempfile::tempdir().unwrap();
+    let options = sweep::Options::default();
+    let report =
+        sweep::execute_with(&sweep, dir.path(), &options, Some(method), &|_, _| {}).unwrap();
+    let c = report.counts;
+    assert_eq!(c.held + c.lost + c.diverged, 5, "{c:?}");
+    // Five runs of 300 ticks, four agents (three after the loss), at least a call each.
+    assert!(CALLS.load(Ordering::Relaxed) >= 5 * 3 * 300);
+    let json = std::fs::read_to_string(dir.path().join("sweep.json")).unwrap();
+    assert!(
+        json.contains(r#""allocator": "user-clipped-pinv""#),
+        "{json}"
+    );
+    let md = std::fs::read_to_string(dir.path().join("summary.md")).unwrap();
+    assert!(
+        md.contains("the caller's method `user-clipped-pinv`"),
+        "{md}"
+    );
+    // The folder holds the user method's runs: resuming it with the scenario's is refused.
+    let e = sweep::execute(&sweep, dir.path(), &options, &|_, _| {})
+        .unwrap_err()
+        .to_string();
+    assert!(
+        e.contains("holds runs flown by the caller's \"user-clipped-pinv\""),
+        "{e}"
+    );
+    assert!(!e.contains('\n'), "{e}");
+    // The same sweep on the scenario's own method writes no allocator.
+    let own = tempfile::tempdir().unwrap();
+    sweep::execute(&sweep, own.path(), &options, &|_, _| {}).unwrap();
+    let json = std::fs::read_to_string(own.path().join("sweep.json")).unwrap();
+    assert!(!json.contains(r#""allocator""#));
+}
+
+#[test]
+fn a_sweep_method_misnamed_is_a_refused_row() {
+    static CALLS: AtomicUsize = AtomicUsize::new(0);
+    let factory = |_: usize, problem: AllocationProblem| {
+        Ok(Box::new(Clipped {
+            problem,
+            calls: &CALLS,
+        }) as Box<dyn Allocator + Send>)
+    };
+    let method = sweep::Method {
+        name: "active_set",
+        factory: &factory,
+    };
+    let row = sweep::run_one_with(&loss_sweep(), 1, Some(method));
+    assert_eq!(row.status, sweep::Status::Refused);
+    let e = row.error.unwrap();
+    assert!(
+        e.contains(r#"the factory built "user-clipped-pinv", not the "active_set""#),
+        "{e}"
+    );
+}
+
+#[test]
+fn shards_flown_by_different_methods_do_not_merge() {
+    static CALLS: AtomicUsize = AtomicUsize::new(0);
+    let factory = |_: usize, problem: AllocationProblem| {
+        Ok(Box::new(Clipped {
+            problem,
+            calls: &CALLS,
+        }) as Box<dyn Allocator + Send>)
+    };
+    let method = sweep::Method {
+        name: "user-clipped-pinv",
+        factory: &factory,
+    };
+    let sweep = loss_sweep();
+    let shard = |k: &str| sweep::Options {
+        shard: Some(sweep::Shard::parse(k).unwrap()),
+        ..sweep::Options::default()
+    };
+    let (a, b, c, out) = (
+        tempfile::tempdir().unwrap(),
+        tempfile::tempdir().unwrap(),
+        tempfile::tempdir().unwrap(),
+        tempfile::tempdir().unwrap(),
+    );
+    sweep::execute_with(&sweep, a.path(), &shard("1/2"), Some(method), &|_, _| {}).unwrap();
+    sweep::execute_with(&sweep, b.path(), &shard("2/2"), Some(method), &|_, _| {}).unwrap();
+    sweep::execute(&sweep, c.path(), &shard("2/2"), &|_, _| {}).unwrap();
+    let dirs = |x: &tempfile::TempDir, y: &tempfile::TempDir| {
+        vec![x.path().to_path_buf(), y.path().to_path_buf()]
+    };
+    let e = sweep::merge(&dirs(&a, &c), out.path())
+        .unwrap_err()
+        .to_string();
+    assert!(
+        e.contains("holds runs flown by allocator the scenario's"),
+        "{e}"
+    );
+    sweep::merge(&dirs(&a, &b), out.path()).unwrap();
+    let json = std::fs::read_to_string(out.path().join("sweep.json")).unwrap();
+    assert!(json.contains(r#""allocator": "user-clipped-pinv""#));
 }

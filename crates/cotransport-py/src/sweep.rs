@@ -418,7 +418,8 @@ impl PySweep {
                         .map_err(|e| refused("", e))?,
                 ];
                 files.extend(
-                    output::write_all(&out, sweep, rows, shard).map_err(|e| refused("", e))?,
+                    output::write_all(&out, sweep, rows, shard, None)
+                        .map_err(|e| refused("", e))?,
                 );
                 Ok(files)
             })

@@ -10,7 +10,7 @@ use rayon::prelude::*;
 use crate::error::SweepError;
 use crate::journal::{self, Header, Journal};
 use crate::output;
-use crate::row::{Row, run_one};
+use crate::row::{Method, Row, run_one_with};
 use crate::shard::Shard;
 use crate::spec::Sweep;
 use crate::stats::Counts;
@@ -58,6 +58,20 @@ pub fn execute(
     options: &Options,
     progress: &(dyn Fn(usize, usize) + Sync),
 ) -> Result<Report, SweepError> {
+    execute_with(sweep, dir, options, None, progress)
+}
+
+/// [`execute`] with every run's allocators built by the caller's `method` (`None`: each
+/// scenario's `[allocation] method`). The journal records the method's name, so a folder of
+/// another method's runs is refused, and `sweep.json` and `summary.md` name it.
+pub fn execute_with(
+    sweep: &Sweep,
+    dir: &Path,
+    options: &Options,
+    method: Option<Method<'_>>,
+    progress: &(dyn Fn(usize, usize) + Sync),
+) -> Result<Report, SweepError> {
+    let allocator = method.map(|m| m.name);
     if options.jobs == Some(0) {
         return Err(SweepError::invalid("--jobs", "must be at least 1"));
     }
@@ -66,7 +80,7 @@ pub fn execute(
         Some(s) => s.indices(sweep.len()),
         None => (0..sweep.len()).collect(),
     };
-    let header = Header::new(sweep.hash(), sweep.len(), options.shard);
+    let header = Header::new(sweep.hash(), sweep.len(), options.shard).with_allocator(allocator);
     let (journal, mut rows) = Journal::open(dir, &header)?;
     let mut done = BTreeSet::new();
     for r in &rows {
@@ -89,7 +103,7 @@ pub fn execute(
     let fresh = Mutex::new(Vec::with_capacity(todo.len()));
     let work = || {
         todo.par_iter().try_for_each(|&i| {
-            let row = run_one(sweep, i);
+            let row = run_one_with(sweep, i, method);
             journal
                 .lock()
                 .map_err(|_| SweepError::invalid(journal::FILE, "a worker panicked"))?
@@ -112,7 +126,7 @@ pub fn execute(
     }
     rows.extend(fresh.into_inner().unwrap_or_default());
     let counts = Counts::of(&rows);
-    let files = output::write_all(dir, sweep, rows, options.shard)?;
+    let files = output::write_all(dir, sweep, rows, options.shard, allocator)?;
     Ok(Report {
         counts,
         resumed,
@@ -130,6 +144,7 @@ pub fn merge(dirs: &[PathBuf], out: &Path) -> Result<Report, SweepError> {
     let (sweep, _) = output::read_sweep(first)?;
     let mut rows: Vec<Row> = Vec::new();
     let mut owner: Vec<Option<usize>> = vec![None; sweep.len()];
+    let mut allocator: Option<Option<String>> = None;
     for (d, dir) in dirs.iter().enumerate() {
         let (other, _) = output::read_sweep(dir)?;
         if other.hash() != sweep.hash() {
@@ -152,6 +167,22 @@ pub fn merge(dirs: &[PathBuf], out: &Path) -> Result<Report, SweepError> {
                 path.display().to_string(),
                 format!("holds runs of another sweep ({})", header.sweep_hash),
             ));
+        }
+        match &allocator {
+            Some(a) if *a != header.allocator => {
+                let name =
+                    |a: &Option<String>| a.clone().unwrap_or_else(|| "the scenario's".into());
+                return Err(SweepError::invalid(
+                    path.display().to_string(),
+                    format!(
+                        "holds runs flown by allocator {}, the first folder's by {}",
+                        name(&header.allocator),
+                        name(a)
+                    ),
+                ));
+            }
+            Some(_) => {}
+            None => allocator = Some(header.allocator.clone()),
         }
         for r in found {
             let i = r.run as usize;
@@ -187,13 +218,20 @@ pub fn merge(dirs: &[PathBuf], out: &Path) -> Result<Report, SweepError> {
     }
     prepare(out)?;
     rows.sort_by_key(|r| r.run);
+    let allocator = allocator.flatten();
     let mut files = vec![journal::write(
         out,
-        &Header::new(sweep.hash(), sweep.len(), None),
+        &Header::new(sweep.hash(), sweep.len(), None).with_allocator(allocator.as_deref()),
         &rows,
     )?];
     let counts = Counts::of(&rows);
-    files.extend(output::write_all(out, &sweep, rows, None)?);
+    files.extend(output::write_all(
+        out,
+        &sweep,
+        rows,
+        None,
+        allocator.as_deref(),
+    )?);
     Ok(Report {
         counts,
         resumed: 0,

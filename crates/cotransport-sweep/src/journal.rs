@@ -31,6 +31,10 @@ pub struct Header {
     pub runs: usize,
     /// The shard (`K/N`), or `None` for the whole sweep.
     pub shard: Option<String>,
+    /// The caller's allocation method every run flew ([`crate::row::Method`]), or `None` for
+    /// each run's `[allocation] method`.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub allocator: Option<String>,
 }
 
 const MAGIC: &str = "cotransport-sweep journal";
@@ -43,7 +47,23 @@ impl Header {
             sweep_hash: hash.to_owned(),
             runs,
             shard: shard.map(|s| s.to_string()),
+            allocator: None,
         }
+    }
+
+    /// The same header for runs flown by the caller's method `allocator` (`None`: the
+    /// scenarios').
+    pub fn with_allocator(mut self, allocator: Option<&str>) -> Self {
+        self.allocator = allocator.map(str::to_owned);
+        self
+    }
+}
+
+/// How a journal names the method its runs flew.
+fn method_name(allocator: &Option<String>) -> String {
+    match allocator {
+        Some(name) => format!("the caller's {name:?}"),
+        None => "each scenario's [allocation] method".to_owned(),
     }
 }
 
@@ -101,6 +121,17 @@ impl Journal {
                         "holds runs of another sweep ({}; this one is {}): choose another \
                          --out, or remove the folder to start again",
                         found.sweep_hash, header.sweep_hash
+                    ),
+                ));
+            }
+            if found.allocator != header.allocator {
+                return Err(SweepError::invalid(
+                    path.display().to_string(),
+                    format!(
+                        "holds runs flown by {}, not by {}: choose another --out, or remove the \
+                         folder to start again",
+                        method_name(&found.allocator),
+                        method_name(&header.allocator)
                     ),
                 ));
             }

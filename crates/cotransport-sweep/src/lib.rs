@@ -83,7 +83,7 @@
 //! let table = Table::from_rows(&sweep, rows.clone())?;
 //! let (parquet, csv) = (table.to_parquet()?, table.to_csv()?);
 //! // Or every output of a folder at once:
-//! cotransport_sweep::output::write_all(std::path::Path::new("out"), &sweep, rows, None)?;
+//! cotransport_sweep::output::write_all(std::path::Path::new("out"), &sweep, rows, None, None)?;
 //! # Ok::<(), cotransport_sweep::SweepError>(())
 //! ```
 //!
@@ -139,9 +139,9 @@ pub mod stats;
 pub mod table;
 
 pub use error::SweepError;
-pub use execute::{Options, Report, execute, merge};
+pub use execute::{Options, Report, execute, execute_with, merge};
 pub use param::Param;
-pub use row::{Metrics, Row, Status, run_one};
+pub use row::{Method, Metrics, Row, Status, run_one, run_one_with};
 pub use shard::Shard;
 pub use spec::{Sweep, SweepFile};
 pub use table::Table;

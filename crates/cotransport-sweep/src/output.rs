@@ -58,6 +58,9 @@ struct SweepJson<'a> {
     files: Vec<(&'static str, &'static str)>,
     sweep: &'a SweepFile,
     canonical: &'a str,
+    /// The caller's allocation method every run flew, if not each scenario's own.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    allocator: Option<&'a str>,
 }
 
 /// What `sweep.json` must give back to rebuild its sweep.
@@ -212,6 +215,7 @@ pub fn write_all(
     sweep: &Sweep,
     mut rows: Vec<Row>,
     shard: Option<Shard>,
+    allocator: Option<&str>,
 ) -> Result<Vec<PathBuf>, SweepError> {
     rows.sort_by_key(|r| r.run);
     let table = Table::from_rows(sweep, rows.clone())?;
@@ -237,6 +241,7 @@ pub fn write_all(
         files: FILES.to_vec(),
         sweep: sweep.file(),
         canonical: sweep.canonical(),
+        allocator,
     };
     let text = serde_json::to_string_pretty(&json)
         .map_err(|e| SweepError::invalid("sweep.json", e.to_string()))?;
@@ -252,7 +257,13 @@ pub fn write_all(
     let text = serde_json::to_string_pretty(&summary)
         .map_err(|e| SweepError::invalid("summary.json", e.to_string()))?;
     files.push(write(dir, "summary.json", (text + "\n").as_bytes())?);
-    let md = stats::markdown(sweep, &all, &by) + &stats::grid_markdown(sweep, &rows);
+    let mut md = stats::markdown(sweep, &all, &by) + &stats::grid_markdown(sweep, &rows);
+    if let Some(name) = allocator {
+        md += &format!(
+            "\nEvery run's allocators: the caller's method `{name}`, not the scenarios' \
+             `[allocation] method`.\n"
+        );
+    }
     files.push(write(dir, "summary.md", md.as_bytes())?);
     for b in &by {
         let name = format!("success-{}.svg", figures::slug(&b.parameter));

@@ -3,6 +3,7 @@
 
 use std::time::Instant;
 
+use cotransport_sim::component::AllocatorFactory;
 use cotransport_sim::oracle::{self, REFERENCE_STEP};
 use cotransport_sim::{SimError, Summary};
 use serde::{Deserialize, Serialize};
@@ -221,6 +222,24 @@ fn carriable(scenario: &cotransport_sim::Scenario) -> Result<Option<String>, Sim
 /// `diverged` one, each with its error; a panic inside the mission is caught and reported as
 /// `diverged` too.
 pub fn run_one(sweep: &Sweep, index: usize) -> Row {
+    run_one_with(sweep, index, None)
+}
+
+/// A caller's allocation method for every run of a sweep, in place of each scenario's
+/// `[allocation] method` ([`crate::execute::execute_with`]).
+#[derive(Clone, Copy)]
+pub struct Method<'a> {
+    /// Its name: [`cotransport_alloc::Allocator::name`] of every allocator `factory` builds.
+    /// The journal, `sweep.json` and `summary.md` record it; a run whose allocators are named
+    /// otherwise is a `refused` row saying so.
+    pub name: &'a str,
+    /// Builds agent `i`'s allocator of each run from its allocation problem (called from the
+    /// worker threads, hence `Sync`).
+    pub factory: AllocatorFactory<'a>,
+}
+
+/// [`run_one`] with every agent's allocator built by `method` (`None`: the scenario's).
+pub fn run_one_with(sweep: &Sweep, index: usize, method: Option<Method<'_>>) -> Row {
     let start = Instant::now();
     let (parameters, scenario) = match sweep.parameters_and_scenario(index) {
         Ok(both) => both,
@@ -243,8 +262,27 @@ pub fn run_one(sweep: &Sweep, index: usize) -> Row {
         Ok(Some(why)) => return row(Status::Uncarriable, None, Some(why)),
         Err(e) => return row(Status::Refused, None, Some(e.to_string())),
     }
-    let result = std::panic::catch_unwind(|| cotransport_sim::run(&scenario, None, &mut |_, _| {}));
+    // A caller's factory that panics is caught like a mission that does; nothing it holds is
+    // used after.
+    let result = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| {
+        cotransport_sim::run_with(
+            &scenario,
+            None,
+            method.map(|m| m.factory),
+            None,
+            &mut |_, _| {},
+        )
+    }));
     match result {
+        Ok(Ok(run)) if method.is_some_and(|m| m.name != run.summary.allocator) => row(
+            Status::Refused,
+            None,
+            Some(format!(
+                "allocator: the factory built {:?}, not the {:?} the sweep was given",
+                run.summary.allocator,
+                method.map_or("", |m| m.name)
+            )),
+        ),
         Ok(Ok(run)) => match Metrics::from_summary(&run.summary) {
             Some(m) => {
                 let status = if m.holds(&sweep.file().held) {
