@@ -11,6 +11,7 @@
 //! its `error: ` prefix); no Rust panic reaches Python ([`guard`]).
 
 mod allocator;
+mod callable;
 mod convert;
 pub mod guard;
 mod mission;
@@ -27,6 +28,7 @@ use pyo3::prelude::*;
 fn _cotransport(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<vehicle::PyVehicle>()?;
     m.add_class::<allocator::PyAllocator>()?;
+    m.add_class::<callable::PyProblem>()?;
     m.add_class::<allocator::PyAllocation>()?;
     m.add_class::<allocator::PyAllocationBatch>()?;
     m.add_class::<scenario::PyScenario>()?;

@@ -4,11 +4,14 @@
 
 use std::path::PathBuf;
 
+use cotransport_alloc::AllocationProblem;
+use cotransport_sim::component::AllocatorFactory;
 use cotransport_sim::report::{columns, saturation};
 use numpy::PyArray1;
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
 
+use crate::callable;
 use crate::convert::{self, refused};
 use crate::guard::guarded;
 use crate::scenario::PyScenario;
@@ -56,14 +59,22 @@ impl PyRun {
 /// with `out`, writes the run's files there as `cotransport run --out` does. Only our rigid
 /// plant is available from Python (the MuJoCo plant needs the CLI built with the `mujoco`
 /// feature).
+/// With `allocator`, a callable `allocator(desired, problem) -> commands`, every agent's
+/// wrench goes through it instead of the scenario's `[allocation] method` (refused answers
+/// stop the run, naming the agent and the tick).
 #[pyfunction]
-#[pyo3(signature = (scenario = None, plant = None, out = None))]
+#[pyo3(signature = (scenario = None, plant = None, out = None, allocator = None))]
 pub fn run(
     py: Python<'_>,
     scenario: Option<&Bound<'_, PyAny>>,
     plant: Option<&Bound<'_, PyAny>>,
     out: Option<&Bound<'_, PyAny>>,
+    allocator: Option<&Bound<'_, PyAny>>,
 ) -> PyResult<PyRun> {
+    let factory = match allocator {
+        Some(a) if !a.is_none() => Some(callable::Factory::new(a)?),
+        _ => None,
+    };
     let plant = match plant {
         Some(p) if !p.is_none() => convert::string(p, "plant")?,
         _ => "rigid".to_owned(),
@@ -97,8 +108,18 @@ pub fn run(
     }
     let (run, table, report) = py.detach(|| {
         guarded(|| {
-            let run = cotransport_sim::run(&scenario, out.as_deref(), &mut |_, _| {})
-                .map_err(|e| refused("", e))?;
+            let build = factory
+                .as_ref()
+                .map(|f| move |i: usize, problem: AllocationProblem| f.build(i, problem));
+            let allocators: Option<AllocatorFactory<'_>> = build.as_ref().map(|b| b as _);
+            let run = cotransport_sim::run_with(
+                &scenario,
+                None,
+                allocators,
+                out.as_deref(),
+                &mut |_, _| {},
+            )
+            .map_err(|e| refused("", e))?;
             let table = columns::table(&run.outcome).map_err(|e| refused("", e))?;
             let report: serde_json::Value = serde_json::from_str(&saturation::json(
                 &run.summary.saturation,

@@ -7,17 +7,41 @@
 use std::collections::BTreeSet;
 use std::path::{Path, PathBuf};
 
+use cotransport_alloc::AllocationProblem;
 use cotransport_sweep::journal::{self, Header};
 use cotransport_sweep::table::Data;
-use cotransport_sweep::{Options, Row, Shard, Sweep, Table, output, run_one};
+use cotransport_sweep::{Method, Options, Row, Shard, Sweep, Table, output, run_one_with};
 use numpy::PyArray1;
 use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyList, PyString};
 use rayon::prelude::*;
 
+use crate::callable::Factory;
 use crate::convert::{self, refused};
 use crate::guard::guarded;
 use crate::scenario::PyScenario;
+
+/// The factory of a Python `allocator` argument (`None` or absent: the scenarios' methods).
+fn factory(allocator: Option<&Bound<'_, PyAny>>) -> PyResult<Option<Factory>> {
+    match allocator {
+        Some(a) if !a.is_none() => Factory::new(a).map(Some),
+        _ => Ok(None),
+    }
+}
+
+/// `f` given the sweep method of `factory` (`None`: the scenarios').
+fn with_method<R>(factory: Option<&Factory>, f: impl FnOnce(Option<Method<'_>>) -> R) -> R {
+    match factory {
+        Some(factory) => {
+            let build = |i: usize, problem: AllocationProblem| factory.build(i, problem);
+            f(Some(Method {
+                name: factory.name(),
+                factory: &build,
+            }))
+        }
+        None => f(None),
+    }
+}
 
 /// A sweep, validated: its file, its base scenario, canonical text and hash.
 #[pyclass(module = "cotransport", name = "Sweep", frozen)]
@@ -294,26 +318,36 @@ impl PySweep {
     /// `parameters`, `status`, `metrics` (None if it did not finish), `error`, `wall_s`, and
     /// the sweep's hash under `sweep`. Never raises for what the run does (a refused or
     /// diverged run is a row saying so); an index out of the sweep is refused.
+    /// With `allocator` (a callable `allocator(desired, problem) -> commands`), every agent
+    /// allocates through it.
+    #[pyo3(signature = (index, allocator = None))]
     fn run_one<'py>(
         &self,
         py: Python<'py>,
         index: &Bound<'py, PyAny>,
+        allocator: Option<&Bound<'py, PyAny>>,
     ) -> PyResult<Bound<'py, PyAny>> {
         let i = self.index(index, "index")?;
+        let factory = factory(allocator)?;
         let sweep = &self.sweep;
-        let row = py.detach(|| guarded(|| Ok(run_one(sweep, i))))?;
+        let row = py.detach(|| {
+            guarded(|| Ok(with_method(factory.as_ref(), |m| run_one_with(sweep, i, m))))
+        })?;
         self.row_to_python(py, &row)
     }
 
     /// Runs the runs `start, start + 1, …, stop − 1` one after another on this thread (no
     /// files), without the GIL, and returns their rows as `run_one` does: one task's batch
     /// when the runs are spread over a cluster. A range outside the sweep is refused.
+    #[pyo3(signature = (start, stop, allocator = None))]
     fn run_batch<'py>(
         &self,
         py: Python<'py>,
         start: &Bound<'py, PyAny>,
         stop: &Bound<'py, PyAny>,
+        allocator: Option<&Bound<'py, PyAny>>,
     ) -> PyResult<Bound<'py, PyList>> {
+        let factory = factory(allocator)?;
         let a = self.index(start, "start")?;
         let b: usize = stop
             .extract()
@@ -329,23 +363,34 @@ impl PySweep {
             ));
         }
         let sweep = &self.sweep;
-        let rows =
-            py.detach(|| guarded(|| Ok((a..b).map(|i| run_one(sweep, i)).collect::<Vec<_>>())))?;
+        let rows = py.detach(|| {
+            guarded(|| {
+                Ok(with_method(factory.as_ref(), |m| {
+                    (a..b)
+                        .map(|i| run_one_with(sweep, i, m))
+                        .collect::<Vec<_>>()
+                }))
+            })
+        })?;
         self.rows_to_python(py, &rows)
     }
 
     /// Runs the sweep here on `jobs` threads (default: every core), without the GIL, and
     /// returns its rows (dicts, in run order). With `shard="K/N"` only that shard's runs. With
     /// `out`, runs into that folder as `cotransport sweep --out` does — journal, resuming,
-    /// every output file — and returns the folder's rows.
-    #[pyo3(signature = (out = None, jobs = None, shard = None))]
+    /// every output file — and returns the folder's rows. With `allocator` (a callable
+    /// `allocator(desired, problem) -> commands`) every agent of every run allocates through it
+    /// (the runs' threads take turns holding the GIL for its calls); the folder records it.
+    #[pyo3(signature = (out = None, jobs = None, shard = None, allocator = None))]
     fn run<'py>(
         &self,
         py: Python<'py>,
         out: Option<&Bound<'py, PyAny>>,
         jobs: Option<&Bound<'py, PyAny>>,
         shard: Option<&Bound<'py, PyAny>>,
+        allocator: Option<&Bound<'py, PyAny>>,
     ) -> PyResult<Bound<'py, PyList>> {
+        let factory = factory(allocator)?;
         let out = given(out).map(|o| convert::path(o, "out")).transpose()?;
         let jobs = self::jobs(jobs)?;
         let shard = self::shard(shard)?;
@@ -354,8 +399,10 @@ impl PySweep {
             guarded(|| match &out {
                 Some(dir) => {
                     let options = Options { jobs, shard };
-                    cotransport_sweep::execute(sweep, dir, &options, &|_, _| {})
-                        .map_err(|e| refused("", e))?;
+                    with_method(factory.as_ref(), |m| {
+                        cotransport_sweep::execute_with(sweep, dir, &options, m, &|_, _| {})
+                    })
+                    .map_err(|e| refused("", e))?;
                     let (_, mut rows) =
                         journal::read(&dir.join(journal::FILE)).map_err(|e| refused("", e))?;
                     rows.sort_by_key(|r| r.run);
@@ -366,8 +413,14 @@ impl PySweep {
                         Some(s) => s.indices(sweep.len()),
                         None => (0..sweep.len()).collect(),
                     };
-                    let work =
-                        || -> Vec<Row> { wanted.par_iter().map(|&i| run_one(sweep, i)).collect() };
+                    let work = || -> Vec<Row> {
+                        with_method(factory.as_ref(), |m| {
+                            wanted
+                                .par_iter()
+                                .map(|&i| run_one_with(sweep, i, m))
+                                .collect()
+                        })
+                    };
                     match jobs {
                         Some(n) => Ok(rayon::ThreadPoolBuilder::new()
                             .num_threads(n)
@@ -388,14 +441,17 @@ impl PySweep {
     /// `journal.jsonl` (so `cotransport sweep merge` can join it). With `shard="K/N"` the rows
     /// are that shard's. Refuses rows of another sweep, runs out of it or given twice, naming
     /// the row. Returns the files written.
-    #[pyo3(signature = (out, rows, shard = None))]
+    /// With `allocator`, the callable the rows were flown by: the folder records its name.
+    #[pyo3(signature = (out, rows, shard = None, allocator = None))]
     fn write(
         &self,
         py: Python<'_>,
         out: &Bound<'_, PyAny>,
         rows: &Bound<'_, PyAny>,
         shard: Option<&Bound<'_, PyAny>>,
+        allocator: Option<&Bound<'_, PyAny>>,
     ) -> PyResult<Vec<PathBuf>> {
+        let name = factory(allocator)?.map(|f| f.name());
         let out = convert::path(out, "out")?;
         let shard = self::shard(shard)?;
         let rows = self.rows(rows)?;
@@ -414,11 +470,15 @@ impl PySweep {
                     refused("out", format!("{} cannot be created: {e}", out.display()))
                 })?;
                 let mut files = vec![
-                    journal::write(&out, &Header::new(sweep.hash(), sweep.len(), shard), &rows)
-                        .map_err(|e| refused("", e))?,
+                    journal::write(
+                        &out,
+                        &Header::new(sweep.hash(), sweep.len(), shard).with_allocator(name),
+                        &rows,
+                    )
+                    .map_err(|e| refused("", e))?,
                 ];
                 files.extend(
-                    output::write_all(&out, sweep, rows, shard, None)
+                    output::write_all(&out, sweep, rows, shard, name)
                         .map_err(|e| refused("", e))?,
                 );
                 Ok(files)

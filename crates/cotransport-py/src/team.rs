@@ -12,6 +12,7 @@ use pyo3::prelude::*;
 use pyo3::types::PyDict;
 
 use crate::allocator::STATUS_NAMES;
+use crate::callable;
 use crate::convert::{self, refused};
 use crate::guard::guarded;
 use crate::scenario::PyScenario;
@@ -136,11 +137,28 @@ impl PyTeam {
     /// Team(scenario="paper-hexarotor"): the robots of a `Scenario`, a built-in name or a TOML
     /// file path, as its missions build them (gains, first estimates, sharing, allocator, control
     /// period), and its reference.
+    ///
+    /// With `allocator`, a callable `allocator(desired, problem) -> commands`, each robot
+    /// allocates through it instead of the scenario's `[allocation] method`; a refused answer
+    /// fails the step, naming the robot.
     #[new]
-    #[pyo3(signature = (scenario = None))]
-    fn new(scenario: Option<&Bound<'_, PyAny>>) -> PyResult<Self> {
+    #[pyo3(signature = (scenario = None, allocator = None))]
+    fn new(
+        scenario: Option<&Bound<'_, PyAny>>,
+        allocator: Option<&Bound<'_, PyAny>>,
+    ) -> PyResult<Self> {
         let scenario = PyScenario::from_optional(scenario)?;
-        let team = guarded(|| Team::from_scenario(&scenario).map_err(|e| refused("", e)))?;
+        let factory = match allocator {
+            Some(a) if !a.is_none() => Some(callable::Factory::new(a)?),
+            _ => None,
+        };
+        let team = guarded(|| {
+            match &factory {
+                Some(f) => Team::with_allocators(&scenario, &|i, problem| f.build(i, problem)),
+                None => Team::from_scenario(&scenario),
+            }
+            .map_err(|e| refused("", e))
+        })?;
         Ok(Self {
             team: Mutex::new(team),
         })

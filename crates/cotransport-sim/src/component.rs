@@ -259,7 +259,10 @@ impl Robot {
         let kept = &mut out.allocation;
         // The last allocation margin-aware feedback accepted is the one of the κ it settles on;
         // each accepted probe is swapped into `out`.
+        // An allocator that refuses a probe's wrench (a user's method answering out of bounds,
+        // say) stops the tick: its error is not taken for an unrealisable κ.
         let mut accepted = false;
+        let mut refusal = None;
         let mut realisable = |o: &LawOutput| {
             let w = to_world.transpose() * o.applied;
             match allocator.allocate_into(&w, probe) {
@@ -268,13 +271,20 @@ impl Robot {
                     accepted = true;
                     true
                 }
-                _ => false,
+                Ok(()) => false,
+                Err(e) => {
+                    refusal.get_or_insert(e);
+                    false
+                }
             }
         };
         let law = self
             .agent
             .step_with(measured, reference, self.period, &mut realisable)
             .map_err(|e| SimError::invalid("controller", e.to_string()))?;
+        if let Some(e) = refusal {
+            return Err(SimError::invalid("allocation", e.to_string()));
+        }
         let vehicle_wrench = to_world.transpose() * law.applied;
         if !accepted {
             self.allocator

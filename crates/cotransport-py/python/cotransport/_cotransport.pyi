@@ -5,7 +5,7 @@ from __future__ import annotations
 
 import os
 import pathlib
-from collections.abc import Mapping, Sequence
+from collections.abc import Callable, Mapping, Sequence
 from typing import Any, Optional, Union, final
 
 import numpy as np
@@ -16,6 +16,7 @@ __all__ = [
     "Allocator",
     "Allocation",
     "AllocationBatch",
+    "AllocationProblem",
     "Scenario",
     "Run",
     "Sweep",
@@ -39,6 +40,10 @@ STATUS_NAMES: list[str]
 
 _Path = Union[str, os.PathLike[str]]
 _Wrench = Union[npt.ArrayLike, Sequence[float]]
+#: A user's allocation method: `allocator(desired, problem) -> commands`.
+_AllocatorFn = Callable[
+    [npt.NDArray[np.float64], "AllocationProblem"], Union[npt.ArrayLike, Sequence[float]]
+]
 
 @final
 class Vehicle:
@@ -143,6 +148,19 @@ class AllocationBatch:
     def __len__(self) -> int: ...
 
 @final
+class AllocationProblem:
+    """One agent's allocation problem, as a Python allocator is handed it with each wrench."""
+
+    @property
+    def agent(self) -> int: ...
+    def __len__(self) -> int: ...
+    def effectiveness(self) -> npt.NDArray[np.float64]: ...
+    def bounds(self) -> tuple[npt.NDArray[np.float64], npt.NDArray[np.float64]]: ...
+    @property
+    def weights(self) -> dict[str, Any]: ...
+    def unconstrained(self, desired: _Wrench) -> npt.NDArray[np.float64]: ...
+
+@final
 class Scenario:
     """A mission scenario, validated."""
 
@@ -206,16 +224,23 @@ class Sweep:
     def parameters(self) -> list[str]: ...
     def __len__(self) -> int: ...
     def scenario(self, index: int) -> Scenario: ...
-    def run_one(self, index: int) -> dict[str, Any]: ...
-    def run_batch(self, start: int, stop: int) -> list[dict[str, Any]]: ...
+    def run_one(self, index: int, allocator: Optional[_AllocatorFn] = None) -> dict[str, Any]: ...
+    def run_batch(
+        self, start: int, stop: int, allocator: Optional[_AllocatorFn] = None
+    ) -> list[dict[str, Any]]: ...
     def run(
         self,
         out: Optional[_Path] = None,
         jobs: Optional[int] = None,
         shard: Optional[str] = None,
+        allocator: Optional[_AllocatorFn] = None,
     ) -> list[dict[str, Any]]: ...
     def write(
-        self, out: _Path, rows: list[dict[str, Any]], shard: Optional[str] = None
+        self,
+        out: _Path,
+        rows: list[dict[str, Any]],
+        shard: Optional[str] = None,
+        allocator: Optional[_AllocatorFn] = None,
     ) -> list[pathlib.Path]: ...
     def table(
         self, rows: list[dict[str, Any]]
@@ -227,7 +252,11 @@ class Team:
     """A scenario's robots' onboard controllers (law, estimates, allocator), stepped by the
     caller on the measured payload state; the plant, losses and faults are the caller's."""
 
-    def __new__(cls, scenario: Union[Scenario, str, os.PathLike[str], None] = None) -> Team: ...
+    def __new__(
+        cls,
+        scenario: Union[Scenario, str, os.PathLike[str], None] = None,
+        allocator: Optional[_AllocatorFn] = None,
+    ) -> Team: ...
     def __len__(self) -> int: ...
     @property
     def period(self) -> float: ...
@@ -274,6 +303,7 @@ def run(
     scenario: Union[Scenario, str, os.PathLike[str], None] = None,
     plant: Optional[str] = None,
     out: Optional[_Path] = None,
+    allocator: Optional[_AllocatorFn] = None,
 ) -> Run: ...
 def verify(
     samples: Optional[int] = None,

@@ -14,6 +14,7 @@ from __future__ import annotations
 import functools
 import os
 import pathlib
+import pickle
 from dataclasses import dataclass, field
 from typing import Any, Optional, Union
 
@@ -30,14 +31,16 @@ def _sweep_of(canonical: str) -> Sweep:
     return Sweep.from_canonical(canonical)
 
 
-def _run_batch(canonical: str, start: int, stop: int) -> list[dict[str, Any]]:
+def _run_batch(
+    canonical: str, start: int, stop: int, allocator: Any = None
+) -> list[dict[str, Any]]:
     """Runs ``start`` to ``stop - 1`` of the sweep whose canonical text is ``canonical``: their
-    row dicts.
+    row dicts, every agent allocating through ``allocator`` if given.
 
     Module-level, so that Dask pickles it by reference; the sweep is rebuilt once per worker
     process and kept (``_sweep_of``). The missions run without the GIL.
     """
-    return _sweep_of(canonical).run_batch(start, stop)
+    return _sweep_of(canonical).run_batch(start, stop, allocator=allocator)
 
 
 def batches(runs: int, batch: int) -> list[tuple[int, int]]:
@@ -88,6 +91,7 @@ def sweep(
     client: Any = None,
     jobs: Optional[int] = None,
     batch: Optional[int] = None,
+    allocator: Any = None,
 ) -> SweepResult:
     """Runs a sweep and returns its table (``SweepResult``).
 
@@ -99,13 +103,18 @@ def sweep(
     mapped over its workers (``client.map`` of ``_run_batch``; the canonical text is scattered
     once) and the gathered rows are written into ``out`` as one folder. Both give the same
     table, row for row. Refusals raise ``ValueError`` naming the field.
+
+    ``allocator``: a callable ``allocator(desired, problem) -> commands`` every agent of every
+    run allocates through instead of its scenario's ``[allocation] method`` (``sweep.json``
+    names it). For a Dask client it must pickle (a function defined at a module's top level);
+    one that does not is refused before anything runs.
     """
     sw = spec if isinstance(spec, Sweep) else Sweep(spec)
     target = None if out is None else pathlib.Path(out)
     if client is None:
         if batch is not None:
             raise ValueError("batch: only used with a Dask client (runs here share one pool)")
-        rows = sw.run(out=target, jobs=jobs)
+        rows = sw.run(out=target, jobs=jobs, allocator=allocator)
         files = sorted(target.iterdir()) if target is not None else []
     else:
         if jobs is not None:
@@ -113,6 +122,14 @@ def sweep(
         if batch is None:
             threads = max(1, sum(client.nthreads().values()))
             batch = max(1, min(200, -(-len(sw) // (4 * threads))))
+        if allocator is not None:
+            try:
+                pickle.dumps(allocator)
+            except Exception as e:
+                raise ValueError(
+                    f"allocator: {allocator!r} cannot be pickled for the Dask workers ({e}); "
+                    "define it at a module's top level"
+                ) from None
         ranges = batches(len(sw), batch)
         text = client.scatter(sw.canonical, broadcast=True)
         futures = client.map(
@@ -120,11 +137,12 @@ def sweep(
             [text] * len(ranges),
             [a for a, _ in ranges],
             [b for _, b in ranges],
+            [allocator] * len(ranges),
             pure=False,
         )
         rows = sorted((r for rs in client.gather(futures) for r in rs), key=lambda r: r["run"])
         if target is not None:
-            sw.write(target, rows)
+            sw.write(target, rows, allocator=allocator)
         # The folder's entries, as without a client (`worst/` is one entry).
         files = sorted(target.iterdir()) if target is not None else []
     return SweepResult(
