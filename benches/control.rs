@@ -6,6 +6,11 @@
 //! noise bias removed (motion capture's attitude, velocity and angular-velocity noise: 18 more
 //! evaluations of the law, docs/noise.md).
 //!
+//! `estimator_update_pose_and_twist`, `estimator_update_pose`: one agent's state estimator
+//! taking one sample and predicting to the tick (`Estimator::update` then `state_at`: the
+//! Kalman filter on position and velocity and the multiplicative EKF on attitude and angular
+//! velocity, docs/noise.md), on motion capture's noise at 100 Hz. Target: median ≤ 1 µs.
+//!
 //! `team_step_default_64_ticks`: 64 ticks (divide by 64 for one) of the default mission's whole team (four hexarotors under
 //! agent-frame sharing with margin-aware damping: law, allocation — several when the damping is
 //! scaled — and update each), `cotransport_sim::component::Team::step`, the Rust figure beside
@@ -19,8 +24,8 @@
 use std::hint::black_box;
 
 use cotransport::control::{
-    Agent, AgentOptions, Estimates, Feedback, Gains, Lissajous, MeasurementNoise, Sharing,
-    Trajectory,
+    Agent, AgentOptions, Estimates, Estimator, Feedback, Gains, Lissajous, Measurement,
+    MeasurementNoise, Measures, ProcessNoise, SensorNoise, Sharing, Trajectory,
 };
 use cotransport::model::{BodyState, Gravity, ParamVector, Reference};
 use cotransport::sim::component::Team;
@@ -100,6 +105,55 @@ fn control(c: &mut Criterion) {
     }
 }
 
+fn estimator(c: &mut Criterion) {
+    let path = Lissajous {
+        amplitude: [1.0, 1.0],
+        frequency: [0.5, 0.5],
+        height: 0.0,
+        rotation: Rotation3::identity(),
+    };
+    let noise = SensorNoise {
+        position: 1e-3,
+        attitude: 0.5f64.to_radians(),
+        velocity: 5e-3,
+        angular_velocity: 0.5f64.to_radians(),
+    };
+    let period = 0.01;
+    let process = ProcessNoise::for_bandwidth(10.0, &noise, period);
+    for (name, measures) in [
+        ("estimator_update_pose_and_twist", Measures::PoseAndTwist),
+        ("estimator_update_pose", Measures::Pose),
+    ] {
+        // 64 samples along the path, a little off it (as noise would put them).
+        let samples: Vec<Measurement> = (0..64)
+            .map(|i| {
+                let r = path.reference(i as f64 * period);
+                let wobble = 1e-3 * ((i % 7) as f64 - 3.0);
+                Measurement::of(
+                    &BodyState {
+                        position: r.position + Vector3::repeat(wobble),
+                        rotation: Rotation3::from_euler_angles(wobble, -wobble, 0.0),
+                        twist: Vector6::new(r.velocity.x, r.velocity.y, wobble, 0.0, 0.0, wobble),
+                    },
+                    measures,
+                )
+            })
+            .collect();
+        let mut filter = Estimator::new(noise, process, &samples[0], 0.0).expect("valid estimator");
+        let mut k = 0usize;
+        c.bench_function(name, |b| {
+            b.iter(|| {
+                k += 1;
+                let t = k as f64 * period;
+                filter
+                    .update(black_box(&samples[k % samples.len()]), t)
+                    .expect("finite sample");
+                black_box(filter.state_at(t))
+            })
+        });
+    }
+}
+
 fn team(c: &mut Criterion) {
     let scenario = Scenario::builtin("paper-hexarotor").expect("default mission");
     let outcome = Mission::new(&scenario)
@@ -130,5 +184,5 @@ fn team(c: &mut Criterion) {
     });
 }
 
-criterion_group!(benches, control, team);
+criterion_group!(benches, control, estimator, team);
 criterion_main!(benches);

@@ -32,6 +32,7 @@ mod reference_twist_rate;
 mod regressor_consistency;
 mod request_fuzz;
 mod scenario_fuzz;
+mod sensors;
 mod skew_symmetry;
 mod sweep_determinism;
 mod sweep_refusals;

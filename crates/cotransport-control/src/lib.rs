@@ -15,6 +15,7 @@
 
 pub mod agent;
 pub mod centralized;
+pub mod estimator;
 pub mod gains;
 pub mod law;
 pub mod lyapunov;
@@ -24,6 +25,9 @@ pub mod sharing;
 
 pub use agent::{Agent, AgentOptions, EstimateBounds};
 pub use centralized::Centralized;
+pub use estimator::{
+    Estimator, Measurement, Measures, ProcessNoise, SensorNoise, noise_deviations,
+};
 pub use gains::{Feedback, Gains, Matrix10};
 pub use law::{
     EstimateRates, Estimates, LawOutput, adaptation_rates, control_law, damping_matrix,

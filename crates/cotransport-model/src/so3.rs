@@ -106,6 +106,25 @@ pub fn log(r: &Rotation3<f64>) -> Vector3<f64> {
     axis * theta
 }
 
+/// The left Jacobian of SO(3), `J_l(φ) = I + (1 − cos θ)/θ² Φ + (θ − sin θ)/θ³ Φ²`
+/// (`Φ = hat(φ)`, `θ = |φ|`; series below [`EXP_SERIES_BELOW`]): to first order in `δ`,
+/// `exp(φ + δ) = exp(J_l(φ) δ) exp(φ)`.
+pub fn left_jacobian(phi: &Vector3<f64>) -> Matrix3<f64> {
+    let t2 = phi.norm_squared();
+    let (b, c) = if t2 < EXP_SERIES_BELOW * EXP_SERIES_BELOW {
+        (
+            0.5 * (1.0 - t2 / 12.0 * (1.0 - t2 / 30.0 * (1.0 - t2 / 56.0 * (1.0 - t2 / 90.0)))),
+            (1.0 - t2 / 20.0 * (1.0 - t2 / 42.0 * (1.0 - t2 / 72.0 * (1.0 - t2 / 110.0)))) / 6.0,
+        )
+    } else {
+        let t = t2.sqrt();
+        let s = (0.5 * t).sin();
+        (2.0 * s * s / t2, (t - t.sin()) / (t2 * t))
+    };
+    let h = hat(phi);
+    Matrix3::identity() + h * b + h * h * c
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -189,6 +208,23 @@ mod tests {
             let phi = axis.into_inner() * theta;
             let back = log(&exp(&phi));
             prop_assert!((back - phi).norm() <= 1e-12 * (1.0 + theta), "phi {phi:?} back {back:?}");
+        }
+
+        /// `exp(φ + h δ) exp(φ)ᵀ = exp(h J_l(φ) δ) + O(h²)`: central differences of the
+        /// exponential against the left Jacobian, on both sides of the series' switch.
+        #[test]
+        fn left_jacobian_is_the_derivative_of_exp(
+            axis in crate::strategies::unit_vector(),
+            theta in prop_oneof![0.0..EXP_SERIES_BELOW, 0.0..3.0],
+            delta in vector3(1.0),
+        ) {
+            let phi = axis.into_inner() * theta;
+            let h = 1e-6;
+            let plus = exp(&(phi + delta * h)) * exp(&phi).inverse();
+            let minus = exp(&(phi - delta * h)) * exp(&phi).inverse();
+            let numeric = (log(&plus) - log(&minus)) / (2.0 * h);
+            let exact = left_jacobian(&phi) * delta;
+            prop_assert!((numeric - exact).norm() <= 1e-8 * (1.0 + delta.norm()), "{numeric:?} {exact:?}");
         }
 
         #[test]

@@ -190,7 +190,7 @@ impl Robot {
                 grasp_radius: c.grasp_error_max,
             }),
             deadband: c.deadband,
-            noise: scenario.compensated_noise(),
+            noise: scenario.compensated_noise()?,
         };
         let agent = Agent::new(gains, scenario.gravity, Estimates { a: a0, d: d0 }, options)
             .map_err(|e| SimError::invalid("controller", e.to_string()))?;

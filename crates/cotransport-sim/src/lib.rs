@@ -24,6 +24,7 @@ pub mod plant;
 pub mod report;
 pub mod run;
 pub mod scenario;
+pub mod sensor;
 pub mod tuning;
 
 pub use error::SimError;

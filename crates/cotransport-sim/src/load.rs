@@ -162,8 +162,14 @@ impl Scenario {
              # `required`: no default; `default`: the value shown; `derived`: derived from the\n\
              # team (docs/tuning.md), here for this example's three hexarotors. Also optional,\n\
              # with no value unless given: controller.noise (the noise the adaptation removes;\n\
-             # default the [noise] section's) and controller.payload_mass_bound (kg; default\n\
-             # the team's capacity), events (agent loss, actuator stuck or lost, payload mass).\n",
+             # default what the agents' state carries: the estimator's noise part, or the\n\
+             # [noise] section's), controller.payload_mass_bound (kg; default the team's\n\
+             # capacity), controller.estimator (\"kalman\" or \"none\"; default \"kalman\" where\n\
+             # the sensor is noisy or measures the pose only), controller.estimator_bandwidth\n\
+             # (rad/s; default 2 K_f / m_v), noise.measures (default \"pose-and-twist\", or\n\
+             # \"pose\"), noise.rate (Hz; default the control rate), noise.latency (s; default\n\
+             # 0), noise.per_agent (default false), events (agent loss, actuator stuck or lost,\n\
+             # payload mass).\n",
         );
         for (path, line) in keyed_lines(&text) {
             if path.is_empty() {

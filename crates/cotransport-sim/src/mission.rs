@@ -3,9 +3,12 @@
 //!
 //! Each control tick at `t = k T_c`:
 //! 1. events due at this tick happen (agent loss, actuator stuck or lost, payload mass);
-//! 2. the shared measurement is the true state plus seeded noise;
+//! 2. the sensor samples the true state at its rate, with seeded noise, and each sample reaches
+//!    the agents its latency later ([`crate::sensor`]); each living agent's estimator takes
+//!    the sample that arrived, if one did, and gives its state estimate at `t`
+//!    ([`cotransport_control::Estimator`]; without one the agent reads the last sample);
 //! 3. `V` is evaluated on the true state with the current estimates (re-based on the survivors);
-//! 4. each living agent computes its wrench from the measurement ([`cotransport_control::Agent::step`]:
+//! 4. each living agent computes its wrench from its own estimate ([`cotransport_control::Agent::step`]:
 //!    the law, then a forward-Euler step of its estimates over `T_c`), rotates it into its vehicle
 //!    frame with the measured attitude, and allocates it; faults override the commands (a stuck
 //!    actuator holds its output, a lost one gives nothing, a dead agent's give nothing);
@@ -20,22 +23,76 @@
 use cotransport_alloc::saturation::SaturationReport;
 use cotransport_alloc::{Allocation, SaturationLog, Status};
 use cotransport_control::{
-    Agent, Centralized, Estimates, Gains, Lyapunov, Matrix10, Sharing, TeamMember, TeamMetric,
-    Trajectory,
+    Agent, Centralized, Estimates, Estimator, Gains, Lyapunov, Matrix10, Measurement, ProcessNoise,
+    SensorNoise, Sharing, TeamMember, TeamMetric, Trajectory,
 };
-use cotransport_model::dynamics::{stack, twist_rotation};
-use cotransport_model::so3::exp;
+use cotransport_model::dynamics::twist_rotation;
 use cotransport_model::{BodyState, InertialParams, ParamVector, Reference, TrackingError};
 use nalgebra::{DVector, Matrix6xX, Rotation3, Vector3, Vector6};
-use rand_chacha::ChaCha8Rng;
-use rand_chacha::rand_core::SeedableRng;
-use rand_distr::{Distribution, StandardNormal};
 
 use crate::component::{AllocatorFactory, Robot, RobotStep, diag};
 use crate::error::SimError;
 use crate::oracle::{TeamAllocation, TeamCheck, TeamOracle, TeamVehicle, relative_shortfall};
 use crate::plant::{Mount, Plant, RigidPlant, composite, reweighed};
-use crate::scenario::{EventKind, Scenario};
+use crate::scenario::{EstimatorKind, EventKind, Scenario};
+use crate::sensor::Sensor;
+
+/// How each agent turns its sensor's samples into the state its law reads.
+#[derive(Debug, Clone, Copy, PartialEq)]
+struct Perception {
+    kind: EstimatorKind,
+    noise: SensorNoise,
+    process: ProcessNoise,
+}
+
+impl Perception {
+    fn new(scenario: &Scenario) -> Result<Self, SimError> {
+        let noise = scenario.noise.sensor_noise();
+        Ok(Self {
+            kind: scenario.estimator(),
+            noise,
+            process: ProcessNoise::for_bandwidth(
+                scenario.estimator_bandwidth()?,
+                &noise,
+                scenario.sample_period(),
+            ),
+        })
+    }
+
+    /// The state at `t` from `sample` (taken at `taken`, new this tick if `arrived`) through
+    /// `filter`: the filter's prediction at `t` after it takes the sample (started on the
+    /// first), or without an estimator the sample as it is.
+    fn perceive(
+        &self,
+        filter: &mut Option<Estimator>,
+        sample: &Measurement,
+        taken: f64,
+        arrived: bool,
+        t: f64,
+    ) -> Result<BodyState, cotransport_control::ControlError> {
+        if self.kind == EstimatorKind::None {
+            return Ok(BodyState {
+                position: sample.position,
+                rotation: sample.rotation,
+                twist: sample.twist.unwrap_or_else(Vector6::zeros),
+            });
+        }
+        match filter.as_mut() {
+            Some(f) => {
+                if arrived {
+                    f.update(sample, taken)?;
+                }
+                Ok(f.state_at(t))
+            }
+            None => {
+                let f = Estimator::new(self.noise, self.process, sample, taken)?;
+                let state = f.state_at(t);
+                *filter = Some(f);
+                Ok(state)
+            }
+        }
+    }
+}
 
 /// One agent's part of a tick.
 #[derive(Debug, Clone, PartialEq)]
@@ -184,6 +241,10 @@ struct AgentRun {
     /// The wrench its actuators give, summed over the tick's physics steps (vehicle frame, N
     /// and N m).
     sum: Vector6<f64>,
+    /// Its own state estimator (started on its first sample), under `estimator = "kalman"`.
+    filter: Option<Estimator>,
+    /// The state of `P_s` its law reads this tick: its estimate at `t`, or its last sample.
+    perceived: BodyState,
 }
 
 impl AgentRun {
@@ -255,7 +316,8 @@ pub struct Mission {
     /// Events with the tick they happen at, in time order.
     events: Vec<(usize, EventKind)>,
     next_event: usize,
-    noise: Option<ChaCha8Rng>,
+    sensor: Sensor,
+    perception: Perception,
     tick: usize,
     /// The actuators' first-order lag over a physics step, if they lag.
     lag: Option<Lag>,
@@ -275,6 +337,8 @@ pub struct Mission {
 /// The centralized baseline's state ([`Sharing::Centralized`]).
 struct Central {
     controller: Centralized,
+    /// Its state estimator, on the broadcast's (agent 0's sensor's) samples.
+    filter: Option<Estimator>,
     /// Rebuilt whenever an event changes the living set or an actuator's health.
     allocation: TeamAllocation,
 }
@@ -360,6 +424,8 @@ impl Mission {
                 step: RobotStep::empty(k),
                 demand: DVector::zeros(k),
                 sum: Vector6::zeros(),
+                filter: None,
+                perceived: scenario.initial_state(),
             });
         }
         // The centralized controller's first metric and estimate: the robots' summed.
@@ -389,10 +455,6 @@ impl Mission {
             .map(|e| (((e.at / period) - 1e-9).ceil().max(0.0) as usize, e.kind))
             .collect();
         events.sort_by_key(|(k, _)| *k);
-        let noise = scenario
-            .noise
-            .is_on()
-            .then(|| ChaCha8Rng::seed_from_u64(scenario.noise.seed));
         let lag = scenario.actuators.lag;
         Ok(Self {
             scenario: scenario.clone(),
@@ -403,7 +465,8 @@ impl Mission {
             vehicles,
             events,
             next_event: 0,
-            noise,
+            sensor: Sensor::new(scenario),
+            perception: Perception::new(scenario)?,
             tick: 0,
             lag: (lag > 0.0).then(|| Lag::new(lag, scenario.physics_step)),
             command_units,
@@ -422,12 +485,14 @@ impl Mission {
                     gamma_d: diag(&c.gamma_d),
                     kappa_min: c.kappa_min,
                 };
+                let noise = scenario.compensated_noise()?;
                 let controller = Centralized::new(gains, scenario.gravity, m.points(), team_first)
-                    .and_then(|c| c.with_noise(scenario.compensated_noise()))
+                    .and_then(|c| c.with_noise(noise))
                     .map_err(|e| SimError::invalid("controller", e.to_string()))?;
                 let allocation = m.team_allocation()?;
                 m.central = Some(Central {
                     controller,
+                    filter: None,
                     allocation,
                 });
             }
@@ -526,28 +591,6 @@ impl Mission {
         Ok(())
     }
 
-    fn measure(&mut self, truth: &BodyState) -> BodyState {
-        let Some(rng) = self.noise.as_mut() else {
-            return *truth;
-        };
-        let n = &self.scenario.noise;
-        let mut draw = |sigma: f64| -> Vector3<f64> {
-            Vector3::from_fn(|_, _| {
-                let z: f64 = StandardNormal.sample(rng);
-                z * sigma
-            })
-        };
-        let dp = draw(n.position);
-        let dr = draw(n.attitude);
-        let dv = draw(n.velocity);
-        let dw = draw(n.angular_velocity);
-        BodyState {
-            position: truth.position + dp,
-            rotation: exp(&dr) * truth.rotation,
-            twist: truth.twist + stack(&dv, &dw),
-        }
-    }
-
     /// Each agent's actuators' command units, in actuator order.
     pub fn command_units(&self) -> &[Vec<&'static str>] {
         &self.command_units
@@ -574,12 +617,12 @@ impl Mission {
         let t = self.tick as f64 * self.scenario.control_period;
         self.apply_due_events()?;
         let truth = self.plant.state();
-        let measured = self.measure(&truth);
+        let arrived = self.sensor.tick(self.tick, &truth);
         let reference = self.trajectory.reference(t);
         let body = self.plant.body();
         let v = self.lyapunov(&body, &truth, &reference)?;
         let tracking = TrackingError::new(&truth, &reference, self.scenario.controller.beta);
-        let demand = self.control(t, &measured, &reference, &mut tick.agents)?;
+        let demand = self.control(t, arrived, &reference, &mut tick.agents)?;
         let team = self.oracle.as_mut().map(|o| o.check(&demand));
         self.advance()?;
         let substeps = self.scenario.substeps() as f64;
@@ -666,7 +709,7 @@ impl Mission {
     fn control(
         &mut self,
         t: f64,
-        measured: &BodyState,
+        arrived: bool,
         reference: &Reference,
         records: &mut Vec<AgentTick>,
     ) -> Result<Vector6<f64>, SimError> {
@@ -678,7 +721,7 @@ impl Mission {
                 .collect();
         }
         if self.central.is_some() {
-            return self.control_centralized(t, measured, reference, records);
+            return self.control_centralized(t, arrived, reference, records);
         }
         let mut demand = Vector6::zeros();
         let period = self.scenario.control_period;
@@ -690,8 +733,19 @@ impl Mission {
                 r.set_dead(estimates, k);
                 continue;
             }
+            let at = || format!("agents[{i}] at t = {} s", seconds(t));
+            a.perceived = self
+                .perception
+                .perceive(
+                    &mut a.filter,
+                    self.sensor.latest(i),
+                    self.sensor.taken(),
+                    arrived,
+                    t,
+                )
+                .map_err(|e| SimError::invalid(at(), format!("estimator: {e}")))?;
             a.robot
-                .step_into(measured, reference, &mut a.step)
+                .step_into(&a.perceived, reference, &mut a.step)
                 .map_err(|e| {
                     SimError::invalid(
                         format!("agents[{i}] at t = {} s", seconds(t)),
@@ -731,7 +785,7 @@ impl Mission {
     fn control_centralized(
         &mut self,
         t: f64,
-        measured: &BodyState,
+        arrived: bool,
         reference: &Reference,
         records: &mut Vec<AgentTick>,
     ) -> Result<Vector6<f64>, SimError> {
@@ -740,6 +794,22 @@ impl Mission {
         let Some(central) = self.central.as_mut() else {
             return Ok(Vector6::zeros());
         };
+        let perceived = self
+            .perception
+            .perceive(
+                &mut central.filter,
+                self.sensor.latest(0),
+                self.sensor.taken(),
+                arrived,
+                t,
+            )
+            .map_err(|e| {
+                SimError::invalid(
+                    format!("controller at t = {} s", seconds(t)),
+                    format!("estimator: {e}"),
+                )
+            })?;
+        let measured = &perceived;
         let estimate = *central.controller.estimate();
         let out = central
             .controller

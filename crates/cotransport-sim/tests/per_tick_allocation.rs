@@ -80,7 +80,8 @@ fn assert_lean(label: &str, scenario: &Scenario) {
 }
 
 /// The built-in missions (the team oracle off: its joint active set allocates), with the
-/// defaults' margin-aware damping, motion capture's noise and actuator lag.
+/// defaults' margin-aware damping, motion capture's noise (each agent's estimator on) and actuator
+/// lag, and with slow, late, per-agent pose-only sensors.
 #[test]
 fn mission_ticks_allocate_nothing() {
     for (name, _) in BUILTIN {
@@ -94,6 +95,12 @@ fn mission_ticks_allocate_nothing() {
         s.actuators.lag = 0.02;
         s.duration = s.duration.min(12.0);
         assert_lean(&format!("{name} with noise and lag"), &s);
+        // Each agent its own pose-only sensor at a third of the control rate, two ticks late.
+        s.noise.measures = cotransport_control::Measures::Pose;
+        s.noise.per_agent = true;
+        s.noise.rate = Some(1.0 / (3.0 * s.control_period));
+        s.noise.latency = 2.0 * s.control_period;
+        assert_lean(&format!("{name} with slow, late, own pose sensors"), &s);
     }
 }
 

@@ -694,6 +694,7 @@ pub fn draw(
         attitude: a,
         velocity: v,
         angular_velocity: w,
+        ..NoiseSpec::default()
     };
     // The loss.
     let lost = uniform(rng, [0.0, 1.0]) < rules.loss_probability;

@@ -251,6 +251,17 @@ pub struct ControllerSpec {
     /// derived (default: the team's capacity, `tuning::capacity`).
     #[serde(skip_serializing_if = "Option::is_none")]
     pub payload_mass_bound: Option<f64>,
+    /// Each agent's state estimator: `"kalman"` (each agent filters its own sensor's samples,
+    /// [`cotransport_control::Estimator`]) or `"none"` (the law reads the last sample as it
+    /// is). Left out: `"kalman"` where the `[noise]` section has noise or measures the pose
+    /// only, else `"none"` ([`Scenario::estimator`] gives the one in use).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub estimator: Option<EstimatorKind>,
+    /// The estimator's natural frequency, rad/s, from which its process noise is formed
+    /// ([`cotransport_control::ProcessNoise::for_bandwidth`]). Left out:
+    /// [`Scenario::estimator_bandwidth`].
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub estimator_bandwidth: Option<f64>,
     /// Which of [`DERIVED_KEYS`] the file left out, so were
     /// derived from the team (in [`DERIVED_KEYS`] order). Not a key of the file.
     #[serde(skip)]
@@ -278,6 +289,19 @@ struct RawController {
     deadband: f64,
     noise: Option<cotransport_control::MeasurementNoise>,
     payload_mass_bound: Option<f64>,
+    estimator: Option<EstimatorKind>,
+    estimator_bandwidth: Option<f64>,
+}
+
+/// Which state estimator each agent runs (`controller.estimator`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum EstimatorKind {
+    /// The law reads the last sample as it is.
+    None,
+    /// A Kalman filter on position and velocity and a multiplicative EKF on attitude and
+    /// angular velocity, on the agent's own samples ([`cotransport_control::Estimator`]).
+    Kalman,
 }
 
 impl Default for ControllerSpec {
@@ -297,6 +321,8 @@ impl Default for ControllerSpec {
             deadband: 0.0,
             noise: None,
             payload_mass_bound: None,
+            estimator: None,
+            estimator_bandwidth: None,
         }
         .into()
     }
@@ -334,6 +360,8 @@ impl From<RawController> for ControllerSpec {
             deadband: raw.deadband,
             noise: raw.noise,
             payload_mass_bound: raw.payload_mass_bound,
+            estimator: raw.estimator,
+            estimator_bandwidth: raw.estimator_bandwidth,
             derived,
         }
     }
@@ -443,8 +471,10 @@ pub struct InitialSpec {
     pub angular_velocity: [f64; 3],
 }
 
-/// Gaussian measurement noise on the shared measurement, standard deviations; seeded.
-#[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
+/// The agents' sensor: what it measures, how often, how late, and its Gaussian noise
+/// (standard deviations per axis per sample, seeded). Left out: every agent reads the true pose
+/// and twist every control tick.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct NoiseSpec {
     /// Seed of the generator (ChaCha8): the same seed gives the same noise.
@@ -457,9 +487,55 @@ pub struct NoiseSpec {
     pub velocity: f64,
     /// Angular velocity, rad/s.
     pub angular_velocity: f64,
+    /// What each sample holds: `"pose-and-twist"` (the default) or `"pose"` (the twist is the
+    /// agent's estimator's; needs `controller.estimator = "kalman"`).
+    #[serde(skip_serializing_if = "is_default")]
+    pub measures: cotransport_control::Measures,
+    /// Samples per second, Hz, at most the control rate (default: the control rate). Samples
+    /// are taken on the control ticks: at the first tick at or after each sensor instant.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub rate: Option<f64>,
+    /// How long after it is taken a sample reaches the agents, s: a whole number of control
+    /// periods (default 0).
+    #[serde(skip_serializing_if = "is_default")]
+    pub latency: f64,
+    /// `false` (the default): one sensor whose samples every agent reads (a broadcast);
+    /// `true`: each agent its own sensor, its noise drawn on its own.
+    #[serde(skip_serializing_if = "is_default")]
+    pub per_agent: bool,
+}
+
+impl Default for NoiseSpec {
+    fn default() -> Self {
+        Self {
+            seed: 0,
+            position: 0.0,
+            attitude: 0.0,
+            velocity: 0.0,
+            angular_velocity: 0.0,
+            measures: cotransport_control::Measures::PoseAndTwist,
+            rate: None,
+            latency: 0.0,
+            per_agent: false,
+        }
+    }
+}
+
+fn is_default<T: Default + PartialEq>(x: &T) -> bool {
+    *x == T::default()
 }
 
 impl NoiseSpec {
+    /// The deviations, as the estimator takes them.
+    pub fn sensor_noise(&self) -> cotransport_control::SensorNoise {
+        cotransport_control::SensorNoise {
+            position: self.position,
+            attitude: self.attitude,
+            velocity: self.velocity,
+            angular_velocity: self.angular_velocity,
+        }
+    }
+
     /// Whether any noise is on.
     pub fn is_on(&self) -> bool {
         [
@@ -602,17 +678,81 @@ fn unit(field: &str, v: &[f64; 3]) -> Result<Unit<Vector3<f64>>, SimError> {
         .ok_or_else(|| SimError::invalid(field, "must not be zero"))
 }
 
+/// The estimator's natural frequency as a multiple of the damping rate `K_f / m_v` of the
+/// team's mean vehicle ([`Scenario::estimator_bandwidth`]).
+pub const ESTIMATOR_BANDWIDTH_RATIO: f64 = 2.0;
+
 impl Scenario {
-    /// The measurement noise the adaptation compensates: `controller.noise` if given, else the
-    /// `[noise]` section's attitude, velocity and angular velocity deviations.
-    pub fn compensated_noise(&self) -> cotransport_control::MeasurementNoise {
+    /// The estimator each agent runs: `controller.estimator` if given, else `"kalman"` where
+    /// the sensor has noise or measures the pose only, else `"none"`.
+    pub fn estimator(&self) -> EstimatorKind {
         self.controller
-            .noise
-            .unwrap_or(cotransport_control::MeasurementNoise {
-                attitude: self.noise.attitude,
-                velocity: self.noise.velocity,
-                angular_velocity: self.noise.angular_velocity,
+            .estimator
+            .unwrap_or(if self.noise.is_on() || !self.noise.measures.twist() {
+                EstimatorKind::Kalman
+            } else {
+                EstimatorKind::None
             })
+    }
+
+    /// The estimator's natural frequency, rad/s: `controller.estimator_bandwidth` if given,
+    /// else [`ESTIMATOR_BANDWIDTH_RATIO`] times the damping rate `K_f / m_v` of the team's
+    /// mean vehicle (the least of `k`'s force entries over the mean vehicle mass).
+    pub fn estimator_bandwidth(&self) -> Result<f64, SimError> {
+        if let Some(w) = self.controller.estimator_bandwidth {
+            return Ok(w);
+        }
+        let team = self.team()?;
+        let mean_mass =
+            team.iter().map(|(v, _)| v.body.mass()).sum::<f64>() / team.len().max(1) as f64;
+        let k = &self.controller.k;
+        Ok(ESTIMATOR_BANDWIDTH_RATIO * k[0].min(k[1]).min(k[2]) / mean_mass)
+    }
+
+    /// The sensor's sample period, s (`1 / noise.rate`, or the control period).
+    pub fn sample_period(&self) -> f64 {
+        self.noise.rate.map_or(self.control_period, |r| 1.0 / r)
+    }
+
+    /// The sensor's latency in control ticks.
+    pub fn latency_ticks(&self) -> usize {
+        (self.noise.latency / self.control_period).round() as usize
+    }
+
+    /// The measurement noise the adaptation compensates: `controller.noise` if given; else,
+    /// with an estimator, the deviations of the part of its settled error the sensor's noise
+    /// makes, where the law reads it (`lead` = the latency plus the mean hold `(T_s − T)/2`;
+    /// [`cotransport_control::estimator::noise_deviations`]); else the `[noise]` section's
+    /// attitude, velocity and angular velocity deviations.
+    pub fn compensated_noise(&self) -> Result<cotransport_control::MeasurementNoise, SimError> {
+        if let Some(n) = self.controller.noise {
+            return Ok(n);
+        }
+        let n = match self.estimator() {
+            EstimatorKind::None => self.noise.sensor_noise(),
+            EstimatorKind::Kalman => {
+                let noise = self.noise.sensor_noise();
+                let period = self.sample_period();
+                let process = cotransport_control::ProcessNoise::for_bandwidth(
+                    self.estimator_bandwidth()?,
+                    &noise,
+                    period,
+                );
+                let lead = self.noise.latency + 0.5 * (period - self.control_period).max(0.0);
+                cotransport_control::estimator::noise_deviations(
+                    noise,
+                    process,
+                    self.noise.measures,
+                    period,
+                    lead,
+                )
+            }
+        };
+        Ok(cotransport_control::MeasurementNoise {
+            attitude: n.attitude,
+            velocity: n.velocity,
+            angular_velocity: n.angular_velocity,
+        })
     }
 
     /// The vehicle agent `i` flies: a `[vehicles]` entry, else a preset.
@@ -841,5 +981,88 @@ mod tests {
         let s = with("gravity = \"earth\"", "gravity = \"moon\"").unwrap();
         assert_eq!(s.gravity, Gravity::MOON);
         assert!(with("gravity = \"earth\"", "gravity = -1.0").is_err());
+    }
+
+    /// The default mission with a `[noise]` section of `keys` and `controller` keys added.
+    fn sensed(keys: &str, controller: &str) -> Result<Scenario, SimError> {
+        let text = builtin_text(DEFAULT).unwrap();
+        assert!(text.contains("[controller]\n"));
+        let text = text.replacen(
+            "[controller]\n",
+            &format!("[controller]\n{controller}\n"),
+            1,
+        );
+        Scenario::from_toml(&format!("{text}\n[noise]\n{keys}\n"))
+    }
+
+    #[test]
+    fn the_sensor_keys_are_checked_by_name() {
+        for (keys, controller, field) in [
+            ("rate = 0.0", "", "noise.rate:"),
+            ("rate = 250.0", "", "noise.rate:"),
+            ("latency = -0.01", "", "noise.latency:"),
+            ("latency = 0.015", "", "noise.latency:"),
+            ("latency = 1e9", "", "noise.latency:"),
+            (
+                "measures = \"pose\"",
+                "estimator = \"none\"",
+                "noise.measures:",
+            ),
+            ("measures = \"velocity\"", "", "measures"),
+            ("", "estimator = \"particle\"", "estimator"),
+            (
+                "",
+                "estimator_bandwidth = 0.0",
+                "controller.estimator_bandwidth:",
+            ),
+            (
+                "",
+                "estimator_bandwidth = 1e308",
+                "controller.estimator_bandwidth:",
+            ),
+        ] {
+            let e = sensed(keys, controller).unwrap_err().to_string();
+            assert!(e.contains(field), "{keys} {controller}: {e}");
+            assert!(!e.contains('\n') && e.len() < 300, "{e}");
+        }
+        let ok = sensed(
+            "rate = 50.0\nlatency = 0.02\nper_agent = true\nmeasures = \"pose\"",
+            "",
+        )
+        .unwrap();
+        assert_eq!(ok.estimator(), EstimatorKind::Kalman);
+        assert_eq!((ok.sample_period(), ok.latency_ticks()), (0.02, 2));
+    }
+
+    /// The estimator is on where the sensor is noisy or measures the pose only, off where
+    /// every agent reads the truth; either way a file may say which.
+    #[test]
+    fn the_estimator_defaults_to_where_it_is_needed() {
+        assert_eq!(sensed("", "").unwrap().estimator(), EstimatorKind::None);
+        assert_eq!(
+            sensed("velocity = 0.005", "").unwrap().estimator(),
+            EstimatorKind::Kalman
+        );
+        assert_eq!(
+            sensed("velocity = 0.005", "estimator = \"none\"")
+                .unwrap()
+                .estimator(),
+            EstimatorKind::None
+        );
+        assert_eq!(
+            sensed("", "estimator = \"kalman\"").unwrap().estimator(),
+            EstimatorKind::Kalman
+        );
+        // With the filter, the compensated noise is what the filter leaves: less than the
+        // sensor's.
+        let s = sensed(
+            "velocity = 0.005\nangular_velocity = 0.0087\nposition = 0.001\nattitude = 0.0087",
+            "",
+        )
+        .unwrap();
+        let c = s.compensated_noise().unwrap();
+        assert!(c.velocity > 0.0 && c.velocity < 0.005, "{c:?}");
+        let raw = sensed("velocity = 0.005", "estimator = \"none\"").unwrap();
+        assert_eq!(raw.compensated_noise().unwrap().velocity, 0.005);
     }
 }

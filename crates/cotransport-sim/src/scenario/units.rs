@@ -42,12 +42,17 @@ pub fn field_unit(path: &str) -> Option<&'static str> {
         | "events.agent"
         | "events.actuator"
         | "noise.seed"
+        | "noise.measures"
+        | "noise.per_agent"
+        | "controller.estimator"
         | "analysis.oracle"
         | "vehicles.name"
         | "vehicles.actuators.kind"
         | "vehicles.actuators.two_way" => "",
         "duration" | "physics_step" | "control_period" | "actuators.lag" | "events.at"
-        | "reference.duration" => "s",
+        | "reference.duration" | "noise.latency" => "s",
+        "noise.rate" => "Hz",
+        "controller.estimator_bandwidth" => "rad/s",
         "gravity" => "m/s²",
         "payload.mass" | "events.mass" | "vehicles.body.mass" => "kg",
         "payload.com"

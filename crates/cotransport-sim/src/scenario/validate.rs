@@ -5,7 +5,9 @@
 
 use nalgebra::Vector3;
 
-use super::{EventKind, MAX_AGENTS, MAX_SUBSTEPS, MAX_TICKS, ReferenceSpec, Scenario};
+use super::{
+    EstimatorKind, EventKind, MAX_AGENTS, MAX_SUBSTEPS, MAX_TICKS, ReferenceSpec, Scenario,
+};
 use crate::error::SimError;
 
 /// The largest magnitude a scenario number in `unit` may have: beyond what any mission holds,
@@ -284,6 +286,55 @@ impl Scenario {
             if !(v.is_finite() && v >= 0.0) {
                 return Err(SimError::invalid(name, format!("must be ≥ 0, got {v}")));
             }
+        }
+        let control_rate = 1.0 / self.control_period;
+        if let Some(r) = n.rate
+            && !(r.is_finite() && r > 0.0 && r <= control_rate * (1.0 + 1e-9))
+        {
+            return Err(SimError::invalid(
+                "noise.rate",
+                format!(
+                    "must be in (0, {}] Hz (the control rate), got {}",
+                    short(control_rate),
+                    short(r)
+                ),
+            ));
+        }
+        let l = n.latency;
+        let periods = l / self.control_period;
+        if !(l.is_finite() && l >= 0.0 && l <= self.duration) {
+            return Err(SimError::invalid(
+                "noise.latency",
+                format!(
+                    "must be in [0, {}] s (the duration), got {}",
+                    short(self.duration),
+                    short(l)
+                ),
+            ));
+        }
+        if (periods - periods.round()).abs() > 1e-6 {
+            return Err(SimError::invalid(
+                "noise.latency",
+                format!(
+                    "must be a whole number of control periods ({} s), got {} s",
+                    short(self.control_period),
+                    short(l)
+                ),
+            ));
+        }
+        if !n.measures.twist() && self.estimator() == EstimatorKind::None {
+            return Err(SimError::invalid(
+                "noise.measures",
+                "\"pose\" gives the agents no twist: it needs controller.estimator = \"kalman\"",
+            ));
+        }
+        if let Some(w) = self.controller.estimator_bandwidth
+            && !(w.is_finite() && w > 0.0 && w <= 1e4)
+        {
+            return Err(SimError::invalid(
+                "controller.estimator_bandwidth",
+                format!("must be in (0, 1e4] rad/s, got {}", short(w)),
+            ));
         }
         Ok(())
     }
