@@ -45,15 +45,17 @@ fn short(name: &str, duration: f64) -> Scenario {
     s
 }
 
+/// A factory of [`Clipped`] allocators counting their calls in `calls`.
+fn clipped(
+    calls: &'static AtomicUsize,
+) -> impl Fn(usize, AllocationProblem) -> Result<Box<dyn Allocator + Send>, SimError> + Sync {
+    move |_, problem| Ok(Box::new(Clipped { problem, calls }) as Box<dyn Allocator + Send>)
+}
+
 #[test]
 fn a_user_allocator_flies_the_mission_and_the_report_names_it() {
     static CALLS: AtomicUsize = AtomicUsize::new(0);
-    let factory = |_: usize, problem: AllocationProblem| {
-        Ok(Box::new(Clipped {
-            problem,
-            calls: &CALLS,
-        }) as Box<dyn Allocator + Send>)
-    };
+    let factory = clipped(&CALLS);
     let s = short("paper-hexarotor", 2.0);
     let run = run_with(&s, None, Some(&factory), None, &mut |_, _| {}).unwrap();
     assert_eq!(run.summary.allocator, "user-clipped-pinv");
@@ -167,12 +169,7 @@ cases = [
 #[test]
 fn a_user_allocator_flies_a_loss_sweep_and_its_files_name_it() {
     static CALLS: AtomicUsize = AtomicUsize::new(0);
-    let factory = |_: usize, problem: AllocationProblem| {
-        Ok(Box::new(Clipped {
-            problem,
-            calls: &CALLS,
-        }) as Box<dyn Allocator + Send>)
-    };
+    let factory = clipped(&CALLS);
     let method = sweep::Method {
         name: "user-clipped-pinv",
         factory: &factory,
@@ -215,12 +212,7 @@ fn a_user_allocator_flies_a_loss_sweep_and_its_files_name_it() {
 #[test]
 fn a_sweep_method_misnamed_is_a_refused_row() {
     static CALLS: AtomicUsize = AtomicUsize::new(0);
-    let factory = |_: usize, problem: AllocationProblem| {
-        Ok(Box::new(Clipped {
-            problem,
-            calls: &CALLS,
-        }) as Box<dyn Allocator + Send>)
-    };
+    let factory = clipped(&CALLS);
     let method = sweep::Method {
         name: "active_set",
         factory: &factory,
@@ -237,12 +229,7 @@ fn a_sweep_method_misnamed_is_a_refused_row() {
 #[test]
 fn shards_flown_by_different_methods_do_not_merge() {
     static CALLS: AtomicUsize = AtomicUsize::new(0);
-    let factory = |_: usize, problem: AllocationProblem| {
-        Ok(Box::new(Clipped {
-            problem,
-            calls: &CALLS,
-        }) as Box<dyn Allocator + Send>)
-    };
+    let factory = clipped(&CALLS);
     let method = sweep::Method {
         name: "user-clipped-pinv",
         factory: &factory,

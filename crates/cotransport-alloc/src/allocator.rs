@@ -69,6 +69,37 @@ impl Allocation {
             objective: 0.0,
         }
     }
+
+    /// Fills in what its `commands` give on `problem` for `desired`: each actuator's bound
+    /// state, the realised wrench, the residual and the objective, with the solver's `status`
+    /// and `iterations`. What [`Allocator::allocate_into`] does after solving; an allocator
+    /// that overrides it (one whose commands come from elsewhere) ends the same way.
+    pub fn record(
+        &mut self,
+        problem: &AllocationProblem,
+        desired: &Vector6<f64>,
+        status: Status,
+        iterations: u32,
+    ) {
+        problem.bound_states_into(&self.commands, &mut self.bounds);
+        self.realised = problem.effectiveness.wrench(&self.commands);
+        self.residual = desired - self.realised;
+        self.objective = problem.objective(&self.commands, desired);
+        self.status = status;
+        self.iterations = iterations;
+    }
+}
+
+/// Refuses a desired wrench with a NaN or infinite entry, naming it
+/// (`desired wrench[i]: is not finite`).
+pub fn check_desired(desired: &Vector6<f64>) -> Result<(), AllocError> {
+    match (0..6).find(|&i| !desired[i].is_finite()) {
+        Some(i) => Err(AllocError::Invalid {
+            field: format!("desired wrench[{i}]"),
+            reason: format!("is not finite ({})", desired[i]),
+        }),
+        None => Ok(()),
+    }
 }
 
 /// Serializes a vector as a plain list.
@@ -174,20 +205,9 @@ pub trait Allocator {
         desired: &Vector6<f64>,
         out: &mut Allocation,
     ) -> Result<(), AllocError> {
-        if let Some(i) = (0..6).find(|&i| !desired[i].is_finite()) {
-            return Err(AllocError::Invalid {
-                field: format!("desired wrench[{i}]"),
-                reason: format!("is not finite ({})", desired[i]),
-            });
-        }
+        check_desired(desired)?;
         let (status, iterations) = self.solve_into(desired, &mut out.commands);
-        let p = self.problem();
-        p.bound_states_into(&out.commands, &mut out.bounds);
-        out.realised = p.effectiveness.wrench(&out.commands);
-        out.residual = desired - out.realised;
-        out.objective = p.objective(&out.commands, desired);
-        out.status = status;
-        out.iterations = iterations;
+        out.record(self.problem(), desired, status, iterations);
         Ok(())
     }
 

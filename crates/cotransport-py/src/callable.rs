@@ -10,7 +10,7 @@
 use std::collections::HashSet;
 use std::sync::{Mutex, OnceLock};
 
-use cotransport_alloc::allocator::ON_BOUND_RTOL;
+use cotransport_alloc::allocator::{ON_BOUND_RTOL, check_desired};
 use cotransport_alloc::{AllocError, Allocation, AllocationProblem, Allocator, Status};
 use cotransport_sim::SimError;
 use nalgebra::{DVector, Vector6};
@@ -201,20 +201,9 @@ impl Allocator for Callable {
         desired: &Vector6<f64>,
         out: &mut Allocation,
     ) -> Result<(), AllocError> {
-        if let Some(i) = (0..6).find(|&i| !desired[i].is_finite()) {
-            return Err(AllocError::Invalid {
-                field: format!("desired wrench[{i}]"),
-                reason: format!("is not finite ({})", desired[i]),
-            });
-        }
+        check_desired(desired)?;
         out.commands = self.call(desired)?;
-        let p = &self.problem;
-        p.bound_states_into(&out.commands, &mut out.bounds);
-        out.realised = p.effectiveness.wrench(&out.commands);
-        out.residual = desired - out.realised;
-        out.objective = p.objective(&out.commands, desired);
-        out.status = Status::Solved;
-        out.iterations = 0;
+        out.record(&self.problem, desired, Status::Solved, 0);
         Ok(())
     }
 }
