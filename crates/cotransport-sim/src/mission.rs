@@ -47,15 +47,10 @@ struct Perception {
 
 impl Perception {
     fn new(scenario: &Scenario) -> Result<Self, SimError> {
-        let noise = scenario.noise.sensor_noise();
         Ok(Self {
             kind: scenario.estimator(),
-            noise,
-            process: ProcessNoise::for_bandwidth(
-                scenario.estimator_bandwidth()?,
-                &noise,
-                scenario.sample_period(),
-            ),
+            noise: scenario.noise.sensor_noise(),
+            process: scenario.process_noise()?,
         })
     }
 

@@ -17,7 +17,7 @@
 
 use std::collections::VecDeque;
 
-use cotransport_control::{Measurement, Measures};
+use cotransport_control::Measurement;
 use cotransport_model::BodyState;
 use cotransport_model::dynamics::stack;
 use cotransport_model::so3::exp;
@@ -45,7 +45,6 @@ pub struct Sensor {
     spec: NoiseSpec,
     /// One generator for a broadcast, one per agent for their own sensors; none without noise.
     rngs: Vec<ChaCha8Rng>,
-    agents: usize,
     period: f64,
     /// Sensor instants per control tick (`rate · T`), 1 at the control rate.
     per_tick: f64,
@@ -78,7 +77,6 @@ impl Sensor {
         Self {
             spec,
             rngs,
-            agents,
             period: scenario.control_period,
             per_tick: spec.rate.map_or(1.0, |r| r * scenario.control_period),
             delay,
@@ -90,11 +88,6 @@ impl Sensor {
                 samples: vec![empty; agents],
             },
         }
-    }
-
-    /// What each sample holds.
-    pub fn measures(&self) -> Measures {
-        self.spec.measures
     }
 
     /// Whether tick `k` samples: the first tick at or after a sensor instant.
@@ -168,11 +161,6 @@ impl Sensor {
     pub fn taken(&self) -> f64 {
         self.latest.taken
     }
-
-    /// The number of agents it serves.
-    pub fn agents(&self) -> usize {
-        self.agents
-    }
 }
 
 /// One noisy sample of `truth` (module docs: the order of the draws).
@@ -200,6 +188,7 @@ fn sample(rng: &mut ChaCha8Rng, truth: &BodyState, spec: &NoiseSpec) -> Measurem
 #[cfg(test)]
 mod tests {
     use super::*;
+    use cotransport_control::Measures;
     use nalgebra::Vector6;
 
     fn scenario(edit: impl FnOnce(&mut Scenario)) -> Scenario {

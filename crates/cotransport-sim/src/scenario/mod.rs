@@ -709,6 +709,17 @@ impl Scenario {
         Ok(ESTIMATOR_BANDWIDTH_RATIO * k[0].min(k[1]).min(k[2]) / mean_mass)
     }
 
+    /// The process noise each agent's estimator assumes: the one that gives it
+    /// [`Self::estimator_bandwidth`] on the sensor's noise and sample period
+    /// ([`cotransport_control::ProcessNoise::for_bandwidth`]).
+    pub fn process_noise(&self) -> Result<cotransport_control::ProcessNoise, SimError> {
+        Ok(cotransport_control::ProcessNoise::for_bandwidth(
+            self.estimator_bandwidth()?,
+            &self.noise.sensor_noise(),
+            self.sample_period(),
+        ))
+    }
+
     /// The sensor's sample period, s (`1 / noise.rate`, or the control period).
     pub fn sample_period(&self) -> f64 {
         self.noise.rate.map_or(self.control_period, |r| 1.0 / r)
@@ -731,17 +742,11 @@ impl Scenario {
         let n = match self.estimator() {
             EstimatorKind::None => self.noise.sensor_noise(),
             EstimatorKind::Kalman => {
-                let noise = self.noise.sensor_noise();
                 let period = self.sample_period();
-                let process = cotransport_control::ProcessNoise::for_bandwidth(
-                    self.estimator_bandwidth()?,
-                    &noise,
-                    period,
-                );
                 let lead = self.noise.latency + 0.5 * (period - self.control_period).max(0.0);
                 cotransport_control::estimator::noise_deviations(
-                    noise,
-                    process,
+                    self.noise.sensor_noise(),
+                    self.process_noise()?,
                     self.noise.measures,
                     period,
                     lead,
