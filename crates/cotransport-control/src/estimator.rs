@@ -41,7 +41,7 @@
 
 use cotransport_model::BodyState;
 use cotransport_model::so3::{exp, left_jacobian, log};
-use nalgebra::{Matrix2, Matrix3, Matrix6, Rotation3, Vector2, Vector3, Vector6};
+use nalgebra::{Complex, Matrix2, Matrix3, Matrix6, Rotation3, Vector2, Vector3, Vector6};
 use serde::{Deserialize, Serialize};
 
 use crate::ControlError;
@@ -79,6 +79,19 @@ pub struct SensorNoise {
     pub angular_velocity: f64,
 }
 
+impl SensorNoise {
+    /// The noise a filter assumes of this sensor: each deviation at least [`NOISE_FLOOR`], so a
+    /// noiseless sensor's filter still weighs its samples against its model.
+    pub fn assumed(&self) -> Self {
+        Self {
+            position: self.position.max(NOISE_FLOOR),
+            attitude: self.attitude.max(NOISE_FLOOR),
+            velocity: self.velocity.max(NOISE_FLOOR),
+            angular_velocity: self.angular_velocity.max(NOISE_FLOOR),
+        }
+    }
+}
+
 /// The filter's model of what moves the payload between samples: spectral densities of a white
 /// acceleration and a white angular acceleration, the same on every axis.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
@@ -89,8 +102,9 @@ pub struct ProcessNoise {
     pub angular_acceleration: f64,
 }
 
-/// The sensor noise a bandwidth is formed from when the sensor's own is zero (m for position,
-/// rad for attitude): a noiseless sensor still gets a filter that follows it at that bandwidth.
+/// The least deviation a filter assumes of its sensor (m, rad, m/s, rad/s;
+/// [`SensorNoise::assumed`]), and the least a bandwidth's process noise is formed from: a
+/// noiseless sensor still gets a filter that follows it at that bandwidth.
 pub const NOISE_FLOOR: f64 = 1e-4;
 
 impl ProcessNoise {
@@ -198,6 +212,7 @@ impl Estimator {
                 return Err(ControlError::NotPositive { field, value });
             }
         }
+        let noise = noise.assumed();
         let (velocity, omega, sv, sw) = match first.twist {
             Some(x) => (
                 x.fixed_rows::<3>(0).into_owned(),
@@ -235,7 +250,7 @@ impl Estimator {
         self.t
     }
 
-    /// The sensor noise the filter assumes.
+    /// The sensor noise the filter assumes ([`SensorNoise::assumed`] of the one it was given).
     pub fn noise(&self) -> &SensorNoise {
         &self.noise
     }
@@ -440,8 +455,8 @@ impl Estimator {
 /// seconds of a sensor measuring `measures`.
 ///
 /// This is what measurement noise leaves in the estimate the law reads, whatever moves the
-/// payload: the filter's steady gain `K` (from its Riccati recursion on the assumed process
-/// noise) makes the error's noise part obey `e⁺ = (I − K H) F e⁺ − K n`, whose covariance is
+/// payload: the filter's steady gain `K` (from its Riccati recursion on the noise it assumes,
+/// [`SensorNoise::assumed`], and the process noise) applied to the sensor's actual `noise` makes the error's noise part obey `e⁺ = (I − K H) F e⁺ − K n`, whose covariance is
 /// the fixed point of `Σ = (I − K H) F Σ Fᵀ (I − K H)ᵀ + K R Kᵀ`; it is read `lead` later as
 /// `F(lead) Σ F(lead)ᵀ`. The filter's own covariance is larger: it also counts the assumed
 /// process noise, which is a design choice, not the payload's motion. Per axis every block is
@@ -455,22 +470,22 @@ pub fn noise_deviations(
     lead: f64,
 ) -> SensorNoise {
     let twist = measures.twist();
-    let (p, v) = noise_part(
+    let (p, v) = SteadyAxis::new(
         noise.position,
         noise.velocity,
         twist,
         process.acceleration,
         period,
-        lead,
-    );
-    let (r, w) = noise_part(
+    )
+    .noise_part(lead, noise.position, noise.velocity);
+    let (r, w) = SteadyAxis::new(
         noise.attitude,
         noise.angular_velocity,
         twist,
         process.angular_acceleration,
         period,
-        lead,
-    );
+    )
+    .noise_part(lead, noise.attitude, noise.angular_velocity);
     SensorNoise {
         position: p,
         attitude: r,
@@ -479,49 +494,195 @@ pub fn noise_deviations(
     }
 }
 
-/// One axis of [`noise_deviations`]: a coordinate measured with deviation `pose` and, if
-/// `twist`, its rate with deviation `rate`, on the white-acceleration model of density `q`;
-/// the deviations of the coordinate's and the rate's noise part.
-fn noise_part(pose: f64, rate: f64, twist: bool, q: f64, dt: f64, lead: f64) -> (f64, f64) {
-    let f = Matrix2::new(1.0, dt, 0.0, 1.0);
-    let qd = Matrix2::new(dt * dt * dt / 3.0, dt * dt / 2.0, dt * dt / 2.0, dt) * q;
-    let r = Matrix2::new(pose * pose, 0.0, 0.0, if twist { rate * rate } else { 0.0 });
-    // The steady prior covariance and gain.
-    let mut prior = qd;
-    let mut gain = Matrix2::zeros();
-    let gain_of = |p: &Matrix2<f64>| -> Matrix2<f64> {
-        if twist {
-            (p + r).try_inverse().map_or(Matrix2::zeros(), |s| p * s)
-        } else {
-            let s = p[(0, 0)] + r[(0, 0)];
-            Matrix2::new(p[(0, 0)] / s, 0.0, p[(1, 0)] / s, 0.0)
+/// The covariance of one axis's sample noise: `diag(pose², rate²)`, the rate's 0 unless the
+/// sensor measures it.
+fn noise_covariance(pose: f64, rate: f64, twist: bool) -> Matrix2<f64> {
+    Matrix2::new(pose * pose, 0.0, 0.0, if twist { rate * rate } else { 0.0 })
+}
+
+/// Recursion steps [`SteadyAxis::new`] takes before Newton's.
+const STARTING_STEPS: usize = 30;
+
+/// The symmetric solution of the Stein equation `X = A X Aᵀ + W` (2×2, `W` symmetric), from its
+/// three unknowns' linear system; `None` where that is singular or the solution not finite.
+fn stein(a: &Matrix2<f64>, w: &Matrix2<f64>) -> Option<Matrix2<f64>> {
+    let (a11, a12, a21, a22) = (a[(0, 0)], a[(0, 1)], a[(1, 0)], a[(1, 1)]);
+    // (x11, x12, x22) ↦ the (11, 12, 22) entries of A X Aᵀ.
+    let m = Matrix3::new(
+        a11 * a11,
+        2.0 * a11 * a12,
+        a12 * a12,
+        a11 * a21,
+        a11 * a22 + a12 * a21,
+        a12 * a22,
+        a21 * a21,
+        2.0 * a21 * a22,
+        a22 * a22,
+    );
+    let x = (Matrix3::identity() - m)
+        .lu()
+        .solve(&Vector3::new(w[(0, 0)], w[(0, 1)], w[(1, 1)]))?;
+    x.iter()
+        .all(|v| v.is_finite())
+        .then(|| Matrix2::new(x[0], x[1], x[1], x[2]))
+}
+
+/// One axis of the settled filter: a coordinate measured with deviation `pose` and, if `twist`,
+/// its rate with deviation `rate` (each at least [`NOISE_FLOOR`], as the filter assumes), on
+/// the white-acceleration model of density `q`, sampled every `dt` seconds. Its steady gain
+/// `K H` (2×2; the second column zero for a pose-only sensor), its transition `F` and the
+/// noise covariance `R` it assumes.
+struct SteadyAxis {
+    /// The steady prior covariance (read by the tests, which check it is the fixed point).
+    #[cfg_attr(not(test), allow(dead_code))]
+    prior: Matrix2<f64>,
+    gain: Matrix2<f64>,
+    f: Matrix2<f64>,
+    r: Matrix2<f64>,
+}
+
+impl SteadyAxis {
+    /// The steady gain of the Riccati recursion on the prior covariance,
+    /// `P ← F ((I − K H) P (I − K H)ᵀ + K R Kᵀ) Fᵀ + Q` with `K` the Kalman gain of `P`:
+    /// [`STARTING_STEPS`] of the recursion from `P = Q` (which give a stabilizing gain), then
+    /// Hewer's Newton iteration (each step the fixed-gain recursion's fixed point, a Stein
+    /// equation, and the gain of that), to a relative change below 1e-13; where a Stein
+    /// equation has no solution, the recursion itself, to the same tolerance (at most 100 000
+    /// samples).
+    fn new(pose: f64, rate: f64, twist: bool, q: f64, dt: f64) -> Self {
+        let f = Matrix2::new(1.0, dt, 0.0, 1.0);
+        let qd = Matrix2::new(dt * dt * dt / 3.0, dt * dt / 2.0, dt * dt / 2.0, dt) * q;
+        let r = noise_covariance(pose.max(NOISE_FLOOR), rate.max(NOISE_FLOOR), twist);
+        let gain_of = |p: &Matrix2<f64>| -> Matrix2<f64> {
+            if twist {
+                (p + r).try_inverse().map_or(Matrix2::zeros(), |s| p * s)
+            } else {
+                let s = p[(0, 0)] + r[(0, 0)];
+                Matrix2::new(p[(0, 0)] / s, 0.0, p[(1, 0)] / s, 0.0)
+            }
+        };
+        // The recursion's map at a fixed gain: P ↦ A P Aᵀ + W.
+        let closed = |gain: &Matrix2<f64>| {
+            let a = f * (Matrix2::identity() - gain);
+            let w = f * gain * r * gain.transpose() * f.transpose() + qd;
+            (a, w)
+        };
+        let moved = |next: &Matrix2<f64>, prior: &Matrix2<f64>| {
+            (next - prior).norm() / next.norm().max(f64::MIN_POSITIVE)
+        };
+        let mut prior = qd;
+        let mut steps = 0;
+        let mut settled = false;
+        while steps < STARTING_STEPS {
+            let (a, w) = closed(&gain_of(&prior));
+            prior = a * prior * a.transpose() + w;
+            steps += 1;
         }
+        for _ in 0..50 {
+            let (a, w) = closed(&gain_of(&prior));
+            let Some(next) = stein(&a, &w).filter(|p| p[(0, 0)] >= 0.0 && p[(1, 1)] >= 0.0) else {
+                break;
+            };
+            let m = moved(&next, &prior);
+            prior = next;
+            if m < 1e-13 {
+                settled = true;
+                break;
+            }
+        }
+        while !settled && steps < 100_000 {
+            let (a, w) = closed(&gain_of(&prior));
+            let next = a * prior * a.transpose() + w;
+            settled = moved(&next, &prior) < 1e-13;
+            prior = next;
+            steps += 1;
+        }
+        Self {
+            gain: gain_of(&prior),
+            prior,
+            f,
+            r,
+        }
+    }
+
+    /// The deviations of the coordinate's and the rate's noise part, read `lead` after an
+    /// update, for a sensor of the actual deviations `pose` and `rate` ([`noise_deviations`]):
+    /// the fixed point of
+    /// `Σ = (I − K H) F Σ Fᵀ (I − K H)ᵀ + K R Kᵀ`, a Stein equation.
+    fn noise_part(&self, lead: f64, pose: f64, rate: f64) -> (f64, f64) {
+        let (gain, f) = (self.gain, self.f);
+        let r = noise_covariance(pose, rate, self.r[(1, 1)] > 0.0);
+        let a = (Matrix2::identity() - gain) * f;
+        let w = gain * r * gain.transpose();
+        let sigma = stein(&a, &w).unwrap_or_else(|| {
+            let mut sigma = w;
+            for _ in 0..100_000 {
+                let next = a * sigma * a.transpose() + w;
+                let moved = (next - sigma).norm() / next.norm().max(f64::MIN_POSITIVE);
+                sigma = next;
+                if moved < 1e-13 {
+                    break;
+                }
+            }
+            sigma
+        });
+        let fl = Matrix2::new(1.0, lead, 0.0, 1.0);
+        let read = fl * sigma * fl.transpose();
+        (read[(0, 0)].sqrt(), read[(1, 1)].sqrt())
+    }
+
+    /// The steady response of the rate estimate to a true rate `e^{jωt}` (its coordinate
+    /// `e^{jωt} / (jω)`), sampled noise-free: the updates `x̂_k = A x̂_{k−1} + K H x(t_k)`,
+    /// `A = (I − K H) F`, settle to `x̂_k = X z^k` with `(I − A / z) X = K H x₀`,
+    /// `z = e^{jω T_s}`, `x₀ = (1 / (jω), 1)`; the rate's entry of `X`.
+    fn rate_response(&self, frequency: f64, dt: f64) -> Complex<f64> {
+        let c = |x: f64| Complex::new(x, 0.0);
+        let a = (Matrix2::identity() - self.gain) * self.f;
+        let z_inv = Complex::from_polar(1.0, -frequency * dt);
+        // M = I − A / z, b = K H x₀.
+        let m = [
+            [c(1.0) - c(a[(0, 0)]) * z_inv, -c(a[(0, 1)]) * z_inv],
+            [-c(a[(1, 0)]) * z_inv, c(1.0) - c(a[(1, 1)]) * z_inv],
+        ];
+        let x0 = [Complex::new(0.0, -1.0 / frequency), c(1.0)];
+        let b = [
+            c(self.gain[(0, 0)]) * x0[0] + c(self.gain[(0, 1)]) * x0[1],
+            c(self.gain[(1, 0)]) * x0[0] + c(self.gain[(1, 1)]) * x0[1],
+        ];
+        let det = m[0][0] * m[1][1] - m[0][1] * m[1][0];
+        (m[0][0] * b[1] - m[1][0] * b[0]) / det
+    }
+}
+
+/// The phase lag, rad, of the settled filter's rate estimates (velocity and angular velocity,
+/// the larger) behind the true rates, for motion at `frequency` rad/s sampled every `period`
+/// seconds by a sensor of `measures` with deviations `noise`, under the process noise
+/// `process`: `−arg` of the steady response `X` of the update (`(I − A / z) X = K H x₀`,
+/// `A = (I − K H) F`, `z = e^{jω T_s}`, a rate `e^{jωt}` whose coordinate is `e^{jωt} / (jω)`;
+/// the attitude's at `ω̂ = 0`). At the sample it was taken from; a sensor's latency and hold
+/// add their own delay to the rate read later, which the prediction does not advance.
+///
+/// For a pose-only sensor and `ω T_s ≪ 1` the filter is, in continuous time, the second-order
+/// low-pass `ω_f² / (s² + √2 ω_f s + ω_f²)` on the rate, so the lag is
+/// `atan2(√2 x, 1 − x²)` at `x = ω / ω_f`; a sensor of the twist lags less.
+pub fn rate_lag(
+    noise: SensorNoise,
+    process: ProcessNoise,
+    measures: Measures,
+    period: f64,
+    frequency: f64,
+) -> f64 {
+    let twist = measures.twist();
+    let lag = |pose: f64, rate: f64, q: f64| {
+        -SteadyAxis::new(pose, rate, twist, q, period)
+            .rate_response(frequency, period)
+            .arg()
     };
-    for _ in 0..100_000 {
-        gain = gain_of(&prior);
-        let a = Matrix2::identity() - gain;
-        let post = a * prior * a.transpose() + gain * r * gain.transpose();
-        let next = f * post * f.transpose() + qd;
-        let moved = (next - prior).norm() / next.norm().max(f64::MIN_POSITIVE);
-        prior = next;
-        if moved < 1e-13 {
-            break;
-        }
-    }
-    // The noise part's fixed point, after an update.
-    let a = Matrix2::identity() - gain;
-    let mut sigma = gain * r * gain.transpose();
-    for _ in 0..100_000 {
-        let next = a * f * sigma * f.transpose() * a.transpose() + gain * r * gain.transpose();
-        let moved = (next - sigma).norm() / next.norm().max(f64::MIN_POSITIVE);
-        sigma = next;
-        if moved < 1e-13 {
-            break;
-        }
-    }
-    let fl = Matrix2::new(1.0, lead, 0.0, 1.0);
-    let read = fl * sigma * fl.transpose();
-    (read[(0, 0)].sqrt(), read[(1, 1)].sqrt())
+    lag(noise.position, noise.velocity, process.acceleration).max(lag(
+        noise.attitude,
+        noise.angular_velocity,
+        process.angular_acceleration,
+    ))
 }
 
 /// The inverse of a symmetric positive-definite 3×3 matrix, or an error naming it.
@@ -835,6 +996,146 @@ mod tests {
             "K_p {kp}"
         );
         assert!((kv / (wf * wf * ts) - 1.0).abs() < 0.02, "K_v {kv}");
+    }
+
+    /// The measured lag of the running filter's rate estimates behind a noiseless sinusoidal
+    /// motion at `frequency` (rad/s, on every axis of translation and rotation, rates of
+    /// amplitude `amplitude`), from a least-squares fit of `v̂ = c cos ωt + d sin ωt` over the
+    /// last quarter of `samples`: `(translation, rotation)`, rad.
+    fn measured_lag(
+        noise: SensorNoise,
+        process: ProcessNoise,
+        measures: Measures,
+        period: f64,
+        frequency: f64,
+        amplitude: f64,
+        samples: usize,
+    ) -> (f64, f64) {
+        let truth = |t: f64| {
+            let (s, c) = (frequency * t).sin_cos();
+            let w = amplitude * c;
+            let angle = amplitude * s / frequency;
+            BodyState {
+                position: Vector3::repeat(angle),
+                rotation: exp(&Vector3::new(angle, 0.0, 0.0)),
+                twist: Vector6::new(w, w, w, w, 0.0, 0.0),
+            }
+        };
+        let first = Measurement::of(&truth(0.0), measures);
+        let mut f = Estimator::new(noise, process, &first, 0.0).unwrap();
+        // Normal equations of the fit for each of the two rates.
+        let mut normal = [[0.0; 3]; 2];
+        let mut rhs = [[0.0; 2]; 2];
+        for k in 1..samples {
+            let t = k as f64 * period;
+            f.update(&Measurement::of(&truth(t), measures), t).unwrap();
+            if k < 3 * samples / 4 {
+                continue;
+            }
+            let (s, c) = (frequency * t).sin_cos();
+            let st = f.state();
+            for (j, v) in [st.twist[0], st.twist[3]].into_iter().enumerate() {
+                normal[j][0] += c * c;
+                normal[j][1] += c * s;
+                normal[j][2] += s * s;
+                rhs[j][0] += c * v;
+                rhs[j][1] += s * v;
+            }
+        }
+        let lag = |n: [f64; 3], r: [f64; 2]| {
+            let det = n[0] * n[2] - n[1] * n[1];
+            let c = (n[2] * r[0] - n[1] * r[1]) / det;
+            let d = (n[0] * r[1] - n[1] * r[0]) / det;
+            // v̂ = |X| cos(ωt − lag) = |X| (cos lag cos ωt + sin lag sin ωt).
+            d.atan2(c)
+        };
+        (lag(normal[0], rhs[0]), lag(normal[1], rhs[1]))
+    }
+
+    /// A sensor, its filter and a frequency, for the lag's checks.
+    fn lag_case() -> impl Strategy<Value = (Measures, SensorNoise, f64, f64, f64)> {
+        (
+            prop_oneof![Just(Measures::Pose), Just(Measures::PoseAndTwist)],
+            1e-4..5e-3f64,
+            1e-3..2e-2f64,
+            prop_oneof![Just(0.002), Just(0.005), Just(0.01)],
+            5.0..60.0f64,
+            0.1..2.0f64,
+        )
+            .prop_map(|(measures, pose, rate, period, bandwidth, ratio)| {
+                let noise = SensorNoise {
+                    position: pose,
+                    attitude: 10.0 * pose,
+                    velocity: rate,
+                    angular_velocity: 3.0 * rate,
+                };
+                (measures, noise, period, bandwidth, ratio * bandwidth)
+            })
+    }
+
+    proptest! {
+        #![proptest_config(ProptestConfig::with_cases(24))]
+
+        /// The steady response's lag is the running filter's, on noiseless sinusoidal motion
+        /// in translation and rotation (small angles, where the attitude filter is linear).
+        #[test]
+        fn the_rate_lag_is_the_running_filters((measures, noise, period, bandwidth, frequency) in lag_case()) {
+            let process = ProcessNoise::for_bandwidth(bandwidth, &noise, period);
+            let samples = ((40.0 / bandwidth + 8.0 * std::f64::consts::TAU / frequency) / period) as usize;
+            let (t, r) = measured_lag(noise, process, measures, period, frequency, 1e-4, samples);
+            let want = rate_lag(noise, process, measures, period, frequency);
+            prop_assert!((t.max(r) - want).abs() < 1e-3 + 1e-3 * want.abs(),
+                "measured {t} / {r}, closed form {want}");
+        }
+    }
+
+    proptest! {
+        #![proptest_config(ProptestConfig::with_cases(64))]
+
+        /// Newton's steady prior is the Riccati recursion's fixed point: one more step of the
+        /// recursion from it moves it by less than 1e-10 of itself.
+        #[test]
+        fn the_steady_prior_is_the_recursions_fixed_point((measures, noise, period, bandwidth, _) in lag_case()) {
+            let process = ProcessNoise::for_bandwidth(bandwidth, &noise, period);
+            for (pose, rate, q) in [
+                (noise.position, noise.velocity, process.acceleration),
+                (noise.attitude, noise.angular_velocity, process.angular_acceleration),
+            ] {
+                let axis = SteadyAxis::new(pose, rate, measures.twist(), q, period);
+                let dt = period;
+                let qd = Matrix2::new(dt * dt * dt / 3.0, dt * dt / 2.0, dt * dt / 2.0, dt) * q;
+                let a = Matrix2::identity() - axis.gain;
+                let post = a * axis.prior * a.transpose() + axis.gain * axis.r * axis.gain.transpose();
+                let next = axis.f * post * axis.f.transpose() + qd;
+                let moved = (next - axis.prior).norm() / axis.prior.norm();
+                prop_assert!(moved < 1e-10, "moved {moved}");
+            }
+        }
+    }
+
+    /// A pose-only filter at `ω T_s ≪ 1` is the continuous second-order low-pass on the rate:
+    /// lag `atan2(√2 x, 1 − x²)` at `x = ω / ω_f`; a sensor of the twist lags less.
+    #[test]
+    fn a_pose_only_filter_lags_as_its_continuous_low_pass() {
+        let noise = SensorNoise {
+            position: 1e-3,
+            attitude: 1e-3,
+            velocity: 5e-3,
+            angular_velocity: 5e-3,
+        };
+        let (wf, ts) = (10.0, 1e-4);
+        let q = ProcessNoise::for_bandwidth(wf, &noise, ts);
+        for x in [0.1, 0.3, 0.5, 1.0, 2.0] {
+            let got = rate_lag(noise, q, Measures::Pose, ts, x * wf);
+            let want = (2f64.sqrt() * x).atan2(1.0 - x * x);
+            // The discrete filter's extra lag is of order ω T_s.
+            assert!(
+                (got - want).abs() < 2.0 * x * wf * ts + 1e-3,
+                "{x}: {got} {want}"
+            );
+            let twist = rate_lag(noise, q, Measures::PoseAndTwist, ts, x * wf);
+            assert!(twist < got, "{x}: {twist} {got}");
+        }
     }
 
     #[test]

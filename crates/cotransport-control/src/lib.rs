@@ -26,7 +26,7 @@ pub mod sharing;
 pub use agent::{Agent, AgentOptions, EstimateBounds};
 pub use centralized::Centralized;
 pub use estimator::{
-    Estimator, Measurement, Measures, ProcessNoise, SensorNoise, noise_deviations,
+    Estimator, Measurement, Measures, ProcessNoise, SensorNoise, noise_deviations, rate_lag,
 };
 pub use gains::{Feedback, Gains, Matrix10};
 pub use law::{
