@@ -75,6 +75,14 @@ impl Scenario {
                 _ => {}
             }
         }
+        // A filter the gains were designed with flies at the bandwidth they were designed for.
+        if c.derived.contains(&"k")
+            && c.estimator_bandwidth.is_none()
+            && let Some(f) = d.filter
+        {
+            c.estimator_bandwidth = Some(f.bandwidth);
+            c.derived.push("estimator_bandwidth");
+        }
         Ok(())
     }
 
@@ -83,6 +91,7 @@ impl Scenario {
     pub fn with_derived_gains(&self) -> Result<Self, SimError> {
         let mut s = self.clone();
         s.controller.derived = DERIVED_KEYS.to_vec();
+        s.controller.estimator_bandwidth = None;
         s.derive_gains()?;
         s.check_controller()?;
         Ok(s)
@@ -166,7 +175,7 @@ impl Scenario {
              # [noise] section's), controller.payload_mass_bound (kg; default the team's\n\
              # capacity), controller.estimator (\"kalman\" or \"none\"; default \"kalman\" where\n\
              # the sensor is noisy or measures the pose only), controller.estimator_bandwidth\n\
-             # (rad/s; default 2 K_f / m_v), noise.measures (default \"pose-and-twist\", or\n\
+             # (rad/s; derived with the gains where they are, else 2 K_f / m_v), noise.measures (default \"pose-and-twist\", or\n\
              # \"pose\"), noise.rate (Hz; default the control rate), noise.latency (s; default\n\
              # 0), noise.per_agent (default false), events (agent loss, actuator stuck or lost,\n\
              # payload mass).\n",

@@ -7,8 +7,9 @@
 //! The rule, step by step (SI units throughout; `n` agents):
 //!
 //! 1. **Loop rate** `a` (1/s): the team's damping rate `n K_f / M_d` at the design mass. The
-//!    loop's delay is `τ_d = 1.5 T` (zero-order hold plus one period of computation, control
-//!    period `T`) and its actuators lag `τ_l` (first order); `a` is the rate at which they cost
+//!    loop's delay is `τ_d = 1.5 T + τ_s` (zero-order hold plus one period of computation,
+//!    control period `T`; `τ_s` the sensor's latency and mean hold `(T_s − T) / 2`) and its
+//!    actuators lag `τ_l` (first order); `a` is the rate at which they cost
 //!    [`PHASE_BUDGET`] of phase, `atan(a τ_l) + a τ_d = φ`, capped at [`RATE_CAP`] and at the
 //!    rate whose correction of an [`ERROR_SCALE`] error, `a β e ≈ a² e / 8`, fits in the team's
 //!    spare acceleration at the design mass, `F / M_d − (Y − MARGIN_ACCELERATION)`, and at the
@@ -20,7 +21,14 @@
 //!    authority at the noise rates `a_f`, `a_τ` (`a` is at most the lesser); and at most the
 //!    sampled loop's rate ([`sampled_rate`]): the team's damping at step 2's `K` makes at
 //!    most [`SAMPLED_GAIN`] of `T λ_max(M_min⁻¹ D)` per tick on the vehicles alone, so on
-//!    every payload.
+//!    every payload. Under each agent's filter the phase left must also hold the filter's
+//!    rate lag at `a M_d / M_min` ([`rate_lag`]; the loop's rate on the vehicles alone, the
+//!    fastest on any payload), its bandwidth the slowest that fits (at most
+//!    [`BANDWIDTH_CAP`]` / T_s`) unless `controller.estimator_bandwidth` fixes it, and the
+//!    noise rates take the noise the filter leaves ([`noise_deviations`]) with the force block
+//!    at `a` uncapped: `a` is the fastest rate at which loop and filter fit together
+//!    (bisection), and the derived bandwidth is written back. Where noise caps the force
+//!    block (no filter), steps 3–6 take the rate the damping gives, `n K_f / M_d`.
 //! 2. **Damping** per agent, for the design composite: `n K_f = a M_d`, the loop rate at the
 //!    design mass, with the composite modelled as the team's vehicles scaled by
 //!    `M_d / M_min` (`M_min = n m_v`, the composite without payload): `K_f = a m_v M_d / M_min`
@@ -71,6 +79,7 @@ use cotransport_alloc::analysis::{Zonotope, torque_authority};
 use cotransport_control::Feedback;
 use cotransport_control::Gains;
 use cotransport_control::Sharing;
+use cotransport_control::estimator::{ProcessNoise, SensorNoise, noise_deviations, rate_lag};
 use cotransport_control::law::damping_matrix;
 use cotransport_model::inertia::shift_point;
 use cotransport_model::{InertialParams, ParamVector, RigidBody};
@@ -78,7 +87,7 @@ use nalgebra::{Matrix6, Rotation3, Vector3, Vector6};
 use serde::Serialize;
 
 use crate::error::SimError;
-use crate::scenario::Scenario;
+use crate::scenario::{EstimatorKind, Scenario};
 
 /// Phase the loop's delay and lag may cost at the loop rate, rad.
 pub const PHASE_BUDGET: f64 = 0.5;
@@ -107,8 +116,12 @@ const REFERENCE_SAMPLES: usize = 2000;
 pub struct Derivation {
     /// Agents.
     pub agents: usize,
-    /// Loop delay `τ_d = 1.5 T`, s.
+    /// Loop delay `τ_d = 1.5 T + τ_s`, s.
     pub delay: f64,
+    /// The sensor's part of the delay `τ_s`: its latency and mean hold `(T_s − T) / 2`, s.
+    pub sensor_delay: f64,
+    /// Each agent's filter, under `controller.estimator = "kalman"`.
+    pub filter: Option<FilterFigures>,
     /// Actuator lag `τ_l`, s.
     pub lag: f64,
     /// Loop rate `a`, 1/s.
@@ -223,16 +236,16 @@ pub fn capacity(scenario: &Scenario) -> Result<f64, SimError> {
     Ok((force / y - own).max(0.0))
 }
 
-/// Standard deviation of the noise of `s` per axis (β at [`BETA_CAP`]): `force`, m/s, at a
-/// grasp `ℓ` from `P_s` (`σ_v + β σ_p + ℓ (σ_ω + β σ_R)`), and `torque`, rad/s
-/// (`σ_ω + β σ_R`). Infinite rates follow from zero noise.
+/// Standard deviation of the noise of `s` per axis (β at [`BETA_CAP`]) that noise of the
+/// deviations `n` in the state the law reads makes: `force`, m/s, at a grasp `ℓ` from `P_s`
+/// (`σ_v + β σ_p + ℓ (σ_ω + β σ_R)`), and `torque`, rad/s (`σ_ω + β σ_R`). Infinite rates
+/// follow from zero noise.
 struct SNoise {
     force: f64,
     torque: f64,
 }
 
-fn noise_of_s(scenario: &Scenario, radius: f64) -> SNoise {
-    let n = &scenario.noise;
+fn noise_of_s(n: &SensorNoise, radius: f64) -> SNoise {
     let torque = n.angular_velocity + BETA_CAP * n.attitude;
     SNoise {
         force: n.velocity + BETA_CAP * n.position + radius * torque,
@@ -369,7 +382,12 @@ pub fn derive(scenario: &Scenario) -> Result<Derivation, SimError> {
         None => ((force_team / y - own).max(0.0), true),
     };
     let design_mass = (own * (own + bound)).sqrt();
-    let delay = 1.5 * scenario.control_period;
+    // The sensor's latency and mean hold delay the state the law reads (the filter's
+    // prediction advances the pose through them, not the rate).
+    let sample_period = scenario.sample_period();
+    let sensor_delay =
+        scenario.noise.latency + 0.5 * (sample_period - scenario.control_period).max(0.0);
+    let delay = 1.5 * scenario.control_period + sensor_delay;
     let lag = scenario.actuators.lag;
     // Torque authority at each agent's share of the design thrust, about its own axes.
     let thrust = design_mass * g / nf;
@@ -397,24 +415,61 @@ pub fn derive(scenario: &Scenario) -> Result<Derivation, SimError> {
     // into force and torque; their NOISE_SIGMAS spread stays within half the spare
     // acceleration at the design mass and half the torque authority at the rates
     // `a_f`, `a_τ` below.
-    let noise = noise_of_s(scenario, radius);
     let inertia = match scenario.controller.feedback {
         Feedback::MeasurementPoint => j_v + m_v * radius * radius,
         Feedback::OwnPoint | Feedback::MarginAware => j_v,
     };
-    let noise_force_rate = spare * design_mass / (2.0 * NOISE_SIGMAS * noise.force * own);
-    let noise_torque_rate = torque / (2.0 * NOISE_SIGMAS * noise.torque * inertia);
-    let noise_rate = noise_force_rate.min(noise_torque_rate);
+    let noise_rates = |n: &SensorNoise| {
+        let noise = noise_of_s(n, radius);
+        (
+            spare * design_mass / (2.0 * NOISE_SIGMAS * noise.force * own),
+            torque / (2.0 * NOISE_SIGMAS * noise.torque * inertia),
+        )
+    };
     let sampled_rate = sampled_rate(
         scenario,
         &team,
         design_mass / own,
         [m_v, m_v, m_v, inertia, inertia, inertia],
     )?;
-    let rate = loop_rate(delay, lag)
-        .min(authority_rate)
-        .min(noise_rate)
-        .min(sampled_rate);
+    let sensor = scenario.noise.sensor_noise();
+    let (rate, (noise_force_rate, noise_torque_rate), filter) = match scenario.estimator() {
+        EstimatorKind::None => {
+            let (force_rate, torque_rate) = noise_rates(&sensor);
+            let rate = loop_rate(delay, lag)
+                .min(authority_rate)
+                .min(force_rate.min(torque_rate))
+                .min(sampled_rate);
+            (rate, (force_rate, torque_rate), None)
+        }
+        EstimatorKind::Kalman => {
+            let design = FilterDesign {
+                sensor,
+                measures: scenario.noise.measures,
+                sample_period,
+                sensor_delay,
+                delay,
+                lag,
+                bandwidth: scenario.controller.estimator_bandwidth,
+                scale: design_mass / own,
+            };
+            let cap = RATE_CAP.min(authority_rate).min(sampled_rate);
+            match design.fastest(cap, &noise_rates) {
+                Some((rate, filter)) => (rate, filter.noise_rates, Some(filter)),
+                None => {
+                    return Err(SimError::invalid(
+                        "controller",
+                        format!(
+                            "no gains can be derived: no loop rate leaves each agent's filter \
+                             the phase it needs at a bandwidth whose noise the loop can take \
+                             (loop delay {delay:.4} s with the sensor's {sensor_delay:.4} s, \
+                             actuator lag {lag:.4} s)"
+                        ),
+                    ));
+                }
+            }
+        }
+    };
     if rate.is_nan() || rate <= 0.0 {
         return Err(SimError::invalid(
             "controller",
@@ -442,6 +497,10 @@ pub fn derive(scenario: &Scenario) -> Result<Derivation, SimError> {
     ];
     let k_f = (rate * scale).min(noise_force_rate) * m_v;
     let k_tau = (rate * scale).min(noise_torque_rate) * inertia;
+    // The loop rate the damping gives at the design mass, `n K_f / M_d`: `a` unless noise caps
+    // the force block. The loops sized from it (the error's, the estimates') keep their ratios
+    // to the damping, so a capped block does not leave the mass mode underdamped.
+    let rate = rate.min(noise_force_rate / scale);
     let beta = (rate / 8.0).min(BETA_CAP);
     let zeta = MASS_DAMPING_RATIO;
     let gamma_m = rate * rate * design_mass / (4.0 * zeta * zeta * nf * y * y);
@@ -468,6 +527,11 @@ pub fn derive(scenario: &Scenario) -> Result<Derivation, SimError> {
         lag,
         rate,
         sampled_rate,
+        sensor_delay,
+        filter: filter.map(|f| FilterFigures {
+            bandwidth: round(f.bandwidth),
+            rate_lag: f.rate_lag,
+        }),
         vehicle_mass: m_v,
         vehicle_inertia: j_v,
         radius,
@@ -490,6 +554,126 @@ pub fn derive(scenario: &Scenario) -> Result<Derivation, SimError> {
         initial_a: initial,
     })
 }
+
+/// Each agent's filter as the rule designs it.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct FilterFigures {
+    /// Its natural frequency `ω_f`, rad/s (`controller.estimator_bandwidth`, given or derived).
+    pub bandwidth: f64,
+    /// Its rates' phase lag at the vehicles' own damping rate `a M_d / M_min`, the fastest the
+    /// loop runs on any payload the bound allows, rad ([`rate_lag`]).
+    pub rate_lag: f64,
+}
+
+/// Highest filter bandwidth the rule gives, times the sample rate (`ω_f T_s`, dimensionless):
+/// beyond it the filter passes its samples almost as they are.
+pub const BANDWIDTH_CAP: f64 = 1.0;
+
+/// The sensor and loop a filter is designed for (step 1 of the rule).
+struct FilterDesign {
+    sensor: SensorNoise,
+    measures: cotransport_control::Measures,
+    sample_period: f64,
+    sensor_delay: f64,
+    delay: f64,
+    lag: f64,
+    /// A bandwidth the scenario fixes, rad/s; else the rule's.
+    bandwidth: Option<f64>,
+    /// `M_d / M_min`, the factor the force block's damping rate `K_f / m_v` is of `a`.
+    scale: f64,
+}
+
+/// A filter that fits a loop rate: its bandwidth and lag, and the noise rates it leaves.
+struct Filter {
+    bandwidth: f64,
+    rate_lag: f64,
+    noise_rates: (f64, f64),
+}
+
+impl FilterDesign {
+    /// The filter at loop rate `a` (1/s), if one fits: the phase the loop's delay and lag
+    /// leave, `φ − atan(a τ_l) − a τ_d`, holds the filter's rate lag at `a M_d / M_min` (the
+    /// rate the damping gives the vehicles alone, the fastest the loop runs on any payload
+    /// down to none: a filter's lag grows with frequency faster than a delay's), and the noise it
+    /// passes into `s` allows the damping `a` asks for (`noise_rates`: the force and torque
+    /// blocks' highest rates for the noise in the state the law reads; the force block's
+    /// `K_f / m_v = a M_d / M_min` at most its rate, so the loop runs at `a` and the filter is
+    /// designed for the loop it serves, and `a` at most the torque block's). The bandwidth is the scenario's, or else the lowest
+    /// (the least noise) whose lag fits, at most [`BANDWIDTH_CAP`]` / T_s`, found by bisection
+    /// (the lag falls as the bandwidth rises).
+    fn at(&self, a: f64, noise_rates: &dyn Fn(&SensorNoise) -> (f64, f64)) -> Option<Filter> {
+        let left = PHASE_BUDGET - (a * self.lag).atan() - a * self.delay;
+        if !(left > 0.0 && a > 0.0) {
+            return None;
+        }
+        let ts = self.sample_period;
+        let process = |w: f64| ProcessNoise::for_bandwidth(w, &self.sensor, ts);
+        let lag_at = |w: f64| rate_lag(self.sensor, process(w), self.measures, ts, a * self.scale);
+        let bandwidth = match self.bandwidth {
+            Some(w) => w,
+            None => {
+                let mut hi = BANDWIDTH_CAP / ts;
+                if lag_at(hi) > left {
+                    return None;
+                }
+                let mut lo = 0.01 * a;
+                for _ in 0..FILTER_BISECTIONS {
+                    let mid = (lo * hi).sqrt();
+                    if lag_at(mid) > left {
+                        lo = mid;
+                    } else {
+                        hi = mid;
+                    }
+                }
+                hi
+            }
+        };
+        let rate_lag = lag_at(bandwidth);
+        if rate_lag > left {
+            return None;
+        }
+        let read = noise_deviations(
+            self.sensor,
+            process(bandwidth),
+            self.measures,
+            ts,
+            self.sensor_delay,
+        );
+        let noise_rates = noise_rates(&read);
+        (a * self.scale <= noise_rates.0 && a <= noise_rates.1).then_some(Filter {
+            bandwidth,
+            rate_lag,
+            noise_rates,
+        })
+    }
+
+    /// The fastest loop rate at most `cap` (1/s) a filter fits ([`Self::at`]), by bisection
+    /// (a faster loop leaves less phase and takes more bandwidth, so more noise), and its
+    /// filter; `None` if none fits.
+    fn fastest(
+        &self,
+        cap: f64,
+        noise_rates: &dyn Fn(&SensorNoise) -> (f64, f64),
+    ) -> Option<(f64, Filter)> {
+        if let Some(f) = self.at(cap, noise_rates) {
+            return Some((cap, f));
+        }
+        let (mut lo, mut hi) = (0.0, cap);
+        for _ in 0..RATE_BISECTIONS {
+            let mid = 0.5 * (lo + hi);
+            if self.at(mid, noise_rates).is_some() {
+                lo = mid;
+            } else {
+                hi = mid;
+            }
+        }
+        self.at(lo, noise_rates).map(|f| (lo, f))
+    }
+}
+
+/// Bisections of the loop rate and of the filter's bandwidth when a filter is designed.
+const RATE_BISECTIONS: usize = 40;
+const FILTER_BISECTIONS: usize = 30;
 
 /// Each agent's own vehicle about its first grasp estimate (own-point, centralized), or the
 /// vehicles about `P_s` shared equally (equal sharing); the team's mean.
@@ -563,17 +747,26 @@ impl Derivation {
         };
         format!(
             "# Gains derived from the team (docs/tuning.md):\n\
-             # {} agents; delay 1.5 T = {:.4} s, actuator lag {:.4} s -> loop rate a = {:.2} 1/s\n\
-             # (the sampled loop allows at most {:.2} 1/s on the vehicles alone)\n\
+             # {} agents; delay 1.5 T{} = {:.4} s, actuator lag {:.4} s -> loop rate a = {:.2} 1/s\n\
+             # (the sampled loop allows at most {:.2} 1/s on the vehicles alone){}\n\
              # vehicle mass {:.3} kg, largest inertia {:.3} kg m2, grasp radius {:.3} m\n\
              # payload bound {:.2} kg ({bound}); design mass {:.2} kg; regressor scale {:.3} m/s2\n\
              # force authority {:.1} N, torque authority {:.2} N m per agent -> lever {:.4} m\n\
              # damping for the design composite: the vehicles' x M_d / M_min = {:.3}{capped}\n",
             self.agents,
+            if self.sensor_delay > 0.0 {
+                " + the sensor's"
+            } else {
+                ""
+            },
             self.delay,
             self.lag,
             self.rate,
             self.sampled_rate,
+            self.filter.map_or(String::new(), |f| format!(
+                "\n# each agent's filter: bandwidth {:.2} rad/s, its rates' lag {:.3} rad at a M_d / M_min",
+                f.bandwidth, f.rate_lag
+            )),
             self.vehicle_mass,
             self.vehicle_inertia,
             self.radius,
@@ -598,6 +791,7 @@ impl Derivation {
 mod tests {
     use super::*;
     use crate::scenario::{BUILTIN, DEFAULT, DERIVED_KEYS, builtin_text};
+    use cotransport_control::Measures;
 
     /// The default mission's text with the five gain keys left out.
     fn without_gains(name: &str) -> String {
@@ -711,12 +905,14 @@ mod tests {
         }
     }
 
-    /// Noise slows the loop until the damping's response to it, at NOISE_SIGMAS, takes half
-    /// the spare acceleration or half the torque authority, whichever binds first.
+    /// Noise read raw (no estimator) slows the loop until the damping's response to it, at
+    /// NOISE_SIGMAS, takes half the spare acceleration or half the torque authority, whichever
+    /// binds first.
     #[test]
     fn measurement_noise_slows_the_loop_until_its_response_fits() {
         let mut s = Scenario::from_toml(&without_gains(DEFAULT)).unwrap();
         let quiet = derive(&s).unwrap();
+        s.controller.estimator = Some(EstimatorKind::None);
         // Ten times motion capture's: 1 cm, 5°, 5 cm/s, 5°/s.
         let deg = std::f64::consts::PI / 180.0;
         s.noise.position = 1e-2;
@@ -750,6 +946,106 @@ mod tests {
         );
         assert!(d.comment().contains("capped by measurement noise"));
         assert_eq!(quiet.damping_noise_capped, [false, false]);
+    }
+
+    /// Under each agent's filter the rule designs the loop and the filter together: the loop's
+    /// phase, its delay (the sensor's latency and mean hold in it) and lag at `a` and the
+    /// filter's rate lag at `a M_d / M_min`, stays within the budget; the filter is the slowest whose lag fits (a
+    /// slightly slower one does not) unless the bandwidth cap binds; the force block damps at
+    /// `a` (never capped) and the 3σ force noise the filter leaves fits half the spare
+    /// acceleration, binding where the phase does not; a noisier sensor slows the loop; a
+    /// bandwidth the scenario fixes is kept; the written scenario marks the derived bandwidth.
+    #[test]
+    fn a_filtered_loop_spends_its_phase_and_noise_budgets() {
+        let deg = std::f64::consts::PI / 180.0;
+        let base = Scenario::from_toml(&without_gains(DEFAULT)).unwrap();
+        let mut rates = Vec::new();
+        for (position, attitude, measures, rate, latency) in [
+            (2e-4, 0.05 * deg, Measures::Pose, None, 0.0),
+            (1e-3, 0.5 * deg, Measures::Pose, Some(50.0), 0.02),
+            (1e-3, 0.5 * deg, Measures::PoseAndTwist, None, 0.01),
+            (3e-3, 1.5 * deg, Measures::Pose, Some(50.0), 0.02),
+        ] {
+            let mut s = base.clone();
+            s.noise.seed = 1;
+            s.noise.position = position;
+            s.noise.attitude = attitude;
+            s.noise.velocity = 5.0 * position;
+            s.noise.angular_velocity = attitude;
+            s.noise.measures = measures;
+            s.noise.rate = rate;
+            s.noise.latency = latency;
+            assert_eq!(s.estimator(), EstimatorKind::Kalman);
+            let d = derive(&s).unwrap();
+            let f = d.filter.expect("a filter");
+            let t = s.control_period;
+            let ts = s.sample_period();
+            assert!(rel(d.sensor_delay, latency + 0.5 * (ts - t)) < 1e-12);
+            assert!(rel(d.delay, 1.5 * t + d.sensor_delay) < 1e-12);
+            let a = d.rate;
+            let left = PHASE_BUDGET - (a * d.lag).atan() - a * d.delay;
+            let sensor = s.noise.sensor_noise();
+            let lag_at = |w: f64| {
+                rate_lag(
+                    sensor,
+                    ProcessNoise::for_bandwidth(w, &sensor, ts),
+                    measures,
+                    ts,
+                    a * d.damping_scale(),
+                )
+            };
+            // The bandwidth is rounded to four figures, its lag with it.
+            assert!(
+                lag_at(f.bandwidth) <= left + 2e-3,
+                "{:?}: {f:?} {left}",
+                s.noise
+            );
+            let capped = f.bandwidth >= 0.999 * BANDWIDTH_CAP / ts;
+            if !capped {
+                assert!(lag_at(0.99 * f.bandwidth) > left - 1e-3, "{:?}", s.noise);
+            }
+            // The force block damps at a; its noise fits.
+            let n = d.agents as f64;
+            assert!(rel(n * d.k[0], a * d.design_mass) < 1e-3);
+            assert!(!d.damping_noise_capped[0]);
+            let read = noise_deviations(
+                sensor,
+                ProcessNoise::for_bandwidth(f.bandwidth, &sensor, ts),
+                measures,
+                ts,
+                d.sensor_delay,
+            );
+            let sigma = noise_of_s(&read, d.radius).force;
+            let spare = n * d.force_authority / d.design_mass - d.excitation + MARGIN_ACCELERATION;
+            let force = NOISE_SIGMAS * n * d.k[0] * sigma / d.design_mass;
+            assert!(force <= 0.5 * spare * (1.0 + 2e-3), "{force} of {spare}");
+            // At the fastest rate some budget binds: the phase, the force noise, the torque
+            // noise or a cap.
+            let binds = rel(lag_at(f.bandwidth), left) < 5e-3
+                || rel(force, 0.5 * spare) < 5e-3
+                || d.damping_noise_capped[1]
+                || rel(a, d.sampled_rate) < 1e-6
+                || rel(a, RATE_CAP) < 1e-6;
+            assert!(binds, "{:?}: nothing binds at {a}", s.noise);
+            rates.push(a);
+            // The written scenario flies the bandwidth its gains were designed for.
+            let tuned = s.with_derived_gains().unwrap();
+            assert_eq!(tuned.controller.estimator_bandwidth, Some(f.bandwidth));
+            let text = tuned.to_toml().unwrap();
+            let written = Scenario::from_toml(&text).unwrap();
+            assert_eq!(written.controller.estimator_bandwidth, Some(f.bandwidth));
+            assert!(
+                text.lines()
+                    .any(|l| l.starts_with("estimator_bandwidth") && l.ends_with("# derived")),
+                "{text}"
+            );
+            let mut fixed = s.clone();
+            fixed.controller.estimator_bandwidth = Some(2.0 * f.bandwidth);
+            let df = derive(&fixed).unwrap();
+            assert_eq!(df.filter.map(|f| f.bandwidth), Some(2.0 * f.bandwidth));
+        }
+        // The same sensor noisier (the second row and the fourth, three times its noise).
+        assert!(rates[3] < rates[1], "{rates:?}");
     }
 
     /// The capacity against its closed form for the hexarotor team: each of the six rotors

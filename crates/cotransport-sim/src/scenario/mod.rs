@@ -258,12 +258,14 @@ pub struct ControllerSpec {
     #[serde(skip_serializing_if = "Option::is_none")]
     pub estimator: Option<EstimatorKind>,
     /// The estimator's natural frequency, rad/s, from which its process noise is formed
-    /// ([`cotransport_control::ProcessNoise::for_bandwidth`]). Left out:
-    /// [`Scenario::estimator_bandwidth`].
+    /// ([`cotransport_control::ProcessNoise::for_bandwidth`]). Left out where the gains are
+    /// derived (`k` left out), the tuning rule designs it with the loop and writes it back
+    /// marked derived; else [`Scenario::estimator_bandwidth`].
     #[serde(skip_serializing_if = "Option::is_none")]
     pub estimator_bandwidth: Option<f64>,
-    /// Which of [`DERIVED_KEYS`] the file left out, so were
-    /// derived from the team (in [`DERIVED_KEYS`] order). Not a key of the file.
+    /// Which of [`DERIVED_KEYS`] the file left out, so were derived from the team (in
+    /// [`DERIVED_KEYS`] order), then `"estimator_bandwidth"` where the rule designed the
+    /// filter with the gains. Not a key of the file.
     #[serde(skip)]
     pub derived: Vec<&'static str>,
 }
@@ -695,7 +697,8 @@ impl Scenario {
             })
     }
 
-    /// The estimator's natural frequency, rad/s: `controller.estimator_bandwidth` if given,
+    /// The estimator's natural frequency, rad/s: `controller.estimator_bandwidth` if given (or
+    /// derived with the gains),
     /// else [`ESTIMATOR_BANDWIDTH_RATIO`] times the damping rate `K_f / m_v` of the team's
     /// mean vehicle (the least of `k`'s force entries over the mean vehicle mass).
     pub fn estimator_bandwidth(&self) -> Result<f64, SimError> {
