@@ -80,3 +80,55 @@ fn noiseless_missions_read_the_truth() {
     let run = |s: &Scenario| Mission::new(s).unwrap().run(&mut |_, _| {}).unwrap().ticks;
     assert_eq!(run(&s)[..500], run(&none)[..500]);
 }
+
+/// The trajectory's estimate columns hold what each agent's filter handed its law and how sure
+/// the filter was: on the pose-only mission (before the loss) the estimates' errors against
+/// the truth columns have the size the deviation columns state (their ratio's root mean square
+/// between 0.2 and 2: the filter's covariance also counts the process noise it assumes), and a
+/// mission without an estimator writes none of them.
+#[test]
+fn the_estimate_columns_state_the_filters_error() {
+    use cotransport::sim::report::columns::table;
+    let mut s = pose_only();
+    s.noise.position = 1e-3;
+    s.noise.attitude = 0.2f64.to_radians();
+    s.duration = 4.0;
+    s.events.clear();
+    let out = Mission::new(&s).unwrap().run(&mut |_, _| {}).unwrap();
+    let t = table(&out).unwrap();
+    let col = |name: &str| {
+        let k = t.columns.iter().position(|c| c.name == name);
+        &t.values[k.unwrap_or_else(|| panic!("no column {name}"))]
+    };
+    let settled = out.ticks.iter().position(|k| k.t >= 1.0).unwrap();
+    for agent in 0..s.agents.len() {
+        for (truth, estimate, deviation) in [
+            ("p_x", "est_p_x", "est_sd_p"),
+            ("v_y", "est_v_y", "est_sd_v"),
+            ("w_z", "est_w_z", "est_sd_w_z"),
+        ] {
+            let (x, e, d) = (
+                col(truth),
+                col(&format!("a{agent}_{estimate}")),
+                col(&format!("a{agent}_{deviation}")),
+            );
+            let n = (x.len() - settled) as f64;
+            let ratio = ((settled..x.len())
+                .map(|k| ((e[k] - x[k]) / d[k]).powi(2))
+                .sum::<f64>()
+                / n)
+                .sqrt();
+            assert!(
+                (0.2..2.0).contains(&ratio),
+                "agent {agent} {estimate}: RMS error / deviation {ratio}"
+            );
+        }
+    }
+    let quiet = Scenario::builtin("paper-hexarotor").unwrap();
+    let mut short = quiet.clone();
+    short.duration = 0.05;
+    short.events.clear();
+    let out = Mission::new(&short).unwrap().run(&mut |_, _| {}).unwrap();
+    let names = table(&out).unwrap().columns;
+    assert!(!names.iter().any(|c| c.name.contains("_est_")));
+}

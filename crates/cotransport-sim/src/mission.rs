@@ -111,6 +111,38 @@ pub struct AgentTick {
     /// The fraction `κ_i` of `K`'s torque block its damping used (1 but under margin-aware
     /// feedback; 1 for a dead agent).
     pub kappa: f64,
+    /// What its estimator handed the law, under `controller.estimator = "kalman"` (a dead
+    /// agent's last; under centralized sharing the central filter's, the same for every
+    /// agent).
+    pub perceived: Option<Perceived>,
+}
+
+/// What an agent's estimator handed its law at a tick, and how sure the filter was.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Perceived {
+    /// The state the law read: the filter's prediction at the tick (`P_s`, world frame).
+    pub state: BodyState,
+    /// The filter's standard deviations at its last sample (square roots of its covariance's
+    /// diagonal): position (m) and velocity (m/s), the same on every axis, then the attitude
+    /// error `δθ` (`R = exp(δθ) R̂`, rad) and the angular velocity (rad/s) per world axis.
+    pub deviations: [f64; 8],
+}
+
+impl Perceived {
+    fn of(state: &BodyState, filter: &Estimator) -> Self {
+        let t = filter.translation_covariance();
+        let r = filter.attitude_covariance();
+        let mut deviations = [0.0; 8];
+        deviations[0] = t[(0, 0)].sqrt();
+        deviations[1] = t[(1, 1)].sqrt();
+        for k in 0..6 {
+            deviations[2 + k] = r[(k, k)].sqrt();
+        }
+        Self {
+            state: *state,
+            deviations,
+        }
+    }
 }
 
 impl AgentTick {
@@ -125,6 +157,7 @@ impl AgentTick {
             shortfall: 0.0,
             status: Status::Solved,
             kappa: 1.0,
+            perceived: None,
         }
     }
 
@@ -726,6 +759,7 @@ impl Mission {
             let k = a.target.len();
             if !a.alive {
                 r.set_dead(estimates, k);
+                r.perceived = a.filter.as_ref().map(|f| Perceived::of(&a.perceived, f));
                 continue;
             }
             let at = || format!("agents[{i}] at t = {} s", seconds(t));
@@ -738,7 +772,7 @@ impl Mission {
                     arrived,
                     t,
                 )
-                .map_err(|e| SimError::invalid(at(), format!("estimator: {e}")))?;
+                .map_err(|e| SimError::invalid(at(), e.to_string()))?;
             a.robot
                 .step_into(&a.perceived, reference, &mut a.step)
                 .map_err(|e| {
@@ -769,6 +803,7 @@ impl Mission {
             r.shortfall = relative_shortfall(&residual, &w_u);
             r.status.clone_from(&allocation.status);
             r.kappa = a.step.kappa;
+            r.perceived = a.filter.as_ref().map(|f| Perceived::of(&a.perceived, f));
         }
         Ok(demand)
     }
@@ -799,10 +834,7 @@ impl Mission {
                 t,
             )
             .map_err(|e| {
-                SimError::invalid(
-                    format!("controller at t = {} s", seconds(t)),
-                    format!("estimator: {e}"),
-                )
+                SimError::invalid(format!("controller at t = {} s", seconds(t)), e.to_string())
             })?;
         let measured = &perceived;
         let estimate = *central.controller.estimate();
@@ -828,6 +860,10 @@ impl Mission {
             }
         }
         let living = self.agents.iter().filter(|a| a.alive).count().max(1) as f64;
+        let seen = central
+            .filter
+            .as_ref()
+            .map(|f| Perceived::of(&perceived, f));
         records.clear();
         for (a, commands) in self.agents.iter_mut().zip(assigned) {
             let estimates = Estimates {
@@ -835,7 +871,10 @@ impl Mission {
                 d: a.robot.mount().centre,
             };
             if !a.alive {
-                records.push(AgentTick::dead(estimates, a.target.len()));
+                records.push(AgentTick {
+                    perceived: seen,
+                    ..AgentTick::dead(estimates, a.target.len())
+                });
                 continue;
             }
             a.set_targets(Some(&commands), first);
@@ -861,6 +900,7 @@ impl Mission {
                 shortfall: check.shortfall,
                 status: status.clone(),
                 kappa: 1.0,
+                perceived: seen,
             });
         }
         Ok(demand)

@@ -410,6 +410,103 @@ fn visit(tick: &Tick, command_units: &[Vec<&'static str>], sink: &mut dyn FnMut(
             ),
             &[a.kappa],
         );
+        if let Some(seen) = &a.perceived {
+            let st = &seen.state;
+            sink(
+                g(
+                    "est_p",
+                    Xyz,
+                    "agent {i}'s estimate of the position of P_s: its filter's prediction at t, \
+                     the state its law read",
+                    Units::All("m"),
+                    "world",
+                    "P_s",
+                ),
+                st.position.as_slice(),
+            );
+            sink(
+                g(
+                    "est_q",
+                    Quaternion,
+                    "agent {i}'s estimate of the attitude R (payload frame to world) as a unit \
+                     quaternion: its filter's prediction at t",
+                    Units::All("1"),
+                    "world",
+                    "-",
+                ),
+                &quat(&st.rotation),
+            );
+            sink(
+                g(
+                    "est_v",
+                    Xyz,
+                    "agent {i}'s estimate of the velocity of P_s: its filter's at t",
+                    Units::All("m/s"),
+                    "world",
+                    "P_s",
+                ),
+                &st.twist.as_slice()[..3],
+            );
+            sink(
+                g(
+                    "est_w",
+                    Xyz,
+                    "agent {i}'s estimate of the angular velocity ω: its filter's at t",
+                    Units::All("rad/s"),
+                    "world",
+                    "-",
+                ),
+                &st.twist.as_slice()[3..],
+            );
+            sink(
+                g(
+                    "est_sd_p",
+                    One,
+                    "agent {i}'s filter: standard deviation of its position error per axis (the \
+                     same on every axis), from its covariance at its last sample",
+                    Units::All("m"),
+                    "world",
+                    "P_s",
+                ),
+                &seen.deviations[..1],
+            );
+            sink(
+                g(
+                    "est_sd_v",
+                    One,
+                    "agent {i}'s filter: standard deviation of its velocity error per axis (the \
+                     same on every axis), at its last sample",
+                    Units::All("m/s"),
+                    "world",
+                    "P_s",
+                ),
+                &seen.deviations[1..2],
+            );
+            sink(
+                g(
+                    "est_sd_theta",
+                    Xyz,
+                    "agent {i}'s filter: standard deviation of its attitude error δθ \
+                     (R = exp(δθ) R̂, a rotation vector) per axis, at its last sample",
+                    Units::All("rad"),
+                    "world",
+                    "-",
+                ),
+                &seen.deviations[2..5],
+            );
+            sink(
+                g(
+                    "est_sd_w",
+                    Xyz,
+                    "agent {i}'s filter: standard deviation of its angular velocity error per \
+                     axis, at its last sample",
+                    Units::All("rad/s"),
+                    "world",
+                    "-",
+                ),
+                &seen.deviations[5..8],
+            );
+        }
         let realised = if a.alive && a.shortfall <= REALISED_RTOL {
             1.0
         } else {
