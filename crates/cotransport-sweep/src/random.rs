@@ -117,6 +117,34 @@ impl ReferenceKind {
     }
 }
 
+/// A kind of sensor the team measures the payload with ([`MOTION_CAPTURE_NOISE`] times the
+/// draw's noise level).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum SensorKind {
+    /// One motion-capture system's pose and twist, broadcast to the team at the control rate.
+    Broadcast,
+    /// Each agent's own motion capture of the pose only (the twist is its filter's), at
+    /// [`MOTION_CAPTURE_RATE`] (at most the control rate) and [`MOTION_CAPTURE_LATENCY`] late
+    /// (in whole control periods, at least one).
+    OwnPose,
+}
+
+impl SensorKind {
+    /// The name in sweep files and tables.
+    pub fn name(self) -> &'static str {
+        match self {
+            Self::Broadcast => "broadcast",
+            Self::OwnPose => "own-pose",
+        }
+    }
+}
+
+/// A motion-capture system's frame rate, Hz.
+pub const MOTION_CAPTURE_RATE: f64 = 120.0;
+/// A motion-capture system's latency, s.
+pub const MOTION_CAPTURE_LATENCY: f64 = 0.005;
+
 /// The draw rules (`[random]` of a sweep file); every field has a default.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
@@ -140,6 +168,8 @@ pub struct RandomMissions {
     /// Noise levels, drawn uniformly, in multiples of motion capture's
     /// ([`MOTION_CAPTURE_NOISE`]: 1 mm, 0.5°, 5 mm/s, 0.5°/s standard deviations).
     pub noise_levels: Vec<u32>,
+    /// Sensors, drawn uniformly.
+    pub sensors: Vec<SensorKind>,
     /// Probability that an agent is lost.
     pub loss_probability: f64,
     /// When it is lost, as fractions of the duration, `[low, high)`.
@@ -169,6 +199,7 @@ impl Default for RandomMissions {
             thruster_lag: [0.005, 0.02],
             control_periods: vec![0.002, 0.005, 0.01],
             noise_levels: vec![0, 1, 2],
+            sensors: vec![SensorKind::Broadcast, SensorKind::OwnPose],
             loss_probability: 0.75,
             loss_window: [0.15, 0.5],
         }
@@ -299,6 +330,15 @@ pub fn columns(rules: &RandomMissions) -> Vec<ParamColumn> {
             ),
         ),
         col(
+            "sensor",
+            ParamType::Text,
+            "",
+            "broadcast (pose and twist at the control rate, one for the team) or own-pose (each \
+             agent's own pose-only motion capture at 120 Hz or the control rate, 5 ms late in \
+             whole control periods, at least one)",
+            text(rules.sensors.iter().map(|s| s.name()).collect()),
+        ),
+        col(
             "agent_lost",
             ParamType::Bool,
             "",
@@ -347,6 +387,7 @@ pub fn check(rules: &RandomMissions, base: &Scenario) -> Result<(), SweepError> 
         ("references", rules.references.is_empty()),
         ("control_periods", rules.control_periods.is_empty()),
         ("noise_levels", rules.noise_levels.is_empty()),
+        ("sensors", rules.sensors.is_empty()),
     ] {
         if empty {
             return Err(bad(field, "must not be empty".into()));
@@ -712,6 +753,15 @@ pub fn draw(
     let capacity =
         tuning::capacity(&s).map_err(|e| SweepError::invalid("random", e.to_string()))?;
     let mass = (ratio * capacity).max(1e-3);
+    // The sensor, drawn last so the draws before it do not depend on the list.
+    let sensor = pick(rng, &rules.sensors);
+    if sensor == SensorKind::OwnPose {
+        let t = s.control_period;
+        s.noise.measures = cotransport_control::Measures::Pose;
+        s.noise.rate = Some(MOTION_CAPTURE_RATE.min(1.0 / t));
+        s.noise.latency = (MOTION_CAPTURE_LATENCY / t).round().max(1.0) * t;
+        s.noise.per_agent = true;
+    }
     s.payload = InertialParams::new(mass, -offset, body.inertia_per_kg * mass)
         .map_err(|e| SweepError::invalid("random", format!("the drawn payload: {e}")))?;
     // Gains from the drawn team, for the heaviest payload its capacity allows.
@@ -719,7 +769,7 @@ pub fn draw(
     s.controller.derived = cotransport_sim::scenario::DERIVED_KEYS.to_vec();
     s.description = format!(
         "random mission: {} × {n} ({}), {} payload {mass:.3} kg ({:.0} % of capacity), {} \
-         reference, lag {:.0} ms, control {:.0} ms, noise level {level}, {}",
+         reference, lag {:.0} ms, control {:.0} ms, noise level {level} ({} sensor), {}",
         team.name(),
         if team.aerial() {
             "Earth gravity"
@@ -731,6 +781,7 @@ pub fn draw(
         reference.name(),
         1e3 * lag,
         1e3 * s.control_period,
+        sensor.name(),
         if lost {
             format!("agent {lost_agent} lost at {loss_time:.2} s")
         } else {
@@ -748,6 +799,7 @@ pub fn draw(
         Param::Float(lag),
         Param::Float(s.control_period),
         Param::Int(i64::from(level)),
+        Param::Text(sensor.name().to_owned()),
         Param::Bool(lost),
         Param::Int(if lost { lost_agent as i64 } else { -1 }),
         Param::Float(if lost { loss_time } else { -1.0 }),
@@ -942,7 +994,8 @@ mod tests {
             prop_assert!((mass - ratio * capacity).abs() <= 1e-9 * capacity.max(1.0));
             // The hover load: -1 in zero gravity and where the oracle's hover test refuses the
             // draw, else in (0, 1].
-            let Param::Float(load) = p[13] else { panic!("{p:?}") };
+            let hover = columns(&rules).iter().position(|c| c.name == "hover_load").unwrap();
+            let Param::Float(load) = p[hover] else { panic!("{p:?}") };
             let holds = oracle::hover(&s).unwrap().carriable;
             if aerial && holds {
                 prop_assert!(load > 0.0 && load <= 1.0, "{load}");
@@ -989,6 +1042,53 @@ mod tests {
         );
     }
 
+    /// Each draw's sensor is the one its row names: `own-pose`, each agent's own pose-only
+    /// motion capture at 120 Hz (or the control rate), late by the whole control periods
+    /// nearest 5 ms (at least one); `broadcast`, one sensor of pose and twist at the control
+    /// rate, on time. Drawn last, the sensor changes nothing else: a broadcast draw is the same
+    /// scenario under rules that list only the broadcast.
+    #[test]
+    fn draws_fly_the_sensor_their_row_names() {
+        let both = sweep();
+        let text = crate::builtin::text("random-missions").unwrap().replace(
+            "sensors = [\"broadcast\", \"own-pose\"]",
+            "sensors = [\"broadcast\"]",
+        );
+        let broadcast = Sweep::from_toml(&text).unwrap();
+        let column = columns(&RandomMissions::default())
+            .iter()
+            .position(|c| c.name == "sensor")
+            .unwrap();
+        let mut seen = [0; 2];
+        for i in 0..40 {
+            let (params, scenario) = both.parameters_and_scenario(i).unwrap();
+            let s = scenario.unwrap();
+            let only = broadcast.scenario(i).unwrap();
+            let t = s.control_period;
+            match &params[column] {
+                Param::Text(name) if name == "own-pose" => {
+                    seen[1] += 1;
+                    assert_eq!(s.noise.measures, cotransport_control::Measures::Pose);
+                    assert!(s.noise.per_agent);
+                    assert_eq!(s.noise.rate, Some(MOTION_CAPTURE_RATE.min(1.0 / t)));
+                    let ticks = s.noise.latency / t;
+                    assert!((ticks - ticks.round()).abs() < 1e-9 && ticks >= 1.0 - 1e-9);
+                    assert!((s.noise.latency - MOTION_CAPTURE_LATENCY).abs() <= 0.5 * t + 1e-12);
+                    assert_eq!(s.payload, only.payload);
+                    assert_eq!(s.noise.seed, only.noise.seed);
+                }
+                Param::Text(name) if name == "broadcast" => {
+                    seen[0] += 1;
+                    assert_eq!(s.to_toml().unwrap(), only.to_toml().unwrap());
+                    assert!(!s.noise.per_agent && s.noise.rate.is_none());
+                    assert_eq!(s.noise.latency, 0.0);
+                }
+                other => panic!("run {i}: sensor {other:?}"),
+            }
+        }
+        assert!(seen[0] > 5 && seen[1] > 5, "{seen:?}");
+    }
+
     /// Rules that cannot draw are refused naming the field.
     #[test]
     fn bad_rules_are_refused_naming_the_field() {
@@ -1012,6 +1112,13 @@ mod tests {
                 "random.shapes",
                 RandomMissions {
                     shapes: vec![],
+                    ..Default::default()
+                },
+            ),
+            (
+                "random.sensors",
+                RandomMissions {
+                    sensors: vec![],
                     ..Default::default()
                 },
             ),
