@@ -114,6 +114,17 @@ struct Group<'a> {
     point: &'static str,
 }
 
+/// A group of an agent's columns in the world frame, as a row of a table: stem, parts,
+/// quantity, unit, point, values.
+type WorldGroup<'v> = (
+    &'static str,
+    Parts,
+    &'static str,
+    &'static str,
+    &'static str,
+    &'v [f64],
+);
+
 /// Walks one tick in column order, handing each group and its values to `sink`.
 /// `command_units[i]` gives agent `i`'s actuators' command units.
 fn visit(tick: &Tick, command_units: &[Vec<&'static str>], sink: &mut dyn FnMut(Group, &[f64])) {
@@ -412,100 +423,86 @@ fn visit(tick: &Tick, command_units: &[Vec<&'static str>], sink: &mut dyn FnMut(
         );
         if let Some(seen) = &a.perceived {
             let st = &seen.state;
-            sink(
-                g(
+            let q = quat(&st.rotation);
+            let dev = &seen.deviations;
+            let groups: [WorldGroup; 8] = [
+                (
                     "est_p",
                     Xyz,
                     "agent {i}'s estimate of the position of P_s: its filter's prediction at t, \
                      the state its law read",
-                    Units::All("m"),
-                    "world",
+                    "m",
                     "P_s",
+                    st.position.as_slice(),
                 ),
-                st.position.as_slice(),
-            );
-            sink(
-                g(
+                (
                     "est_q",
                     Quaternion,
                     "agent {i}'s estimate of the attitude R (payload frame to world) as a unit \
                      quaternion: its filter's prediction at t",
-                    Units::All("1"),
-                    "world",
+                    "1",
                     "-",
+                    &q,
                 ),
-                &quat(&st.rotation),
-            );
-            sink(
-                g(
+                (
                     "est_v",
                     Xyz,
                     "agent {i}'s estimate of the velocity of P_s: its filter's at t",
-                    Units::All("m/s"),
-                    "world",
+                    "m/s",
                     "P_s",
+                    &st.twist.as_slice()[..3],
                 ),
-                &st.twist.as_slice()[..3],
-            );
-            sink(
-                g(
+                (
                     "est_w",
                     Xyz,
                     "agent {i}'s estimate of the angular velocity ω: its filter's at t",
-                    Units::All("rad/s"),
-                    "world",
+                    "rad/s",
                     "-",
+                    &st.twist.as_slice()[3..],
                 ),
-                &st.twist.as_slice()[3..],
-            );
-            sink(
-                g(
+                (
                     "est_sd_p",
                     One,
                     "agent {i}'s filter: standard deviation of its position error per axis (the \
                      same on every axis), from its covariance at its last sample",
-                    Units::All("m"),
-                    "world",
+                    "m",
                     "P_s",
+                    &dev[..1],
                 ),
-                &seen.deviations[..1],
-            );
-            sink(
-                g(
+                (
                     "est_sd_v",
                     One,
                     "agent {i}'s filter: standard deviation of its velocity error per axis (the \
                      same on every axis), at its last sample",
-                    Units::All("m/s"),
-                    "world",
+                    "m/s",
                     "P_s",
+                    &dev[1..2],
                 ),
-                &seen.deviations[1..2],
-            );
-            sink(
-                g(
+                (
                     "est_sd_theta",
                     Xyz,
                     "agent {i}'s filter: standard deviation of its attitude error δθ \
                      (R = exp(δθ) R̂, a rotation vector) per axis, at its last sample",
-                    Units::All("rad"),
-                    "world",
+                    "rad",
                     "-",
+                    &dev[2..5],
                 ),
-                &seen.deviations[2..5],
-            );
-            sink(
-                g(
+                (
                     "est_sd_w",
                     Xyz,
                     "agent {i}'s filter: standard deviation of its angular velocity error per \
                      axis, at its last sample",
-                    Units::All("rad/s"),
-                    "world",
+                    "rad/s",
                     "-",
+                    &dev[5..8],
                 ),
-                &seen.deviations[5..8],
-            );
+            ];
+            for (stem, parts, quantity, unit, point, values) in groups {
+                sink(
+                    g(stem, parts, quantity, Units::All(unit), "world", point),
+                    values,
+                );
+            }
         }
         let realised = if a.alive && a.shortfall <= REALISED_RTOL {
             1.0
