@@ -1172,4 +1172,27 @@ mod tests {
         assert!(e.starts_with("controller.payload_mass_bound:"), "{e}");
         assert!(!e.contains('\n'), "{e}");
     }
+
+    /// A filter the scenario fixes slower than the rule's own slows the loop until the filter's
+    /// lag fits it: the slower the filter, the slower the loop.
+    #[test]
+    fn a_slower_fixed_filter_slows_the_loop() {
+        let text = without_gains(DEFAULT)
+            + "\n[noise]\nposition = 0.001\nattitude = 0.001\nmeasures = \"pose\"\n";
+        let s = Scenario::from_toml(&text).unwrap();
+        let own = derive(&s).unwrap();
+        let w = own.filter.unwrap().bandwidth;
+        let mut last = own.rate;
+        for factor in [0.5, 0.1, 0.01] {
+            let mut slow = s.clone();
+            slow.controller.estimator_bandwidth = Some(factor * w);
+            let d = derive(&slow).unwrap();
+            let f = d.filter.unwrap();
+            assert_eq!(f.bandwidth, round(factor * w));
+            assert!(d.rate < last, "{factor}: {} after {last}", d.rate);
+            let left = PHASE_BUDGET - (d.rate * d.lag).atan() - d.rate * d.delay;
+            assert!(f.rate_lag <= left + 1e-9, "{factor}: {f:?} {left}");
+            last = d.rate;
+        }
+    }
 }
