@@ -385,8 +385,7 @@ pub fn derive(scenario: &Scenario) -> Result<Derivation, SimError> {
     // The sensor's latency and mean hold delay the state the law reads (the filter's
     // prediction advances the pose through them, not the rate).
     let sample_period = scenario.sample_period();
-    let sensor_delay =
-        scenario.noise.latency + 0.5 * (sample_period - scenario.control_period).max(0.0);
+    let sensor_delay = scenario.sensor_delay();
     let delay = 1.5 * scenario.control_period + sensor_delay;
     let lag = scenario.actuators.lag;
     // Torque authority at each agent's share of the design thrust, about its own axes.

@@ -728,6 +728,13 @@ impl Scenario {
         self.noise.rate.map_or(self.control_period, |r| 1.0 / r)
     }
 
+    /// How late the state the law reads is, on average, behind the sample it comes from, s:
+    /// the sensor's latency plus its mean hold `(T_s − T) / 2` (0 for a sensor at the control
+    /// rate on time).
+    pub fn sensor_delay(&self) -> f64 {
+        self.noise.latency + 0.5 * (self.sample_period() - self.control_period).max(0.0)
+    }
+
     /// The sensor's latency in control ticks.
     pub fn latency_ticks(&self) -> usize {
         (self.noise.latency / self.control_period).round() as usize
@@ -735,7 +742,7 @@ impl Scenario {
 
     /// The measurement noise the adaptation compensates: `controller.noise` if given; else,
     /// with an estimator, the deviations of the part of its settled error the sensor's noise
-    /// makes, where the law reads it (`lead` = the latency plus the mean hold `(T_s − T)/2`;
+    /// makes, where the law reads it ([`Self::sensor_delay`] after its sample;
     /// [`cotransport_control::estimator::noise_deviations`]); else the `[noise]` section's
     /// attitude, velocity and angular velocity deviations.
     pub fn compensated_noise(&self) -> Result<cotransport_control::MeasurementNoise, SimError> {
@@ -744,17 +751,13 @@ impl Scenario {
         }
         let n = match self.estimator() {
             EstimatorKind::None => self.noise.sensor_noise(),
-            EstimatorKind::Kalman => {
-                let period = self.sample_period();
-                let lead = self.noise.latency + 0.5 * (period - self.control_period).max(0.0);
-                cotransport_control::estimator::noise_deviations(
-                    self.noise.sensor_noise(),
-                    self.process_noise()?,
-                    self.noise.measures,
-                    period,
-                    lead,
-                )
-            }
+            EstimatorKind::Kalman => cotransport_control::estimator::noise_deviations(
+                self.noise.sensor_noise(),
+                self.process_noise()?,
+                self.noise.measures,
+                self.sample_period(),
+                self.sensor_delay(),
+            ),
         };
         Ok(cotransport_control::MeasurementNoise {
             attitude: n.attitude,
