@@ -9,7 +9,7 @@ use nalgebra::Vector6;
 /// Options of `cotransport allocate`.
 #[derive(clap::Args)]
 pub struct AllocateArgs {
-    /// A vehicle preset (hexarotor, hexarotor-wide, space-tug, space-tug-12, quadrotor) or a JSON
+    /// A vehicle preset (hexarotor, hexarotor-wide, octorotor, space-tug, space-tug-12, quadrotor) or a JSON
     /// file holding a vehicle.
     #[arg(long, default_value = "hexarotor")]
     vehicle: String,

@@ -13,7 +13,7 @@ use cotransport::alloc::files::write_atomic;
 /// Options of `cotransport vehicle`.
 #[derive(clap::Args)]
 pub struct VehicleArgs {
-    /// A vehicle preset (hexarotor, hexarotor-wide, space-tug, space-tug-12, quadrotor) or a JSON
+    /// A vehicle preset (hexarotor, hexarotor-wide, octorotor, space-tug, space-tug-12, quadrotor) or a JSON
     /// file holding a vehicle (the shape `cotransport allocate` reads).
     vehicle: String,
     /// Gravity (m/s², ≥ 0): the hover wrench is [0, 0, m g, 0, 0, 0] in the vehicle frame; 0 for

@@ -4,6 +4,7 @@
 //! |---|---|---|---|
 //! | `hexarotor` | 6 tilted rotors | yes | a heavy-lift airframe, see [`HEXAROTOR`]; holds the paper's payload under agent-frame sharing, not under equal shares (torque) |
 //! | `hexarotor-wide` | 6 tilted rotors | yes | arms long enough to hold the paper's payload at rest under equal shares, see [`HEXAROTOR_WIDE`]; not a realistic airframe |
+//! | `octorotor` | 8 tilted rotors | yes, redundant (8 for 6 axes) | the hexarotor's rotors and tilt on eight 0.9 m arms, see [`OCTOROTOR`] |
 //! | `space-tug` | 6 nozzles + 3 reaction wheels | yes (wheels give the torques) | gaolongsen/spacetug_mujoco ALGORITHM.md, scaled, see [`space_tug`] |
 //! | `space-tug-12` | 12 one-way thrusters | yes | see [`space_tug_12`] |
 //! | `quadrotor` | 4 parallel rotors | no (rank 4): refused | a generic 1.5 kg quadrotor |
@@ -14,9 +15,10 @@ use nalgebra::{Rotation3, Unit, Vector3, Vector6};
 use crate::{Actuator, AllocError, Vehicle};
 
 /// The preset names.
-pub const NAMES: [&str; 5] = [
+pub const NAMES: [&str; 6] = [
     "hexarotor",
     "hexarotor-wide",
+    "octorotor",
     "space-tug",
     "space-tug-12",
     "quadrotor",
@@ -27,6 +29,7 @@ pub fn by_name(name: &str) -> Result<Vehicle, AllocError> {
     match name {
         "hexarotor" => Ok(tilted_hexarotor("hexarotor", &HEXAROTOR)),
         "hexarotor-wide" => Ok(tilted_hexarotor("hexarotor-wide", &HEXAROTOR_WIDE)),
+        "octorotor" => Ok(octorotor()),
         "space-tug" => Ok(space_tug()),
         "space-tug-12" => Ok(space_tug_12()),
         "quadrotor" => Ok(quadrotor()),
@@ -66,11 +69,17 @@ pub struct HexarotorGeometry {
 /// Builds a tilted hexarotor: rotor `j` on the arm at angle `jπ/3`, its axis
 /// `Rz(jπ/3) Rx((−1)^j α) e_z`, spin `(−1)^j`.
 pub fn tilted_hexarotor(name: &str, g: &HexarotorGeometry) -> Vehicle {
-    let actuators = (0..6)
+    tilted_multirotor(name, 6, g)
+}
+
+/// Builds a tilted multirotor of `n` (even) rotors: rotor `j` on the arm at angle `2πj/n`, its
+/// axis `Rz(2πj/n) Rx((−1)^j α) e_z`, spin `(−1)^j`.
+pub fn tilted_multirotor(name: &str, n: usize, g: &HexarotorGeometry) -> Vehicle {
+    let actuators = (0..n)
         .map(|j| {
             let yaw = Rotation3::from_axis_angle(
                 &Vector3::z_axis(),
-                j as f64 * std::f64::consts::FRAC_PI_3,
+                j as f64 * std::f64::consts::TAU / n as f64,
             );
             let sign = if j % 2 == 0 { 1.0 } else { -1.0 };
             let frame = yaw * Rotation3::from_axis_angle(&Vector3::x_axis(), sign * g.tilt);
@@ -129,6 +138,25 @@ pub const HEXAROTOR_WIDE: HexarotorGeometry = HexarotorGeometry {
     mass: 12.0,
     inertia: [40.0, 40.0, 75.0],
 };
+
+/// A redundant tilted octorotor: the [`HEXAROTOR`]'s rotors (80 N at 500 rad/s, idle at
+/// 100 rad/s) and ±20° tilts on eight 0.9 m arms, 10 kg. Eight actuators for six wrench axes:
+/// the allocation has a two-dimensional null space to spend on the regularization, and the
+/// vehicle keeps full rank with any one rotor lost.
+pub const OCTOROTOR: HexarotorGeometry = HexarotorGeometry {
+    arm: 0.9,
+    tilt: 0.349,
+    k_f: 3.2e-4,
+    k_m: 5.12e-6,
+    speed: [100.0, 500.0],
+    mass: 10.0,
+    inertia: [1.6, 1.6, 3.0],
+};
+
+/// The `octorotor` preset ([`OCTOROTOR`]).
+pub fn octorotor() -> Vehicle {
+    tilted_multirotor("octorotor", 8, &OCTOROTOR)
+}
 
 /// The `hexarotor` preset.
 pub fn hexarotor() -> Vehicle {

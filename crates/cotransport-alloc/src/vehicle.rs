@@ -52,6 +52,27 @@ impl Effectiveness {
         lower: DVector<f64>,
         upper: DVector<f64>,
     ) -> Result<Self, AllocError> {
+        let e = Self::allowing_rank_loss(matrix, lower, upper)?;
+        if e.rank < 6 {
+            return Err(AllocError::NotFullyActuated {
+                vehicle: vehicle.to_owned(),
+                rank: e.rank,
+                actuators: e.len(),
+            });
+        }
+        Ok(e)
+    }
+
+    /// As [`Self::new`] without the rank test: the effectiveness of a vehicle that lost
+    /// actuators and no longer spans every wrench axis (`rank` then says how many it spans;
+    /// `condition` is the ratio of the extreme non-zero singular values). The allocation QP is
+    /// still well posed (its regularization keeps `A` of full column rank); what a solver needs
+    /// the full-dimensional attainable set for (its facets in 6-D) it refuses by name.
+    pub fn allowing_rank_loss(
+        matrix: Matrix6xX<f64>,
+        lower: DVector<f64>,
+        upper: DVector<f64>,
+    ) -> Result<Self, AllocError> {
         let k = matrix.ncols();
         if lower.len() != k || upper.len() != k {
             return Err(AllocError::Invalid {
@@ -79,14 +100,12 @@ impl Effectiveness {
         let sv = matrix.clone().svd(false, false).singular_values;
         let smax = sv.max();
         let rank = sv.iter().filter(|&&s| s > RANK_RTOL * smax).count();
-        if rank < 6 {
-            return Err(AllocError::NotFullyActuated {
-                vehicle: vehicle.to_owned(),
-                rank,
-                actuators: k,
-            });
-        }
-        let condition = smax / sv.min();
+        let smin = sv
+            .iter()
+            .copied()
+            .filter(|&s| s > RANK_RTOL * smax)
+            .fold(f64::INFINITY, f64::min);
+        let condition = smax / smin;
         Ok(Self {
             matrix,
             lower,

@@ -155,7 +155,7 @@ fn under_actuated_layouts_are_refused_with_their_rank() {
 fn bad_input_names_the_cause() {
     assert_eq!(
         presets::by_name("octocopter").unwrap_err().to_string(),
-        "unknown vehicle preset \"octocopter\" (known: hexarotor, hexarotor-wide, space-tug, space-tug-12, quadrotor)"
+        "unknown vehicle preset \"octocopter\" (known: hexarotor, hexarotor-wide, octorotor, space-tug, space-tug-12, quadrotor)"
     );
     let mut v = presets::hexarotor();
     if let cotransport_alloc::Actuator::Rotor { speed, .. } = &mut v.actuators[4] {
@@ -208,5 +208,31 @@ fn hovering_presets_hover_and_a_weak_one_is_refused() {
     assert!(
         e.to_string().starts_with("vehicle \"weak\" cannot hover"),
         "{e}"
+    );
+}
+
+/// The octorotor spans every axis with eight rotors and keeps full rank with any one lost, as its
+/// preset says; its columns are the hexarotor's rotor columns at arm angles `2πj/8`.
+#[test]
+fn the_octorotor_is_redundant() {
+    let v = presets::octorotor();
+    let e = v.effectiveness().unwrap();
+    assert_eq!((e.len(), e.rank), (8, 6));
+    for lost in 0..8 {
+        let keep: Vec<usize> = (0..8).filter(|j| *j != lost).collect();
+        let m = nalgebra::Matrix6xX::from_fn(7, |i, c| e.matrix[(i, keep[c])]);
+        let sv = m.svd(false, false).singular_values;
+        assert!(sv.min() > 1e-6 * sv.max(), "rotor {lost} lost: σ {sv:?}");
+    }
+    // Rotor 2 sits on the +y arm (angle π/2) and tilts toward +x (about its arm, +α):
+    // its thrust direction is Rz(π/2) Rx(α) e_z.
+    let (s, c) = presets::OCTOROTOR.tilt.sin_cos();
+    let k_f = presets::OCTOROTOR.k_f;
+    let col = e.matrix.column(2);
+    assert!(
+        (col[0] - k_f * s).abs() < 1e-15
+            && col[1].abs() < 1e-15
+            && (col[2] - k_f * c).abs() < 1e-15,
+        "{col}"
     );
 }
