@@ -14,11 +14,14 @@
 //!   outputs (trajectory CSV, summary, saturation report, SVG plots);
 //! - [`sweep`] (`cotransport-sweep`): Monte-Carlo sweeps of missions, one row per run, Parquet
 //!   and CSV tables, shards and merge, success rates with Wilson intervals;
+//! - [`alloc_bench`] (`cotransport-alloc-bench`): the control-allocation benchmark with an exact
+//!   answer per problem (problem sets with faults, wrench classes, peers, performance profiles);
 //! - [`verify`] (`cotransport-verify`): numerical checks of the properties the stability proof
 //!   relies on, returning serializable evidence;
 //! - `mujoco` (`cotransport-mujoco`, feature `mujoco`): the MuJoCo plant.
 
 pub use cotransport_alloc as alloc;
+pub use cotransport_alloc_bench as alloc_bench;
 pub use cotransport_control as control;
 pub use cotransport_model as model;
 #[cfg(feature = "mujoco")]

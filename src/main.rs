@@ -22,6 +22,11 @@ enum Command {
     Verify(cli::verify::VerifyArgs),
     /// Allocate a desired wrench to a vehicle's actuators and show what was realised.
     Allocate(cli::allocate::AllocateArgs),
+    /// Rate allocation methods on the benchmark suite (every preset, each with an actuator lost
+    /// and one stuck, and your vehicle files; wrenches inside, on, just outside and far beyond
+    /// the attainable set, and mission ticks) against the exact optimum of every problem; write
+    /// the tables (Parquet, CSV), a Markdown summary and performance profiles.
+    AllocBench(cli::alloc_bench::AllocBenchArgs),
     /// Analyse a vehicle's actuation: rank and conditioning of B, hover margin, largest force
     /// and torque per axis, roll / pitch / yaw authority against thrust, the attainable sets'
     /// facets; optionally the attainable roll–pitch torque as SVG.
@@ -48,6 +53,7 @@ fn main() -> ExitCode {
         Command::Verify(args) => cli::verify::run(args),
         Command::Allocate(args) => cli::allocate::run(args),
         Command::Vehicle(args) => cli::vehicle::run(args),
+        Command::AllocBench(args) => cli::alloc_bench::run(args),
         Command::Run(args) => cli::run::run(args),
         Command::Scenario(command) => cli::scenario::run(command),
         Command::ExportMjcf(args) => cli::export_mjcf::run(args),

@@ -12,6 +12,7 @@ mod common;
 
 mod bad_input_corpus;
 mod centralized_baseline;
+mod cli_alloc_bench;
 mod cli_allocate;
 mod cli_run;
 mod cli_vehicle;

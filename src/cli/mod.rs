@@ -1,5 +1,6 @@
 //! The subcommands, one file each, and the one way they print.
 
+pub mod alloc_bench;
 pub mod allocate;
 pub mod export_mjcf;
 pub mod run;
