@@ -9,8 +9,13 @@
 //!   back to f64 in our units. Its commands are not clamped: they keep wls-alloc's own
 //!   feasibility tolerance (`1e-4` of the range), which the suite measures.
 //! - [`DaqpAllocator`]: DAQP 0.11 (C, dual active set; `cotransport-daqp`, after
-//!   `scripts/setup-daqp.sh`) on `min ½ uᵀ H u + fᵀ u`, `H = AᵀA` factored at setup, `f = −Aᵀ b`
-//!   formed from the wrench in the call, warm-started from its last working set.
+//!   `scripts/setup-daqp.sh`) on the same QP in the same normalised commands:
+//!   `min ½ tᵀ H̃ t + f̃ᵀ t`, `0 ≤ t ≤ 1`, `H̃ = D H D` (`H = AᵀA`) factored at setup,
+//!   `f̃ = D (H u_min − Aᵀ b)` formed from the wrench in the call, warm-started from its last
+//!   working set, and `u = u_min + D t`. In our units (rad²/s² against newtons) its absolute
+//!   tolerances stopped it far from the optimum on the octorotor (objective 4 to 55 times the
+//!   optimum's on every interior wrench); normalised, it is exact there. It keeps its primal
+//!   tolerance, `1e-6` of the range, by which its commands may leave their bounds.
 
 use cotransport_alloc::{AllocError, AllocationProblem, Allocator, Status};
 use cotransport_daqp::{Daqp, Start};
@@ -187,17 +192,47 @@ impl Allocator for WlsAlloc {
 pub struct DaqpAllocator {
     problem: AllocationProblem,
     daqp: Daqp,
+    /// `D Bᵀ W_w²` (k × 6, row-major) and `D (H u_min − ε W_u² u_pref)`: `f̃ = −D Aᵀ b + D H u_min`
+    /// from the wrench, in normalised commands.
+    wrench_to_f: Vec<f64>,
+    offset: Vec<f64>,
+    f: Vec<f64>,
 }
 
 impl DaqpAllocator {
-    /// Sets DAQP up for `problem`; refused when this build has no DAQP
+    /// Sets DAQP up for `problem` in normalised commands `t = (u − u_min)/(u_max − u_min)`:
+    /// `H̃ = D H D`, bounds `[0, 1]`; refused when this build has no DAQP
     /// (`bash scripts/setup-daqp.sh`) or DAQP's set-up fails.
     pub fn new(problem: AllocationProblem) -> Result<Self, AllocError> {
-        let daqp = Daqp::for_allocation(&problem).map_err(|e| AllocError::Invalid {
-            field: "daqp".into(),
-            reason: e.to_string(),
-        })?;
-        Ok(Self { problem, daqp })
+        let k = problem.len();
+        let e = &problem.effectiveness;
+        let d: Vec<f64> = (0..k).map(|j| e.upper[j] - e.lower[j]).collect();
+        let h = &problem.hessian;
+        let hessian: Vec<f64> = (0..k * k)
+            .map(|ij| d[ij / k] * h[(ij / k, ij % k)] * d[ij % k])
+            .collect();
+        let daqp =
+            Daqp::new(&hessian, &vec![0.0; k], &vec![1.0; k]).map_err(|e| AllocError::Invalid {
+                field: "daqp".into(),
+                reason: e.to_string(),
+            })?;
+        let wrench_to_f = (0..k * 6)
+            .map(|ij| {
+                let (j, i) = (ij / 6, ij % 6);
+                d[j] * e.matrix[(i, j)] * problem.axis_weight_sq[i]
+            })
+            .collect();
+        let h_lo = h * &e.lower;
+        let offset = (0..k)
+            .map(|j| d[j] * (h_lo[j] - problem.reg_weight_sq[j] * problem.preferred[j]))
+            .collect();
+        Ok(Self {
+            problem,
+            daqp,
+            wrench_to_f,
+            offset,
+            f: vec![0.0; k],
+        })
     }
 }
 
@@ -215,14 +250,25 @@ impl Allocator for DaqpAllocator {
     }
     fn solve_into(&mut self, desired: &Vector6<f64>, u: &mut DVector<f64>) -> (Status, u32) {
         let k = self.problem.len();
+        for (j, f) in self.f.iter_mut().enumerate() {
+            let row = &self.wrench_to_f[6 * j..6 * j + 6];
+            *f = self.offset[j]
+                - row
+                    .iter()
+                    .zip(desired.iter())
+                    .map(|(r, w)| r * w)
+                    .sum::<f64>();
+        }
         u.resize_vertically_mut(k, 0.0);
-        match self.daqp.allocate(&(*desired).into(), Start::Warm) {
-            Ok((x, iterations)) => {
-                u.copy_from_slice(x);
+        let e = &self.problem.effectiveness;
+        match self.daqp.solve(&self.f, Start::Warm) {
+            Ok((t, iterations)) => {
+                for j in 0..k {
+                    u[j] = e.lower[j] + (e.upper[j] - e.lower[j]) * t[j];
+                }
                 (Status::Solved, iterations)
             }
             Err(err) => {
-                let e = &self.problem.effectiveness;
                 *u = self.problem.unconstrained(desired).zip_zip_map(
                     &e.lower,
                     &e.upper,
