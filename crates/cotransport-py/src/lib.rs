@@ -1,5 +1,5 @@
 //! The Python extension module `cotransport._cotransport` (re-exported as `cotransport`): the
-//! allocators, vehicles and their analyses, scenarios, missions, the robots' controllers as a
+//! allocators, vehicles and their analyses, the allocation benchmark, scenarios, missions, the robots' controllers as a
 //! component to step (`Team`), Monte-Carlo sweeps and the proof-property checks a function call
 //! away, numpy arrays in and out.
 //!
@@ -10,6 +10,7 @@
 //! Every refusal is a `ValueError` carrying the library's one-line message (the CLI's, without
 //! its `error: ` prefix); no Rust panic reaches Python ([`guard`]).
 
+mod alloc_bench;
 mod allocator;
 mod callable;
 mod convert;
@@ -38,6 +39,7 @@ fn _cotransport(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<team::PyTeamStep>()?;
     m.add_function(wrap_pyfunction!(mission::run, m)?)?;
     m.add_function(wrap_pyfunction!(verify::verify, m)?)?;
+    m.add_function(wrap_pyfunction!(alloc_bench::alloc_bench, m)?)?;
     m.add("PRESETS", cotransport_alloc::presets::NAMES.to_vec())?;
     m.add("SCENARIOS", scenario::names())?;
     m.add("SWEEPS", cotransport_sweep::builtin::NAMES.to_vec())?;

@@ -33,6 +33,7 @@ from cotransport._cotransport import (
     TeamStep,
     Vehicle,
     __version__,
+    alloc_bench,
     run,
     verify,
 )
@@ -59,6 +60,7 @@ __all__ = [
     "TeamStep",
     "Vehicle",
     "__version__",
+    "alloc_bench",
     "run",
     "sweep",
     "verify",

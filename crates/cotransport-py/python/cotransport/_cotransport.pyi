@@ -305,6 +305,16 @@ def run(
     out: Optional[_Path] = None,
     allocator: Optional[_AllocatorFn] = None,
 ) -> Run: ...
+def alloc_bench(
+    out: Optional[_Path] = None,
+    seed: Optional[int] = None,
+    wrenches: Optional[int] = None,
+    vehicles: Optional[Sequence[str]] = None,
+    presets: bool = True,
+    methods: Optional[Sequence[str]] = None,
+    classes: Optional[Sequence[str]] = None,
+    allocators: Union[Mapping[str, _AllocatorFn], Sequence[_AllocatorFn], None] = None,
+) -> dict[str, Any]: ...
 def verify(
     samples: Optional[int] = None,
     bodies: Optional[int] = None,
