@@ -3,7 +3,7 @@
 1. Per-call cost of ``Allocator.allocate`` from Python on the hexarotor (active set), all in:
    the argument's conversion, the solve, the result object; also with the commands read back
    as an array, and from a list. The solve alone is the Rust criterion figure
-   ``hexarotor/unsaturated/active_set`` (the closed form; no bound active).
+   ``hexarotor/interior/active_set`` (the closed form; no bound active).
 2. ``allocate_many`` on the 10,000-wrench batch of ``benches/allocation.rs``
    (``hexarotor/allocate_many_10k``, same formula), per solve, against the Rust criterion
    median read from ``target/criterion`` when it is there.
@@ -19,7 +19,7 @@ Each figure is the median over repeats of one run. Run from the workspace root, 
 ``bash scripts/setup-python.sh`` (a release build):
 
     third_party/python/venv/bin/python crates/cotransport-py/python/bench.py
-    cargo bench --bench allocation -- 'hexarotor/(allocate_many_10k|unsaturated/active_set)'
+    cargo bench --bench allocation -- 'hexarotor/(allocate_many_10k|interior/active_set)'
     cargo bench --bench control -- team_step
 
 (the cargo commands first, for the comparison with Rust).
@@ -85,7 +85,7 @@ def main() -> None:
     call = per_call(lambda: alloc.allocate(hover), 50_000, 9)
     call_read = per_call(lambda: alloc.allocate(hover).commands, 50_000, 9)
     call_list = per_call(lambda: alloc.allocate(as_list), 50_000, 9)
-    rust_solve = criterion_median("hexarotor_unsaturated", "active_set")
+    rust_solve = criterion_median("hexarotor_interior", "active_set")
 
     w = batch_wrenches()
     out_of_reach = int(np.count_nonzero(np.linalg.norm(alloc.allocate_many(w).residual, axis=1) > 1e-6))
@@ -97,7 +97,7 @@ def main() -> None:
     print(f"allocate(ndarray).commands        {call_read * 1e6:7.3f} µs per call")
     print(f"allocate(list)                    {call_list * 1e6:7.3f} µs per call")
     if rust_solve is not None:
-        print(f"  Rust solve alone (criterion hexarotor/unsaturated/active_set) {rust_solve * 1e6:.3f} µs: "
+        print(f"  Rust solve alone (criterion hexarotor/interior/active_set) {rust_solve * 1e6:.3f} µs: "
               f"Python adds {(call - rust_solve) * 1e6:.3f} µs")
     print(f"allocate_many, 10,000 wrenches    {many * 1e9:7.1f} ns per solve ({out_of_reach} rows out of reach)")
     if rust_many is not None:
