@@ -8,6 +8,9 @@
 //! - [`problem`]: the allocation QP `min ‖W_w(Bu − w)‖² + ε‖W_u(u − u_pref)‖²`, `u_min ≤ u ≤ u_max`;
 //! - [`allocator`]: the [`Allocator`] trait and its result;
 //! - [`active_set`], [`clarabel_qp`], [`pseudo_inverse`]: three allocators;
+//! - [`classic`]: the classic methods as baselines — the redistributed pseudo-inverse (also
+//!   called the cascaded generalized inverse), Durham's direct allocation, and the fixed-point
+//!   iteration of Burken et al.;
 //! - [`joint`]: one allocation over the stacked actuators of a whole team (the team oracle's and
 //!   the centralized allocator's);
 //! - [`request`]: vehicles and allocation requests from names, files and JSON, refused in one
@@ -40,6 +43,7 @@ pub mod actuator;
 pub mod allocator;
 pub mod analysis;
 pub mod clarabel_qp;
+pub mod classic;
 pub mod files;
 pub mod joint;
 pub mod presets;
@@ -53,6 +57,9 @@ pub use active_set::ActiveSet;
 pub use actuator::Actuator;
 pub use allocator::{Allocation, Allocator, BoundState, Method, Status};
 pub use clarabel_qp::ClarabelQp;
+pub use classic::{
+    CascadedGeneralizedInverse, DirectAllocation, FixedPoint, RedistributedPseudoInverse,
+};
 pub use problem::{AllocationProblem, Weights};
 pub use pseudo_inverse::ClippedPseudoInverse;
 pub use saturation::SaturationLog;
