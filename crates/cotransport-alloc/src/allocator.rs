@@ -118,11 +118,33 @@ pub enum Method {
     Clarabel,
     /// [`crate::ClippedPseudoInverse`]: the weighted pseudo-inverse, clipped.
     PseudoInverse,
+    /// [`crate::RedistributedPseudoInverse`]: the redistributed pseudo-inverse, which is also
+    /// the cascaded generalized inverse (one algorithm; `cascaded-generalized-inverse` is
+    /// accepted as its other name).
+    #[serde(alias = "cascaded-generalized-inverse")]
+    RedistributedPseudoInverse,
+    /// [`crate::DirectAllocation`]: Durham's direct allocation from the attainable set's facets.
+    Direct,
+    /// [`crate::FixedPoint`]: the fixed-point (projected-gradient) iteration of Burken et al.
+    FixedPoint,
 }
 
 impl Method {
     /// Every method, in the order of [`Self::name`]s listed in help texts.
-    pub const ALL: [Self; 3] = [Self::ActiveSet, Self::Clarabel, Self::PseudoInverse];
+    pub const ALL: [Self; 6] = [
+        Self::ActiveSet,
+        Self::Clarabel,
+        Self::PseudoInverse,
+        Self::RedistributedPseudoInverse,
+        Self::Direct,
+        Self::FixedPoint,
+    ];
+
+    /// Other names accepted for a method (in files and on the command line), with the method.
+    pub const ALIASES: [(&'static str, Self); 1] = [(
+        "cascaded-generalized-inverse",
+        Self::RedistributedPseudoInverse,
+    )];
 
     /// The method's name in files and on the command line.
     pub fn name(self) -> &'static str {
@@ -130,6 +152,9 @@ impl Method {
             Self::ActiveSet => "active-set",
             Self::Clarabel => "clarabel",
             Self::PseudoInverse => "pseudo-inverse",
+            Self::RedistributedPseudoInverse => "redistributed-pseudo-inverse",
+            Self::Direct => "direct",
+            Self::FixedPoint => "fixed-point",
         }
     }
 
@@ -143,6 +168,11 @@ impl Method {
             Self::ActiveSet => Box::new(crate::ActiveSet::new(problem)?),
             Self::Clarabel => Box::new(crate::ClarabelQp::new(problem)?),
             Self::PseudoInverse => Box::new(crate::ClippedPseudoInverse::new(problem)?),
+            Self::RedistributedPseudoInverse => {
+                Box::new(crate::RedistributedPseudoInverse::new(problem)?)
+            }
+            Self::Direct => Box::new(crate::DirectAllocation::new(problem)?),
+            Self::FixedPoint => Box::new(crate::FixedPoint::new(problem)?),
         })
     }
 }
@@ -153,9 +183,12 @@ impl std::str::FromStr for Method {
         Self::ALL
             .into_iter()
             .find(|m| m.name() == s)
+            .or_else(|| Self::ALIASES.iter().find(|(a, _)| *a == s).map(|(_, m)| *m))
             .ok_or_else(|| {
                 format!(
-                    "unknown allocation method {s:?} (one of active-set, clarabel, pseudo-inverse)"
+                    "unknown allocation method {s:?} (one of active-set, clarabel, \
+                     pseudo-inverse, redistributed-pseudo-inverse (or \
+                     cascaded-generalized-inverse), direct, fixed-point)"
                 )
             })
     }
