@@ -10,6 +10,7 @@
 mod allocate_many_matches_one_by_one;
 mod allocation_exact;
 mod allocation_matches_clarabel;
+mod classic_methods;
 mod effectiveness_golden;
 mod joint_allocation_exact;
 mod paper_sizing;
