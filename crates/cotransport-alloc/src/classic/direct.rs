@@ -1,5 +1,6 @@
 //! Direct allocation (Durham 1993, "Constrained control allocation", JGCD 16(4) 717–725; the
-//! attainable-moment-set construction of Durham 1994, JGCD 17(2) 330–336), here on the 6-D
+//! facet construction of Durham 1994, "Constrained control allocation: three-moment problem",
+//! JGCD 17(2) 330–336), here on the 6-D
 //! attainable wrench set `Φ = {B u : u_min ≤ u ≤ u_max}` of [`Zonotope::wrench_set`]:
 //!
 //! - the largest `a ≥ 0` with `p₀ + a (w − p₀)` in `Φ` is found from the facets of `Φ`, listed
