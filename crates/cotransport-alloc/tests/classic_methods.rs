@@ -671,14 +671,6 @@ fn direct_allocation_costs_more_than_the_optimum_outside_the_set() {
 // ---------------------------------------------------------------------------------------------
 // The fixed-point iteration.
 
-/// `J` after `n` iterations from the box centre.
-fn fixed_point_objective(c: &Case, n: u32) -> f64 {
-    let mut fxp = FixedPoint::new(problem(c)).unwrap();
-    fxp.iterations = n;
-    let u = fxp.allocate(&c.wrench).unwrap().commands;
-    objective(c, &u)
-}
-
 /// Well conditioned: `‖H‖_F / λ_min(H)` at most 300, so that 10⁴ iterations contract the
 /// error by `e^(−33)`.
 fn well_conditioned(actuators: std::ops::RangeInclusive<usize>) -> impl Strategy<Value = Case> {
@@ -689,21 +681,33 @@ fn well_conditioned(actuators: std::ops::RangeInclusive<usize>) -> impl Strategy
     })
 }
 
+/// Which fixed point [`check_fixed_point`] runs.
+#[derive(Debug, Clone, Copy, PartialEq)]
+enum Variant {
+    /// Burken et al.'s, as `FixedPoint` implements it.
+    Published,
+    /// QCAT's `fxp_alloc`: `x = u − u_pref` with the target kept, i.e. `J` for `w + B u_pref`.
+    QcatShift,
+    /// The step set to this many times `1/λ_max(H)` (`1/‖H‖_F` is at most 1 of them).
+    Step(f64),
+}
+
 /// The fixed point's gap to the enumerated optimum after 10, 100, 1000 and 10⁴ iterations:
 /// it never grows, and ends within 1e-9 of `J*` relative (plus round-off).
-fn check_fixed_point(c: &Case, shift: bool) -> Result<(), TestCaseError> {
+fn check_fixed_point(c: &Case, variant: Variant) -> Result<(), TestCaseError> {
     let (best, u_best) = enumerate(c);
-    // QCAT's fxp_alloc: x = u − u_pref with the target v kept, i.e. J for w + B u_pref.
+    let p = problem(c);
     let run = |n: u32| {
-        if shift {
-            let mut fxp = FixedPoint::new(problem(c)).unwrap();
-            fxp.iterations = n;
-            let p = problem(c);
-            let target = c.wrench + p.effectiveness.wrench(&p.preferred);
-            objective(c, &fxp.allocate(&target).unwrap().commands)
-        } else {
-            fixed_point_objective(c, n)
+        let mut fxp = FixedPoint::new(p.clone()).unwrap();
+        fxp.iterations = n;
+        let target = match variant {
+            Variant::QcatShift => c.wrench + p.effectiveness.wrench(&p.preferred),
+            _ => c.wrench,
+        };
+        if let Variant::Step(f) = variant {
+            fxp.step = f / p.hessian.clone().symmetric_eigenvalues().max();
         }
+        objective(c, &fxp.allocate(&target).unwrap().commands)
     };
     let gaps: Vec<f64> = [10, 100, 1000, 10_000].map(|n| run(n) - best).into();
     let floor = objective_floor(c, &u_best);
@@ -725,7 +729,7 @@ proptest! {
     /// (6–8 actuators), its gap shrinking with the iterations.
     #[test]
     fn fixed_point_reaches_the_enumerated_optimum(c in well_conditioned(6..=8)) {
-        check_fixed_point(&c, false)?;
+        check_fixed_point(&c, Variant::Published)?;
     }
 }
 
@@ -743,7 +747,7 @@ fn hexarotor_well_conditioned() -> impl Strategy<Value = Case> {
 #[test]
 fn a_fixed_point_with_qcats_preferred_shift_misses_the_optimum() {
     must_fail(30, hexarotor_well_conditioned(), "the gap after", |c| {
-        check_fixed_point(&c, true)
+        check_fixed_point(&c, Variant::QcatShift)
     });
     // …while the same cases pass unshifted.
     let mut runner = TestRunner::new(Config {
@@ -754,9 +758,36 @@ fn a_fixed_point_with_qcats_preferred_shift_misses_the_optimum() {
     });
     runner
         .run(&hexarotor_well_conditioned(), |c| {
-            check_fixed_point(&c, false)
+            check_fixed_point(&c, Variant::Published)
         })
         .unwrap();
+}
+
+/// A step twice `1/‖H‖_F` is not a bug the optimum can see: `‖H‖_F ≥ λ_max`, so it is at
+/// most `2/λ_max`, where a gradient step still contracts, and the fixed point of
+/// `sat(u − η∇)` is the optimum for every `η > 0`. Up to `1.9/λ_max` the check passes.
+#[test]
+fn a_fixed_point_step_below_two_over_the_largest_eigenvalue_still_converges() {
+    let mut runner = TestRunner::new(Config {
+        cases: 30,
+        failure_persistence: None,
+        rng_seed: RngSeed::Fixed(20),
+        ..Config::default()
+    });
+    runner
+        .run(&well_conditioned(6..=8), |c| {
+            check_fixed_point(&c, Variant::Step(1.9))
+        })
+        .unwrap();
+}
+
+/// A step beyond `2/λ_max(H)` (2.5 of them) oscillates in the stiffest direction (the
+/// saturation keeps it bounded): the check catches it.
+#[test]
+fn a_fixed_point_step_beyond_two_over_the_largest_eigenvalue_fails() {
+    must_fail(30, well_conditioned(6..=8), "the gap", |c| {
+        check_fixed_point(&c, Variant::Step(2.5))
+    });
 }
 
 /// Iterations from the box centre until `J` is within `1e-6 J*` of the optimum (the active

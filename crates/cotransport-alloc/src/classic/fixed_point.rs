@@ -27,7 +27,9 @@
 //! **The iteration count.** [`DEFAULT_ITERATIONS`] = 100 is QCAT's `imax`; Burken et al. also
 //! run a fixed count per frame, warm-started. A fixed count bounds the tick's time (100 steps
 //! of a k×k product); it does not bound the error, which the status says
-//! ([`Status::IterationLimit`] unless a step left the commands unchanged).
+//! ([`Status::IterationLimit`] unless a step left the commands unchanged). From a cold start
+//! 100 is not enough for a gap of 1e-6 relative even on the hexarotor (about 250 inside its
+//! set); a tick warm-started from the last one starts near the answer.
 
 use nalgebra::{DVector, Vector6};
 
