@@ -414,9 +414,31 @@ fn the_cascaded_generalized_inverse_is_the_redistributed_pseudo_inverse() {
     }
 }
 
-/// A wrench `B u` with `u` uniform in the box: attainable by construction.
-fn attainable(name: &'static str) -> impl Strategy<Value = Case> {
-    preset_case(name, 0.0, 1.0)
+/// A wrench `B u` with `u` uniform in the box of a preset (`name`), or of a random redundant
+/// vehicle (7–12 actuators, default weights) for `"random"`: attainable by construction.
+fn attainable(name: &'static str) -> BoxedStrategy<Case> {
+    if name != "random" {
+        return preset_case(name, 0.0, 1.0).boxed();
+    }
+    (
+        proptest::collection::vec(column(), 7..=12),
+        proptest::collection::vec(0.0..1.0f64, 12),
+    )
+        .prop_filter_map("fully actuated", |(cols, t)| {
+            let k = cols.len();
+            let b = Matrix6xX::from_fn(k, |i, j| cols[j].0[i]);
+            let lower = DVector::from_fn(k, |j, _| if cols[j].2 { -cols[j].1 } else { 0.0 });
+            let upper = DVector::from_fn(k, |j, _| cols[j].1);
+            let u = DVector::from_fn(k, |j, _| lower[j] + t[j] * (upper[j] - lower[j]));
+            let effectiveness = Effectiveness::new("random", b, lower, upper).ok()?;
+            AllocationProblem::new(effectiveness.clone(), &Weights::default()).ok()?;
+            Some(Case {
+                wrench: effectiveness.wrench(&u),
+                effectiveness,
+                weights: Weights::default(),
+            })
+        })
+        .boxed()
 }
 
 /// `Σ_j ‖b_j‖ max(|u_min,j|, |u_max,j|)`: the size of the attainable set (N and N m).
@@ -455,11 +477,12 @@ fn missed(n: u32, strategy: impl Strategy<Value = Case>, method: Method) -> u32 
 /// the box: on the square hexarotor (six rotors, six axes) the pseudo-inverse of an attainable
 /// wrench is `B⁻¹w` to `O(ε)`, in range, so neither pseudo-inverse misses any; on the 9-actuator
 /// tug RPI misses about half; on the 12-thruster tug, whose opposed pairs let the free thrusters
-/// make up for the fixed ones, none (where the clipped pseudo-inverse misses all).
+/// make up for the fixed ones, none (where the clipped pseudo-inverse misses all); on random
+/// redundant vehicles (7–12 one- and two-way actuators) a share the test prints.
 #[test]
 fn redistribution_misses_attainable_wrenches_the_active_set_realises() {
     let n = 2000;
-    for name in ["hexarotor", "space-tug", "space-tug-12"] {
+    for name in ["hexarotor", "space-tug", "space-tug-12", "random"] {
         let exact = missed(n, attainable(name), Method::ActiveSet);
         let rpi = missed(n, attainable(name), Method::RedistributedPseudoInverse);
         let clipped = missed(n, attainable(name), Method::PseudoInverse);
@@ -472,9 +495,12 @@ fn redistribution_misses_attainable_wrenches_the_active_set_realises() {
         );
         assert_eq!(exact, 0, "{name}");
         assert!(rpi <= clipped, "{name}: {rpi} > {clipped}");
-        if name == "space-tug" {
-            assert!(rpi > n / 20, "{name}: only {rpi} missed");
-        }
+        let expected = match name {
+            "space-tug" => n / 4,
+            "random" => n / 100,
+            _ => 0,
+        };
+        assert!(rpi >= expected, "{name}: only {rpi} missed");
     }
 }
 
