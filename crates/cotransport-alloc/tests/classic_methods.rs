@@ -888,6 +888,72 @@ fn fixed_point_slows_down_as_the_regularization_falls() {
     }
 }
 
+/// The default count in the loop it is made for: warm-started tick after tick on a smooth
+/// demand (hover thrust plus a roll–pitch torque turning at 0.5 Hz, half the section's reach in
+/// that direction, 100 Hz ticks for 4 s). The relative gap `(J − J*)/J*` after each tick's 100
+/// iterations, over the ticks after the first second, against the active set's, and the
+/// unrealised share of the wrench (printed).
+#[test]
+fn fixed_point_warm_started_tracks_a_smooth_demand() {
+    for name in ["hexarotor", "space-tug-12"] {
+        let vehicle = presets::by_name(name).unwrap();
+        let e = vehicle.effectiveness().unwrap();
+        let z = Zonotope::wrench_set(&e);
+        let facets = z.facets().unwrap();
+        // The hexarotor hovers; the tug holds zero force.
+        let force = if name == "hexarotor" {
+            vehicle.body.mass() * cotransport_alloc::analysis::STANDARD_GRAVITY
+        } else {
+            0.0
+        };
+        let base = [0.0, 0.0, force, 0.0, 0.0, 0.0];
+        let p = AllocationProblem::new(e.clone(), &Weights::default()).unwrap();
+        let mut fxp = FixedPoint::new(p.clone()).unwrap();
+        let mut exact = ActiveSet::new(p).unwrap();
+        let mut gaps = Vec::new();
+        let mut worst_residual = 0.0;
+        for tick in 0..400 {
+            let th = std::f64::consts::TAU * 0.5 * f64::from(tick) / 100.0;
+            let dir = [0.0, 0.0, 0.0, th.cos(), th.sin(), 0.0];
+            let reach = z.ray_from_facets(&facets, &base, &dir).unwrap().unwrap();
+            let w = Vector6::new(
+                0.0,
+                0.0,
+                force,
+                0.5 * reach * th.cos(),
+                0.5 * reach * th.sin(),
+                0.0,
+            );
+            let c = Case {
+                effectiveness: e.clone(),
+                weights: Weights::default(),
+                wrench: w,
+            };
+            let a = fxp.allocate(&w).unwrap();
+            let j = objective(&c, &a.commands);
+            let best = objective(&c, &exact.allocate(&w).unwrap().commands);
+            if tick >= 100 {
+                gaps.push((j - best) / best);
+                worst_residual = f64::max(worst_residual, a.residual.norm() / w.norm());
+            }
+        }
+        gaps.sort_by(f64::total_cmp);
+        eprintln!(
+            "{name}: fixed point warm-started, 100 iterations a tick, over 300 ticks: relative gap \
+             median {:.1e}, worst {:.1e}; unrealised wrench up to {worst_residual:.1e} of ‖w‖",
+            gaps[gaps.len() / 2],
+            gaps[gaps.len() - 1]
+        );
+        // The hexarotor's 100 iterations a tick keep it at the optimum; the tug's leave a
+        // visible share of the wrench unrealised.
+        if name == "hexarotor" {
+            assert!(gaps[gaps.len() - 1] < 1e-9, "{name}: {gaps:?}");
+        } else {
+            assert!(worst_residual > 1e-3, "{name}: {worst_residual}");
+        }
+    }
+}
+
 // ---------------------------------------------------------------------------------------------
 // The figures.
 
