@@ -11,7 +11,7 @@
 //! - [`fixed_point`]: the fixed-point iteration of Burken et al. (2001; QCAT's `fxp_alloc`), a
 //!   projected gradient on `J` with a fixed number of steps.
 //!
-//! [`least_squares_in_place`] is the shared kernel: a Householder QR of a few columns of the
+//! `least_squares_in_place` (crate-private) is the shared kernel: a Householder QR of a few columns of the
 //! stacked matrix `A`, in a buffer allocated once.
 
 pub mod direct;
