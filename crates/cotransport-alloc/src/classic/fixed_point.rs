@@ -122,6 +122,17 @@ impl Allocator for FixedPoint {
         let p = &self.problem;
         let e = &p.effectiveness;
         let k = p.len();
+        if u.len() != k {
+            *u = DVector::zeros(k);
+        }
+        if desired.iter().any(|v| !v.is_finite()) {
+            // Refused by `allocate`; here the warm start is kept, not poisoned.
+            u.copy_from(&self.current);
+            return (
+                Status::FellBack("the desired wrench is not finite".into()),
+                0,
+            );
+        }
         let weighted = desired.component_mul(&p.axis_weight_sq);
         // c = −Bᵀ W_w² w − ε W_u² u_pref
         e.matrix.tr_mul_to(&weighted, &mut self.linear);
@@ -147,9 +158,6 @@ impl Allocator for FixedPoint {
             if still {
                 break;
             }
-        }
-        if u.len() != k {
-            *u = DVector::zeros(k);
         }
         u.copy_from(&self.current);
         let status = if still {
