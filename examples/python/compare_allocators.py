@@ -1,8 +1,9 @@
 """Compare the allocators on a vehicle across a sweep of wrenches, and save the plot as PNG.
 
 A researcher's starting point: hold hover thrust (f_z = m g) and sweep the roll torque τ_x
-from zero to well beyond what the rotors can give, then ask each allocator (the exact active
-set, Clarabel's interior point with its polish, the clipped pseudo-inverse) for every wrench
+from zero to well beyond what the rotors can give, then ask each allocator of ``ct.METHODS`` (the exact
+active set, Clarabel's interior point with its polish, the clipped pseudo-inverse and the classic
+baselines) for every wrench
 in one ``allocate_many`` call. The plot shows, against τ_x, the unrealised wrench ‖w − B u‖,
 the objective J(u) and how many actuators sit on a bound, with the vehicle's roll authority at
 that thrust (from ``Vehicle.analyse``) marked: below it the exact allocators realise the wrench,
@@ -70,7 +71,7 @@ def main() -> None:
         ax_obj.semilogy(x, np.maximum(batch.objective, 1e-30), color=colour, linestyle=line, label=method)
         ax_sat.step(x, on_bound, where="mid", color=colour, linestyle=line, label=method)
         first = x[np.argmax(shortfall > 1e-6)] if np.any(shortfall > 1e-6) else float("nan")
-        print(f"  {method:15s} largest ‖w − Bu‖ {shortfall.max():8.3f}, first shortfall > 1e-6 at "
+        print(f"  {method:28s} largest ‖w − Bu‖ {shortfall.max():8.3f}, first shortfall > 1e-6 at "
               f"{AXES[args.axis].split()[0]} = {first:.2f}")
     for ax in (ax_res, ax_obj, ax_sat):
         if authority is not None:

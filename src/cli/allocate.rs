@@ -16,7 +16,8 @@ pub struct AllocateArgs {
     /// The desired wrench in the vehicle frame about its centre of mass: fx,fy,fz,tx,ty,tz (N, N m).
     #[arg(long, value_delimiter = ',', allow_negative_numbers = true)]
     wrench: Option<Vec<f64>>,
-    /// The allocation method: active-set, clarabel or pseudo-inverse.
+    /// The allocation method: active-set, clarabel, pseudo-inverse, redistributed-pseudo-inverse
+    /// (also cascaded-generalized-inverse), direct or fixed-point.
     #[arg(long, default_value_t = Method::ActiveSet)]
     solver: Method,
     /// Axis weights W_w: six values, comma-separated.

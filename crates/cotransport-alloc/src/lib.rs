@@ -7,7 +7,8 @@
 //! - [`presets`]: a tilted hexarotor, space tugs, and a quadrotor (the refused case);
 //! - [`problem`]: the allocation QP `min ‖W_w(Bu − w)‖² + ε‖W_u(u − u_pref)‖²`, `u_min ≤ u ≤ u_max`;
 //! - [`allocator`]: the [`Allocator`] trait and its result;
-//! - [`active_set`], [`clarabel_qp`], [`pseudo_inverse`]: three allocators;
+//! - [`active_set`], [`clarabel_qp`], [`pseudo_inverse`]: the exact allocators and the clipped
+//!   pseudo-inverse;
 //! - [`classic`]: the classic methods as baselines — the redistributed pseudo-inverse (also
 //!   called the cascaded generalized inverse), Durham's direct allocation, and the fixed-point
 //!   iteration of Burken et al.;

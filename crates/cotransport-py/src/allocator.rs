@@ -67,7 +67,8 @@ impl PyAllocator {
 #[pymethods]
 impl PyAllocator {
     /// Allocator(vehicle, method="active-set", weights=None): vehicle is a `Vehicle` or anything
-    /// `Vehicle(...)` takes; method one of "active-set", "clarabel", "pseudo-inverse"; weights a
+    /// `Vehicle(...)` takes; method one of `METHODS` ("active-set", "clarabel", "pseudo-inverse", the classic
+    /// "redistributed-pseudo-inverse", "direct", "fixed-point"); weights a
     /// dict with any of "axis" (6), "regularization", "actuator" (k), "preferred" (k), as in
     /// `allocate --stdin`.
     #[new]
@@ -115,7 +116,7 @@ impl PyAllocator {
         })
     }
 
-    /// The method's name ("active-set", "clarabel", "pseudo-inverse").
+    /// The method's name (one of `METHODS`).
     #[getter]
     fn method(&self) -> &'static str {
         self.method.name()

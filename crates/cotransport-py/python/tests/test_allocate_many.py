@@ -43,9 +43,10 @@ def test_batch_equals_one_by_one(preset: str, method: str) -> None:
     assert [ct.STATUS_NAMES[s] for s in batch.status] == [r.status for r in rows]
     assert batch.reasons == [(i, r.reason) for i, r in enumerate(rows) if r.reason is not None]
     # Some rows are realised, some are out of reach: both paths are compared (the clipped
-    # pseudo-inverse realises few of the tugs' wrenches: it clips one-way thrusters).
+    # pseudo-inverse realises few of the tugs' wrenches: it clips one-way thrusters; the fixed
+    # point's 100 iterations from an unrelated row stop short of most).
     short = np.linalg.norm(batch.residual, axis=1) > 1e-3 * np.maximum(np.linalg.norm(w, axis=1), 1.0)
-    assert np.any(short) and (method == "pseudo-inverse" or not np.all(short))
+    assert np.any(short) and (method in ("pseudo-inverse", "fixed-point") or not np.all(short))
     assert np.any(batch.bounds != 0)
 
 

@@ -1,7 +1,7 @@
 """The researcher's example (examples/python/compare_allocators.py) runs and writes a PNG, so
 it cannot rot: the file is a PNG of the size asked for, and the script's figures say that the
 exact allocators realise the sweep up to the vehicle's authority and the clipped
-pseudo-inverse falls short earlier."""
+pseudo-inverse and direct allocation leave more unrealised beyond it."""
 
 from __future__ import annotations
 
@@ -28,12 +28,16 @@ def test_compare_allocators_writes_its_plot(root: pathlib.Path, tmp_path: pathli
     found = re.findall(r"^\s+(\S+)\s+largest ‖w − Bu‖\s+(\S+), first shortfall > 1e-6 at τ_x = (\S+)$", done.stdout, re.M)
     largest = {m: float(x) for m, x, _ in found}
     first = {m: float(t) for m, _, t in found}
-    assert set(first) == {"active-set", "clarabel", "pseudo-inverse"}, done.stdout
+    import cotransport as ct
+
+    assert set(first) == set(ct.METHODS), done.stdout
     authority = float(re.search(r"authority (\S+) N m", done.stdout).group(1))
     # Every allocator realises the sweep up to the authority (one sweep step of slack)…
     step = 2.5 * authority / 119
     for m in first:
         assert authority - step <= first[m] <= authority + step, (m, first[m], authority)
-    # …beyond it the exact ones fall shortest, the clipped pseudo-inverse further.
+    # …beyond it the exact ones fall shortest, the clipped pseudo-inverse and direct allocation
+    # (which keeps the demand's direction) further.
     assert abs(largest["active-set"] - largest["clarabel"]) < 1e-6
-    assert largest["pseudo-inverse"] > 1.05 * largest["active-set"], largest
+    for m in ("pseudo-inverse", "direct"):
+        assert largest[m] > 1.05 * largest["active-set"], largest
