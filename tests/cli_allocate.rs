@@ -265,10 +265,9 @@ fn help_lists_the_solver_once() {
     let out = run(&["allocate", "--help"], None);
     let text = String::from_utf8(out.stdout).unwrap();
     assert_eq!(text.matches("The allocation method").count(), 1, "{text}");
-    assert!(
-        text.contains("active-set, clarabel or pseudo-inverse"),
-        "{text}"
-    );
+    for m in cotransport::alloc::Method::ALL {
+        assert!(text.contains(m.name()), "{} not in {text}", m.name());
+    }
 }
 
 #[test]

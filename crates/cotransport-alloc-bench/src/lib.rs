@@ -18,10 +18,18 @@
 //! summary and the Dolan–Moré performance profiles ([`output`]).
 //!
 //! ```no_run
-//! use cotransport_alloc_bench::{Suite, builtin_contenders};
+//! use cotransport_alloc::{Allocator, ClippedPseudoInverse};
+//! use cotransport_alloc_bench::{Contender, Suite, builtin_contenders};
 //!
+//! let mut methods = builtin_contenders();
+//! // Your method: any `Allocator`, built from each case's problem (an `Err` skips the case).
+//! methods.push(Contender::new("mine", |problem| {
+//!     let a = ClippedPseudoInverse::new(problem).map_err(|e| e.to_string())?;
+//!     Ok(Box::new(a) as Box<dyn Allocator>)
+//! }));
 //! let suite = Suite { wrenches: 100, ..Suite::default() };
-//! let report = suite.run(&builtin_contenders(), &mut |_| {})?;
+//! let report = suite.run(&methods, &mut |_| {})?;
+//! report.write(std::path::Path::new("alloc-bench"))?;
 //! println!("{}", report.markdown());
 //! # Ok::<(), cotransport_alloc_bench::BenchError>(())
 //! ```

@@ -75,12 +75,16 @@ pub fn tilted_hexarotor(name: &str, g: &HexarotorGeometry) -> Vehicle {
 /// Builds a tilted multirotor of `n` (even) rotors: rotor `j` on the arm at angle `2πj/n`, its
 /// axis `Rz(2πj/n) Rx((−1)^j α) e_z`, spin `(−1)^j`.
 pub fn tilted_multirotor(name: &str, n: usize, g: &HexarotorGeometry) -> Vehicle {
+    // The correctly rounded constants where there is one, so that the hexarotor's columns are
+    // bit for bit the ones built from `jπ/3` (`2π/6` rounds differently).
+    let step = match n {
+        6 => std::f64::consts::FRAC_PI_3,
+        8 => std::f64::consts::FRAC_PI_4,
+        _ => std::f64::consts::TAU / n as f64,
+    };
     let actuators = (0..n)
         .map(|j| {
-            let yaw = Rotation3::from_axis_angle(
-                &Vector3::z_axis(),
-                j as f64 * std::f64::consts::TAU / n as f64,
-            );
+            let yaw = Rotation3::from_axis_angle(&Vector3::z_axis(), j as f64 * step);
             let sign = if j % 2 == 0 { 1.0 } else { -1.0 };
             let frame = yaw * Rotation3::from_axis_angle(&Vector3::x_axis(), sign * g.tilt);
             Actuator::Rotor {
