@@ -11,8 +11,9 @@
 //!
 //! Each method solves each class's wrenches in order, one [`Allocator::solve_into`] after the
 //! other (a warm-started method carries its state from one to the next, as it would tick after
-//! tick), each solve timed on its own. Every answer is then scored against the problem's exact
-//! minimizer ([`reference`]: closed form, enumeration of all active sets, or a KKT certificate):
+//! tick), each solve timed on its own, in a second pass on a fresh allocator after an untimed
+//! first (which warms the caches). Every answer is then scored against the problem's exact
+//! minimizer ([`reference`](mod@reference): closed form, enumeration of all active sets, or a KKT certificate):
 //! the objective gap, the wrench residual beyond the least possible, bound violations, failures.
 //! [`Report`] holds one [`Row`] per case, class and method and writes the tables, the Markdown
 //! summary and the Dolan–Moré performance profiles ([`output`]).
@@ -433,15 +434,23 @@ impl Suite {
                 let answers: Vec<Result<Answers, String>> = contenders
                     .iter()
                     .map(|c| {
-                        let mut a = (c.build)(case.problem.clone())?;
-                        if a.problem().len() != case.problem.len() {
-                            return Err(format!(
-                                "built an allocator for {} actuators, not {}",
-                                a.problem().len(),
-                                case.problem.len()
-                            ));
-                        }
-                        Ok(run_method(a.as_mut(), &wrenches))
+                        let build = || {
+                            let a = (c.build)(case.problem.clone())?;
+                            if a.problem().len() != case.problem.len() {
+                                return Err(format!(
+                                    "built an allocator for {} actuators, not {}",
+                                    a.problem().len(),
+                                    case.problem.len()
+                                ));
+                            }
+                            Ok(a)
+                        };
+                        // A first pass on an allocator of its own warms the caches and the
+                        // branch predictors, so that the method timed first in a row is not
+                        // the one that pays for the previous row; the second, on a fresh
+                        // allocator, gives the answers and the times.
+                        run_method(build()?.as_mut(), &wrenches);
+                        Ok(run_method(build()?.as_mut(), &wrenches))
                     })
                     .collect();
                 let references = references(&ls, &wrenches, &answers);
