@@ -13,45 +13,13 @@
 use cotransport_alloc::{
     ActiveSet, AllocationProblem, Allocator, ClarabelQp, Effectiveness, Status, Weights,
 };
-use nalgebra::{DMatrix, DVector, Matrix6xX, Vector6};
+use nalgebra::{DVector, Matrix6xX, Vector6};
 use proptest::prelude::*;
 use proptest::test_runner::{Config, TestCaseError, TestRunner};
 
 use cotransport_model::strategies::cases;
 
-/// A random redundant vehicle: `k` columns in any direction with lever arms up to 0.6 m and
-/// magnitudes across a decade, each one-way `[0, max]` or two-way `[−max, max]`.
-#[derive(Debug, Clone)]
-struct Case {
-    effectiveness: Effectiveness,
-    weights: Weights,
-    wrench: Vector6<f64>,
-}
-
-fn unit6() -> impl Strategy<Value = Vector6<f64>> {
-    proptest::collection::vec(-1.0..1.0f64, 6).prop_filter_map("non-zero", |v| {
-        let v = Vector6::from_column_slice(&v);
-        (v.norm() > 1e-3).then(|| v / v.norm())
-    })
-}
-
-fn column() -> impl Strategy<Value = (Vector6<f64>, f64, bool)> {
-    (
-        proptest::collection::vec(-1.0..1.0f64, 6),
-        0.2..5.0f64,
-        0.3..3.0f64,
-        any::<bool>(),
-    )
-        .prop_filter_map("a direction", |(v, lever, max, two_way)| {
-            let d = nalgebra::Vector3::new(v[0], v[1], v[2]);
-            let p = nalgebra::Vector3::new(v[3], v[4], v[5]) * 0.6;
-            (d.norm() > 0.1).then(|| {
-                let d = d / d.norm() * lever;
-                let t = p.cross(&d);
-                (Vector6::new(d.x, d.y, d.z, t.x, t.y, t.z), max, two_way)
-            })
-        })
-}
+use super::qp_case::{Case, column, least_squares, objective, unit6};
 
 /// Where on the attainable set the wrench sits.
 #[derive(Debug, Clone, Copy)]
@@ -165,38 +133,6 @@ fn flat_case(actuators: std::ops::RangeInclusive<usize>) -> impl Strategy<Value 
         })
 }
 
-/// `A` and `b` formed here from the case (not from the problem's own fields).
-fn least_squares(c: &Case) -> (DMatrix<f64>, DVector<f64>) {
-    let e = &c.effectiveness;
-    let k = e.len();
-    let wu: Vec<f64> = if c.weights.actuator.is_empty() {
-        (0..k).map(|j| 1.0 / (e.upper[j] - e.lower[j])).collect()
-    } else {
-        c.weights.actuator.clone()
-    };
-    let pref: Vec<f64> = (0..k)
-        .map(|j| 0.0f64.clamp(e.lower[j], e.upper[j]))
-        .collect();
-    let se = c.weights.regularization.sqrt();
-    let a = DMatrix::from_fn(6 + k, k, |i, j| {
-        if i < 6 {
-            c.weights.axis[i] * e.matrix[(i, j)]
-        } else if i - 6 == j {
-            se * wu[j]
-        } else {
-            0.0
-        }
-    });
-    let b = DVector::from_fn(6 + k, |i, _| {
-        if i < 6 {
-            c.weights.axis[i] * c.wrench[i]
-        } else {
-            se * wu[i - 6] * pref[i - 6]
-        }
-    });
-    (a, b)
-}
-
 /// How far `u` is from satisfying the KKT conditions, in units of each multiplier's round-off
 /// scale `2⁻⁵² (6 + k) ‖a_j‖ (‖A‖ ‖u‖ + ‖b‖)`: the largest gradient of a command strictly inside
 /// its range, or wrong-signed gradient of one on a bound. Infinite if `u` leaves the box.
@@ -293,11 +229,6 @@ fn enumerate(c: &Case) -> (f64, DVector<f64>) {
         }
     }
     best
-}
-
-fn objective(c: &Case, u: &DVector<f64>) -> f64 {
-    let (a, b) = least_squares(c);
-    (&a * u - &b).norm_squared()
 }
 
 /// A deliberate break of the solver, for the checks that must catch it.

@@ -24,47 +24,14 @@ use cotransport_alloc::{
     ActiveSet, AllocationProblem, Allocator, ClippedPseudoInverse, DirectAllocation, Effectiveness,
     FixedPoint, Method, RedistributedPseudoInverse, Status, Weights, presets,
 };
-use nalgebra::{DMatrix, DVector, Matrix6xX, Vector6};
+use nalgebra::{DVector, Matrix6xX, Vector6};
 use proptest::prelude::*;
 use proptest::strategy::ValueTree;
 use proptest::test_runner::{Config, RngSeed, TestCaseError, TestError, TestRunner};
 
 use cotransport_model::strategies::cases;
 
-/// A vehicle, its weights and a desired wrench.
-#[derive(Debug, Clone)]
-struct Case {
-    effectiveness: Effectiveness,
-    weights: Weights,
-    wrench: Vector6<f64>,
-}
-
-fn unit6() -> impl Strategy<Value = Vector6<f64>> {
-    proptest::collection::vec(-1.0..1.0f64, 6).prop_filter_map("non-zero", |v| {
-        let v = Vector6::from_column_slice(&v);
-        (v.norm() > 1e-3).then(|| v / v.norm())
-    })
-}
-
-/// An actuator column: a direction, a lever arm up to 0.6 m, a magnitude across a decade, a
-/// maximum and one- or two-way.
-fn column() -> impl Strategy<Value = (Vector6<f64>, f64, bool)> {
-    (
-        proptest::collection::vec(-1.0..1.0f64, 6),
-        0.2..5.0f64,
-        0.3..3.0f64,
-        any::<bool>(),
-    )
-        .prop_filter_map("a direction", |(v, lever, max, two_way)| {
-            let d = nalgebra::Vector3::new(v[0], v[1], v[2]);
-            let p = nalgebra::Vector3::new(v[3], v[4], v[5]) * 0.6;
-            (d.norm() > 0.1).then(|| {
-                let d = d / d.norm() * lever;
-                let t = p.cross(&d);
-                (Vector6::new(d.x, d.y, d.z, t.x, t.y, t.z), max, two_way)
-            })
-        })
-}
+use super::qp_case::{Case, column, least_squares, objective, unit6};
 
 /// A random redundant vehicle (`actuators` columns), `ε` 10^[log_eps], axis weights 1e-1 … 1e2,
 /// and a wrench `c + s n ‖v − c‖` (`c` the centre of the set, `v` its vertex along `n`): inside
@@ -140,43 +107,6 @@ fn presets_case(from: f64, to: f64) -> impl Strategy<Value = Case> {
 
 fn problem(c: &Case) -> AllocationProblem {
     AllocationProblem::new(c.effectiveness.clone(), &c.weights).expect("the strategies' weights")
-}
-
-/// `A` and `b` formed here from the case (not from the problem's own fields).
-fn least_squares(c: &Case) -> (DMatrix<f64>, DVector<f64>) {
-    let e = &c.effectiveness;
-    let k = e.len();
-    let wu: Vec<f64> = if c.weights.actuator.is_empty() {
-        (0..k).map(|j| 1.0 / (e.upper[j] - e.lower[j])).collect()
-    } else {
-        c.weights.actuator.clone()
-    };
-    let pref: Vec<f64> = (0..k)
-        .map(|j| 0.0f64.clamp(e.lower[j], e.upper[j]))
-        .collect();
-    let se = c.weights.regularization.sqrt();
-    let a = DMatrix::from_fn(6 + k, k, |i, j| {
-        if i < 6 {
-            c.weights.axis[i] * e.matrix[(i, j)]
-        } else if i - 6 == j {
-            se * wu[j]
-        } else {
-            0.0
-        }
-    });
-    let b = DVector::from_fn(6 + k, |i, _| {
-        if i < 6 {
-            c.weights.axis[i] * c.wrench[i]
-        } else {
-            se * wu[i - 6] * pref[i - 6]
-        }
-    });
-    (a, b)
-}
-
-fn objective(c: &Case, u: &DVector<f64>) -> f64 {
-    let (a, b) = least_squares(c);
-    (&a * u - &b).norm_squared()
 }
 
 /// What round-off leaves undecided in `J` near `u`: each gradient entry is known to about

@@ -14,4 +14,5 @@ mod classic_methods;
 mod effectiveness_golden;
 mod joint_allocation_exact;
 mod paper_sizing;
+mod qp_case;
 mod vehicle_analysis;
