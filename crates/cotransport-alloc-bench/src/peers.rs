@@ -17,6 +17,7 @@
 //!   optimum's on every interior wrench); normalised, it is exact there. It keeps its primal
 //!   tolerance, `1e-6` of the range, by which its commands may leave their bounds.
 
+use cotransport_alloc::allocator::solve_by_into;
 use cotransport_alloc::{AllocError, AllocationProblem, Allocator, Status};
 use cotransport_daqp::{Daqp, Start};
 use nalgebra::{DVector, Vector6};
@@ -163,9 +164,7 @@ impl Allocator for WlsAlloc {
         &self.problem
     }
     fn solve(&mut self, desired: &Vector6<f64>) -> (DVector<f64>, Status, u32) {
-        let mut u = DVector::zeros(self.problem.len());
-        let (status, iterations) = self.solve_into(desired, &mut u);
-        (u, status, iterations)
+        solve_by_into(self, desired)
     }
     fn solve_into(&mut self, desired: &Vector6<f64>, u: &mut DVector<f64>) -> (Status, u32) {
         let (exit, iterations) = self.inner.solve(desired, u);
@@ -175,12 +174,7 @@ impl Allocator for WlsAlloc {
             wls_alloc::ExitCode::IterLimit => Status::IterationLimit,
             other => {
                 // NaN in its factorization: the clipped pseudo-inverse stands in, within bounds.
-                let e = &self.problem.effectiveness;
-                *u = self.problem.unconstrained(desired).zip_zip_map(
-                    &e.lower,
-                    &e.upper,
-                    |v, lo, hi| v.clamp(lo, hi),
-                );
+                *u = self.problem.clipped_unconstrained(desired);
                 Status::FellBack(format!("wls-alloc exit {other:?}"))
             }
         };
@@ -244,9 +238,7 @@ impl Allocator for DaqpAllocator {
         &self.problem
     }
     fn solve(&mut self, desired: &Vector6<f64>) -> (DVector<f64>, Status, u32) {
-        let mut u = DVector::zeros(self.problem.len());
-        let (status, iterations) = self.solve_into(desired, &mut u);
-        (u, status, iterations)
+        solve_by_into(self, desired)
     }
     fn solve_into(&mut self, desired: &Vector6<f64>, u: &mut DVector<f64>) -> (Status, u32) {
         let k = self.problem.len();
@@ -269,11 +261,7 @@ impl Allocator for DaqpAllocator {
                 (Status::Solved, iterations)
             }
             Err(err) => {
-                *u = self.problem.unconstrained(desired).zip_zip_map(
-                    &e.lower,
-                    &e.upper,
-                    |v, lo, hi| v.clamp(lo, hi),
-                );
+                *u = self.problem.clipped_unconstrained(desired);
                 (Status::FellBack(format!("daqp: {err}")), 0)
             }
         }

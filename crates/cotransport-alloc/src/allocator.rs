@@ -200,6 +200,18 @@ impl std::fmt::Display for Method {
     }
 }
 
+/// [`Allocator::solve`] for a solver that works in [`Allocator::solve_into`]: the commands into
+/// a new vector of one entry per actuator. Its `solve` is then
+/// `allocator::solve_by_into(self, desired)`.
+pub fn solve_by_into<A: Allocator + ?Sized>(
+    allocator: &mut A,
+    desired: &Vector6<f64>,
+) -> (DVector<f64>, Status, u32) {
+    let mut u = DVector::zeros(allocator.problem().len());
+    let (status, iterations) = allocator.solve_into(desired, &mut u);
+    (u, status, iterations)
+}
+
 /// Commands within this fraction of the range from a bound count as on it.
 pub const ON_BOUND_RTOL: f64 = 1e-7;
 

@@ -299,6 +299,14 @@ impl AllocationProblem {
         u
     }
 
+    /// [`Self::unconstrained`] with each command clipped to its range: the clipped
+    /// pseudo-inverse, and the fallback of a solver that has no answer of its own.
+    pub fn clipped_unconstrained(&self, w: &Vector6<f64>) -> DVector<f64> {
+        let e = &self.effectiveness;
+        self.unconstrained(w)
+            .zip_zip_map(&e.lower, &e.upper, |u, lo, hi| u.clamp(lo, hi))
+    }
+
     /// [`Self::unconstrained`] into `u` (no allocation when it has one entry per actuator).
     pub fn unconstrained_into(&self, w: &Vector6<f64>, u: &mut DVector<f64>) {
         if u.len() != self.len() {

@@ -28,11 +28,10 @@ impl Allocator for ClippedPseudoInverse {
         &self.problem
     }
     fn solve(&mut self, desired: &Vector6<f64>) -> (DVector<f64>, Status, u32) {
-        let e = &self.problem.effectiveness;
-        let u = self
-            .problem
-            .unconstrained(desired)
-            .zip_zip_map(&e.lower, &e.upper, |u, lo, hi| u.clamp(lo, hi));
-        (u, Status::Solved, 0)
+        (
+            self.problem.clipped_unconstrained(desired),
+            Status::Solved,
+            0,
+        )
     }
 }

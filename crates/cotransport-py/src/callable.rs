@@ -186,13 +186,11 @@ impl Allocator for Callable {
     fn solve(&mut self, desired: &Vector6<f64>) -> (DVector<f64>, Status, u32) {
         match self.call(desired) {
             Ok(u) => (u, Status::Solved, 0),
-            Err(e) => {
-                let e_ = &self.problem.effectiveness;
-                let u = self.problem.unconstrained(desired);
-                let clipped =
-                    DVector::from_fn(u.len(), |j, _| u[j].clamp(e_.lower[j], e_.upper[j]));
-                (clipped, Status::FellBack(e.to_string()), 0)
-            }
+            Err(e) => (
+                self.problem.clipped_unconstrained(desired),
+                Status::FellBack(e.to_string()),
+                0,
+            ),
         }
     }
 

@@ -113,9 +113,7 @@ impl Allocator for FixedPoint {
     }
 
     fn solve(&mut self, desired: &Vector6<f64>) -> (DVector<f64>, Status, u32) {
-        let mut u = DVector::zeros(self.problem.len());
-        let (status, iterations) = self.solve_into(desired, &mut u);
-        (u, status, iterations)
+        crate::allocator::solve_by_into(self, desired)
     }
 
     fn solve_into(&mut self, desired: &Vector6<f64>, u: &mut DVector<f64>) -> (Status, u32) {

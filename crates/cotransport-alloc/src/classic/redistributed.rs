@@ -93,9 +93,7 @@ impl Allocator for RedistributedPseudoInverse {
     }
 
     fn solve(&mut self, desired: &Vector6<f64>) -> (DVector<f64>, Status, u32) {
-        let mut u = DVector::zeros(self.problem.len());
-        let (status, iterations) = self.solve_into(desired, &mut u);
-        (u, status, iterations)
+        crate::allocator::solve_by_into(self, desired)
     }
 
     /// Returns the number of pseudo-inverse solutions computed (as QCAT's `iter`).
